@@ -1,0 +1,1 @@
+"""rclaser package."""

@@ -1,0 +1,1 @@
+"""laser-replay: a Laser component that replays a recorded 2D laser log."""

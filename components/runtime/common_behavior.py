@@ -1,0 +1,113 @@
+"""CommonBehavior, served by every component: period, uptime, parameters, state, shutdown."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ...interfaces import messages as m
+from .conf import ConfigError, convert, load_conf, resolve
+
+if TYPE_CHECKING:
+    from .component import Runtime
+
+
+class CommonBehaviorServant:
+    """RoboComp's CommonBehavior for one Runtime."""
+
+    def __init__(self, rt: Runtime) -> None:
+        self.rt = rt
+
+    def getPeriod(self) -> m.TPeriod:
+        """The compute period, ms."""
+        return m.TPeriod(period=int(self.rt.cfg["Period"]))
+
+    def setPeriod(self, request: m.TPeriod) -> None:
+        """Change the compute period, ms (>= 0)."""
+        if request.period < 0:
+            raise ValueError(f"period must be >= 0 ms, got {request.period}")
+        self._apply({"Period": int(request.period)})
+
+    def timeAwake(self) -> m.TTimeAwake:
+        """Seconds since start."""
+        return m.TTimeAwake(seconds=int(self.rt.clock.monotonic() - self.rt.started_at))
+
+    def getParameterList(self) -> m.TParameterList:
+        """Every declared key with its current value, kind and editability."""
+        params = self.rt.worker.all_params()
+        values = self.rt.cfg.values
+        out = m.TParameterList()
+        for p in params:
+            if p.is_family:
+                for n, v in self.rt.cfg.family(p.key).items():
+                    out.names.append(p.key.replace("{n}", str(n)))
+                    out.values.append(_text(v))
+                    out.types.append(p.kind)
+            else:
+                out.names.append(p.key)
+                out.values.append(_text(values.get(p.key)))
+                out.types.append(p.kind)
+        editable = {p.key for p in params if p.editable}
+        out.editable = np.array([n in editable for n in out.names], bool)
+        return out
+
+    def setParameterList(self, request: m.TParameterList) -> None:
+        """Set editable parameters (values as text, checked like the .conf)."""
+        cfg = self.rt.cfg
+        changed = {}
+        for name, raw in zip(request.names, request.values, strict=True):
+            try:
+                param = cfg.param(name)
+            except KeyError:
+                raise ValueError(f"unknown parameter {name}") from None
+            if not param.editable:
+                raise ValueError(f"parameter {name} is not editable at run time; restart the component")
+            changed[name] = convert(param, raw, conf=cfg.conf, line=None, key=name)
+        self._apply(changed)
+
+    def reloadConfig(self) -> None:
+        """Re-read the .conf; editable keys that changed are applied, others need a restart."""
+        cfg = self.rt.cfg
+        try:
+            fresh = resolve(load_conf(cfg.conf.path), cfg.params,
+                            endpoints=[f"{a}.Endpoints" for _, a in self.rt.worker.IMPLEMENTS])
+            type(self.rt.worker).check(fresh)
+        except ConfigError as exc:
+            raise ValueError(str(exc)) from None
+        changed = {k: v for k, v in fresh.values.items() if cfg.values.get(k) != v}
+        fixed = [k for k in changed if not cfg.param(k).editable]
+        if fixed or fresh.families != cfg.families:
+            raise ValueError(f"changed keys need a restart: {', '.join(fixed) or 'numbered families'}")
+        self._apply(changed)
+
+    def getState(self) -> m.TComponentState:
+        """State and every counter with its rate."""
+        snap = self.rt.stats.snapshot()
+        return m.TComponentState(
+            component=self.rt.name,
+            state=self.rt.state,
+            uptimeS=self.rt.clock.monotonic() - self.rt.started_at,
+            period=int(self.rt.cfg["Period"]),
+            names=[s[0] for s in snap],
+            counts=np.array([s[1] for s in snap], np.uint64),
+            rates=np.array([s[2] for s in snap], np.float64),
+        )
+
+    def killYourSelf(self) -> None:
+        """Stop the component cleanly (after this reply)."""
+        self.rt.log.info("killYourSelf received")
+        self.rt.request_stop()
+
+    def _apply(self, changed: dict[str, Any]) -> None:
+        if not changed:
+            return
+        self.rt.cfg.values.update(changed)
+        self.rt.log.info("parameters changed: %s", ", ".join(f"{k}={v}" for k, v in changed.items()))
+        self.rt.worker.on_parameters(changed)
+
+
+def _text(value: Any) -> str:
+    if isinstance(value, list):
+        return ",".join(map(str, value))
+    return "" if value is None else str(value)

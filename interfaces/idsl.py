@@ -1,0 +1,108 @@
+"""The interfaces (RoboComp IDSL): methods with request/response messages, and streams.
+
+A method is served as a Zenoh queryable at ``rc/<component>/<Interface>/<method>``
+(request and reply payloads are the messages named here, ``Empty`` for no argument or
+``void``); a stream is published at ``rc/<component>/<Interface>/<stream>``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from . import messages as m
+
+
+@dataclass(frozen=True)
+class Method:
+    """An RPC method: request message -> response message."""
+
+    name: str
+    request: type
+    response: type
+
+
+@dataclass(frozen=True)
+class Interface:
+    """An IDSL interface: its methods and its published streams (name -> message class)."""
+
+    name: str
+    methods: tuple[Method, ...]
+    streams: tuple[tuple[str, type], ...] = ()
+
+    def method(self, name: str) -> Method:
+        """The method called ``name``; KeyError naming the interface otherwise."""
+        for meth in self.methods:
+            if meth.name == name:
+                return meth
+        raise KeyError(f"interface {self.name} has no method {name!r}")
+
+    def stream(self, name: str) -> type:
+        """The message class of stream ``name``; KeyError naming the interface otherwise."""
+        for stream, cls in self.streams:
+            if stream == name:
+                return cls
+        raise KeyError(f"interface {self.name} has no stream {name!r}")
+
+
+LASER = Interface(
+    "Laser",
+    methods=(
+        Method("getLaserData", m.Empty, m.TLaserData),
+        Method("getLaserAndBStateData", m.Empty, m.TLaserAndBState),
+        Method("getLaserConfData", m.Empty, m.LaserConfData),
+    ),
+    streams=(("pushLaserData", m.TLaserData),),
+)
+
+GENERIC_BASE = Interface(
+    "GenericBase",
+    methods=(
+        Method("getBaseState", m.Empty, m.TBaseState),
+        Method("getBasePose", m.Empty, m.TBasePose),
+    ),
+    streams=(("pushBaseState", m.TBaseState),),
+)
+
+DIFFERENTIAL_ROBOT = Interface(
+    "DifferentialRobot",
+    methods=(
+        *GENERIC_BASE.methods,
+        Method("setSpeedBase", m.TSpeedBase, m.Empty),
+        Method("stopBase", m.Empty, m.Empty),
+        Method("resetOdometer", m.Empty, m.Empty),
+        Method("setOdometer", m.TBaseState, m.Empty),
+        Method("setOdometerPose", m.TBasePose, m.Empty),
+        Method("correctOdometer", m.TBasePose, m.Empty),
+    ),
+    streams=GENERIC_BASE.streams,
+)
+
+CAMERA_RGBD_SIMPLE = Interface(
+    "CameraRGBDSimple",
+    methods=(
+        Method("getImage", m.TCameraRequest, m.TImage),
+        Method("getDepth", m.TCameraRequest, m.TDepth),
+        Method("getPoints", m.TCameraRequest, m.TPoints),
+        Method("getAll", m.TCameraRequest, m.TRGBD),
+    ),
+    streams=(("pushDepth", m.TDepth), ("pushImage", m.TImage)),
+)
+
+COMMON_BEHAVIOR = Interface(
+    "CommonBehavior",
+    methods=(
+        Method("getPeriod", m.Empty, m.TPeriod),
+        Method("setPeriod", m.TPeriod, m.Empty),
+        Method("timeAwake", m.Empty, m.TTimeAwake),
+        Method("getParameterList", m.Empty, m.TParameterList),
+        Method("setParameterList", m.TParameterList, m.Empty),
+        Method("reloadConfig", m.Empty, m.Empty),
+        Method("getState", m.Empty, m.TComponentState),
+        Method("killYourSelf", m.Empty, m.Empty),
+    ),
+)
+
+#: every interface, by name.
+INTERFACES: dict[str, Interface] = {
+    i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, COMMON_BEHAVIOR)
+}

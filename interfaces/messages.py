@@ -1,0 +1,419 @@
+"""Every wire message, declared once, as a dataclass (RoboComp IDSL names and units).
+
+Units are RoboComp's: millimetres, radians, milliseconds unless a field says otherwise.
+Frames are InnerModel's: X right, Y up, Z forward. Each class is registered under a
+wire name ``<Module>/<Type>`` and a version; the codec (``codec.py``) derives the CDR
+layout from the field annotations, so nothing else restates a message's shape.
+
+Streamed messages carry a ``THeader`` (capture time, sequence number, InnerModel node id)
+-- what RoboComp's IDSL lacks and a real system needs.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fields import (
+    Bool,
+    BoolArray,
+    Float32,
+    Float32Array,
+    Float64Array,
+    Int32,
+    Int64,
+    String,
+    StringList,
+    UInt8Array,
+    UInt32,
+    UInt64Array,
+)
+
+#: wire name -> message class, filled by @message.
+REGISTRY: dict[str, type] = {}
+
+
+def message(module: str, *, version: int = 1):  # noqa: ANN201 - class decorator
+    """Register a dataclass as the wire message ``<module>/<ClassName>`` at ``version``."""
+
+    def register(cls: type) -> type:
+        cls.WIRE_NAME = f"{module}/{cls.__name__}"
+        cls.WIRE_VERSION = version
+        if cls.WIRE_NAME in REGISTRY:
+            raise TypeError(f"message {cls.WIRE_NAME} declared twice")
+        REGISTRY[cls.WIRE_NAME] = cls
+        return cls
+
+    return register
+
+
+def _f32(n: int = 0) -> np.ndarray:
+    return np.zeros(n, np.float32)
+
+
+def _u8(n: int = 0) -> np.ndarray:
+    return np.zeros(n, np.uint8)
+
+
+class BeamState(enum.IntEnum):
+    """Per-beam state of a TLaserData (uint8 on the wire)."""
+
+    HIT = 0  #: obstacle at dist
+    FREE = 1  #: observed free up to dist, unknown beyond
+    UNKNOWN = 2  #: no fresh sensor sees this direction; dist = maxRange
+    REMEMBERED = 3  #: obstacle at dist from the laser memory
+
+
+# --------------------------------------------------------------------------- common
+
+
+@message("RoboCompCommon")
+@dataclass(kw_only=True)
+class THeader:
+    """Stamp of every streamed message.
+
+    stampNs: capture time, ns since the Unix epoch, on the capturing host's clock.
+    seq: per-stream sequence number, +1 per message (gaps = losses).
+    nodeId: InnerModel node id of the sensor (frame of the data), '' if none.
+    """
+
+    stampNs: Int64 = 0
+    seq: UInt32 = 0
+    nodeId: String = ""
+
+
+@message("RoboCompCommon")
+@dataclass(kw_only=True)
+class Empty:
+    """No arguments / no result (IDSL ``void``)."""
+
+
+# --------------------------------------------------------------------------- Laser
+
+
+@message("RoboCompLaser")
+@dataclass(kw_only=True)
+class TLaserData:
+    """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns.
+
+    angle: (N,) float32 rad, 0 = forward (+Z), positive towards +X (clockwise from above).
+    dist: (N,) float32 mm. state: (N,) uint8 BeamState. Beam i is (angle[i], dist[i]).
+    """
+
+    header: THeader = field(default_factory=THeader)
+    angle: Float32Array = field(default_factory=_f32)
+    dist: Float32Array = field(default_factory=_f32)
+    state: UInt8Array = field(default_factory=_u8)
+
+    def validate(self) -> None:
+        """Raise ValueError unless the three columns have one length."""
+        if not (len(self.angle) == len(self.dist) == len(self.state)):
+            raise ValueError(
+                f"angle/dist/state lengths differ: {len(self.angle)}/{len(self.dist)}/{len(self.state)}"
+            )
+
+    def tdata(self) -> np.ndarray:
+        """The scan as RoboComp's TLaserData: a structured (N,) array with fields angle, dist."""
+        out = np.empty(len(self.angle), dtype=[("angle", "<f4"), ("dist", "<f4")])
+        out["angle"], out["dist"] = self.angle, self.dist
+        return out
+
+
+@message("RoboCompLaser")
+@dataclass(kw_only=True)
+class LaserConfData:
+    """RoboComp's LaserConfData, with the unit of every field fixed.
+
+    maxMeasures: beams per scan. maxDegrees: field of view, degrees. maxRange, minRange: mm.
+    iniRange, endRange: first and last beam index (0, maxMeasures-1). cluster: readings
+    merged per beam (1). sampleRate: scans per second (Hz). angleRes: rad between beams.
+    angleIni: rad, angle of beam 0 (its centre).
+    """
+
+    driver: String = ""
+    device: String = ""
+    staticConf: Int32 = 1
+    maxMeasures: Int32 = 0
+    maxDegrees: Int32 = 0
+    maxRange: Int32 = 0
+    minRange: Int32 = 0
+    iniRange: Int32 = 0
+    endRange: Int32 = 0
+    cluster: Int32 = 1
+    sampleRate: Int32 = 0
+    angleRes: Float32 = 0.0
+    angleIni: Float32 = 0.0
+
+
+# --------------------------------------------------------------------------- GenericBase
+
+
+@message("RoboCompGenericBase")
+@dataclass(kw_only=True)
+class TBaseState:
+    """Odometry of a base, in the odometry (world) frame: x, z mm; alpha rad.
+
+    correctedX/Z/Alpha: pose after external correction (correctOdometer).
+    advVx, advVz: mm/s in the base frame; rotV: rad/s (positive clockwise from above).
+    """
+
+    header: THeader = field(default_factory=THeader)
+    x: Float32 = 0.0
+    correctedX: Float32 = 0.0
+    z: Float32 = 0.0
+    correctedZ: Float32 = 0.0
+    alpha: Float32 = 0.0
+    correctedAlpha: Float32 = 0.0
+    advVx: Float32 = 0.0
+    advVz: Float32 = 0.0
+    rotV: Float32 = 0.0
+    isMoving: Bool = False
+
+
+@message("RoboCompGenericBase")
+@dataclass(kw_only=True)
+class TBasePose:
+    """getBasePose / setOdometerPose: x, z mm and alpha rad in the odometry frame."""
+
+    x: Float32 = 0.0
+    z: Float32 = 0.0
+    alpha: Float32 = 0.0
+
+
+@message("RoboCompLaser")
+@dataclass(kw_only=True)
+class TLaserAndBState:
+    """getLaserAndBStateData: the latest scan with the base state at its time."""
+
+    laserData: TLaserData = field(default_factory=TLaserData)
+    bState: TBaseState = field(default_factory=TBaseState)
+
+    def validate(self) -> None:
+        """Validate the scan."""
+        self.laserData.validate()
+
+
+@message("RoboCompDifferentialRobot")
+@dataclass(kw_only=True)
+class TSpeedBase:
+    """setSpeedBase: adv mm/s forward (+Z), rot rad/s (positive clockwise from above)."""
+
+    adv: Float32 = 0.0
+    rot: Float32 = 0.0
+
+
+# --------------------------------------------------------------------------- CameraRGBDSimple
+
+
+@message("RoboCompCameraRGBDSimple")
+@dataclass(kw_only=True)
+class TCameraRequest:
+    """getImage/getDepth/getPoints/getAll argument: the camera name ('' = the only one)."""
+
+    camera: String = ""
+
+
+@message("RoboCompCameraRGBDSimple")
+@dataclass(kw_only=True)
+class TImage:
+    """A colour image. depth: bytes per pixel (3 = BGR8). image: H*W*depth bytes, row-major,
+    or a JPEG when compressed. focalx/focaly/cx/cy: pixels. alivetime: ms since epoch.
+    period: ms between frames."""
+
+    header: THeader = field(default_factory=THeader)
+    compressed: Bool = False
+    cameraID: Int32 = 0
+    width: Int32 = 0
+    height: Int32 = 0
+    depth: Int32 = 3
+    focalx: Float32 = 0.0
+    focaly: Float32 = 0.0
+    cx: Float32 = 0.0
+    cy: Float32 = 0.0
+    alivetime: Int64 = 0
+    period: Int32 = 0
+    image: UInt8Array = field(default_factory=_u8)
+
+    def validate(self) -> None:
+        """Raise ValueError if an uncompressed image's size is not width*height*depth."""
+        if self.width < 0 or self.height < 0:
+            raise ValueError(f"negative size {self.width}x{self.height}")
+        if not self.compressed and len(self.image) != self.width * self.height * self.depth:
+            raise ValueError(
+                f"image has {len(self.image)} bytes, {self.width}x{self.height}x{self.depth} needs "
+                f"{self.width * self.height * self.depth}"
+            )
+
+    def array(self) -> np.ndarray:
+        """The uncompressed image as an (H, W, depth) uint8 view."""
+        return np.asarray(self.image).reshape(self.height, self.width, self.depth)
+
+
+@message("RoboCompCameraRGBDSimple")
+@dataclass(kw_only=True)
+class TDepth:
+    """A z-depth image: uint16 little-endian, row-major, depthFactor mm per unit, 0 = no data.
+
+    focalx/focaly: px; cx/cy: principal point, px (pixel centres at integers).
+    alivetime: ms since epoch; period: ms between frames. depth: the H*W*2 raw bytes.
+    """
+
+    header: THeader = field(default_factory=THeader)
+    compressed: Bool = False
+    cameraID: Int32 = 0
+    width: Int32 = 0
+    height: Int32 = 0
+    focalx: Float32 = 0.0
+    focaly: Float32 = 0.0
+    cx: Float32 = 0.0
+    cy: Float32 = 0.0
+    alivetime: Int64 = 0
+    period: Int32 = 0
+    depthFactor: Float32 = 1.0
+    depth: UInt8Array = field(default_factory=_u8)
+
+    def validate(self) -> None:
+        """Raise ValueError if the depth bytes do not match width*height*2 or the factor is bad."""
+        if self.width < 0 or self.height < 0:
+            raise ValueError(f"negative size {self.width}x{self.height}")
+        if not self.compressed and len(self.depth) != self.width * self.height * 2:
+            raise ValueError(
+                f"depth has {len(self.depth)} bytes, {self.width}x{self.height} uint16 needs "
+                f"{self.width * self.height * 2}"
+            )
+        if not np.isfinite(self.depthFactor) or self.depthFactor <= 0:
+            raise ValueError(f"depthFactor must be > 0, got {self.depthFactor}")
+
+    def array(self) -> np.ndarray:
+        """The depth image as an (H, W) uint16 view, in depth units (× depthFactor = mm)."""
+        return np.frombuffer(np.asarray(self.depth), dtype="<u2").reshape(self.height, self.width)
+
+    @classmethod
+    def from_array(cls, depth: np.ndarray, *, depth_factor: float = 1.0, **fields: object) -> TDepth:
+        """Build a TDepth from an (H, W) image: uint16 in units of ``depth_factor`` mm, or
+        float32/float64 in mm (converted to uint16 mm; non-finite, <= 0 or > 65535 -> 0)."""
+        depth = np.asarray(depth)
+        if depth.ndim != 2:
+            raise ValueError(f"depth image must be 2-D, got shape {depth.shape}")
+        if depth.dtype.kind == "f":
+            mm = np.nan_to_num(depth, nan=0.0, posinf=0.0, neginf=0.0)
+            mm = np.where((mm > 0) & (mm <= 65535), np.rint(mm), 0)
+            depth, depth_factor = mm.astype("<u2"), 1.0
+        elif depth.dtype != np.dtype("<u2"):
+            depth = depth.astype("<u2")
+        h, w = depth.shape
+        raw = np.ascontiguousarray(depth).reshape(-1).view(np.uint8)
+        return cls(width=w, height=h, depthFactor=float(depth_factor), depth=raw, **fields)
+
+
+@message("RoboCompCameraRGBDSimple")
+@dataclass(kw_only=True)
+class TPoints:
+    """A point cloud in the camera frame: points (3N,) float32 mm as x0,y0,z0,x1,... —
+    RoboComp's sequence<Point3D{x,y,z}> as one flat column."""
+
+    header: THeader = field(default_factory=THeader)
+    cameraID: Int32 = 0
+    alivetime: Int64 = 0
+    period: Int32 = 0
+    points: Float32Array = field(default_factory=_f32)
+
+    def validate(self) -> None:
+        """Raise ValueError unless the flat point column is a multiple of 3."""
+        if len(self.points) % 3:
+            raise ValueError(f"points has {len(self.points)} floats, not a multiple of 3")
+
+    def array(self) -> np.ndarray:
+        """The points as an (N, 3) float32 view."""
+        return np.asarray(self.points).reshape(-1, 3)
+
+
+@message("RoboCompCameraRGBDSimple")
+@dataclass(kw_only=True)
+class TRGBD:
+    """getAll: image, depth and points of one instant."""
+
+    image: TImage = field(default_factory=TImage)
+    depth: TDepth = field(default_factory=TDepth)
+    points: TPoints = field(default_factory=TPoints)
+
+    def validate(self) -> None:
+        """Validate the three parts."""
+        self.image.validate()
+        self.depth.validate()
+        self.points.validate()
+
+
+# --------------------------------------------------------------------------- CommonBehavior
+
+
+@message("RoboCompCommonBehavior")
+@dataclass(kw_only=True)
+class TPeriod:
+    """getPeriod / setPeriod: compute period, ms."""
+
+    period: Int32 = 0
+
+
+@message("RoboCompCommonBehavior")
+@dataclass(kw_only=True)
+class TTimeAwake:
+    """timeAwake: seconds since the component started."""
+
+    seconds: Int32 = 0
+
+
+@message("RoboCompCommonBehavior")
+@dataclass(kw_only=True)
+class TParameterList:
+    """RoboComp's ParameterList (dictionary<string, Parameter{editable, value, type}>) as
+    parallel columns: names[i] has values[i], types[i], editable[i]."""
+
+    names: StringList = field(default_factory=list)
+    values: StringList = field(default_factory=list)
+    types: StringList = field(default_factory=list)
+    editable: BoolArray = field(default_factory=lambda: np.zeros(0, bool))
+
+    def validate(self) -> None:
+        """Raise ValueError unless the four columns have one length."""
+        n = {len(self.names), len(self.values), len(self.types), len(self.editable)}
+        if len(n) != 1:
+            raise ValueError("names/values/types/editable lengths differ")
+
+    def as_dict(self) -> dict[str, str]:
+        """name -> value."""
+        return dict(zip(self.names, self.values, strict=True))
+
+
+@message("RoboCompCommonBehavior")
+@dataclass(kw_only=True)
+class TComponentState:
+    """getState: RoboComp's State (Starting, Running, Stopping) plus the component's counters.
+
+    counters[i] named names[i] (e.g. 'received/rgbd1/CameraRGBDSimple/pushDepth',
+    'dropped/decode', 'published/Laser/pushLaserData'), counts[i] events since start,
+    rates[i] events/s over the last few seconds.
+    """
+
+    component: String = ""
+    state: String = "Starting"
+    uptimeS: Float32 = 0.0
+    period: Int32 = 0
+    names: StringList = field(default_factory=list)
+    counts: UInt64Array = field(default_factory=lambda: np.zeros(0, np.uint64))
+    rates: Float64Array = field(default_factory=lambda: np.zeros(0, np.float64))
+
+    def validate(self) -> None:
+        """Raise ValueError unless the counter columns have one length."""
+        if not (len(self.names) == len(self.counts) == len(self.rates)):
+            raise ValueError("names/counts/rates lengths differ")
+
+    def counters(self) -> dict[str, tuple[int, float]]:
+        """name -> (count, rate per second)."""
+        return {n: (int(c), float(r)) for n, c, r in zip(self.names, self.counts, self.rates, strict=True)}
+
+
+#: every message class, in declaration order.
+ALL_MESSAGES: tuple[type, ...] = tuple(REGISTRY.values())
