@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -96,8 +97,8 @@ class CommonBehaviorServant:
 
     def killYourSelf(self) -> None:
         """Stop the component cleanly (after this reply)."""
-        self.rt.log.info("killYourSelf received")
-        self.rt.request_stop()
+        self.rt.log.info("killYourSelf received: stopping")
+        threading.Timer(0.2, self.rt.request_stop).start()  # let the reply leave first
 
     def _apply(self, changed: dict[str, Any]) -> None:
         if not changed:

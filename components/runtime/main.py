@@ -14,6 +14,7 @@ from collections.abc import Sequence
 
 import zenoh
 
+from ...interfaces import keys
 from .component import Runtime, Worker
 from .conf import ConfigError, load_conf, resolve
 from .session import zenoh_config
@@ -35,6 +36,11 @@ def load_config(worker_cls: type[Worker], path: str):  # noqa: ANN201 - Config
     """Load, check and cross-check a component's ``.conf``; raises ConfigError."""
     cfg = resolve(load_conf(path), worker_cls.all_params(),
                   endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
+    if cfg["Name"]:
+        try:
+            keys.check_name(cfg["Name"])
+        except ValueError as exc:
+            raise cfg.error("Name", str(exc)) from None
     worker_cls.check(cfg)
     return cfg
 

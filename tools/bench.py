@@ -1,0 +1,146 @@
+"""rc-bench: the project's speed figures, printed as one JSON object.
+
+    rc-bench codec     encode+decode of a 640x480 uint16 TDepth (target <= 0.5 ms)
+    rc-bench latency   one-way latency of 640x480 depth frames at 30 Hz between two
+                       processes on loopback (target p99 <= 5 ms)
+    rc-bench all       both (the default)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import zenoh
+
+from ..interfaces import codec, keys
+from ..interfaces import messages as m
+from ..interfaces.idsl import CAMERA_RGBD_SIMPLE
+from .status import session_config
+
+
+def _depth_frame(width: int, height: int, seed: int = 0) -> m.TDepth:
+    rng = np.random.default_rng(seed)
+    depth = rng.integers(400, 6000, size=(height, width), dtype=np.uint16)
+    return m.TDepth.from_array(depth, focalx=525.0, focaly=525.0, cx=width / 2 - 0.5, cy=height / 2 - 0.5,
+                               header=m.THeader(nodeId="rgbd"))
+
+
+def bench_codec(*, width: int = 640, height: int = 480, repeat: int = 2000) -> dict:
+    """Median and p99 of encode, decode and encode+decode of one TDepth, in ms."""
+    frame = _depth_frame(width, height)
+    enc, dec, both = [], [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        payload, attachment = codec.encode(frame)
+        t1 = time.perf_counter()
+        out = codec.decode(payload, attachment, m.TDepth)
+        out.array()
+        t2 = time.perf_counter()
+        enc.append(t1 - t0)
+        dec.append(t2 - t1)
+        both.append(t2 - t0)
+    ms = lambda xs, q: round(float(np.percentile(xs, q)) * 1e3, 4)  # noqa: E731
+    return {"frame": f"{width}x{height} uint16", "payload_bytes": len(payload), "repeat": repeat,
+            "encode_ms_p50": ms(enc, 50), "decode_ms_p50": ms(dec, 50),
+            "encode_decode_ms_p50": ms(both, 50), "encode_decode_ms_p99": ms(both, 99),
+            "target_ms": 0.5}
+
+
+def _latency_config(endpoint: str, *, listen: bool, shm: bool) -> zenoh.Config:
+    zc = session_config(connect=[] if listen else [endpoint], listen=[endpoint] if listen else [], scouting=False)
+    zc.insert_json5("transport/shared_memory/enabled", json.dumps(shm))
+    return zc
+
+
+def run_publisher(endpoint: str, *, rate: float, seconds: float, shm: bool, width: int, height: int) -> None:
+    """The far end of the latency benchmark: publish TDepth frames at ``rate`` Hz."""
+    key = keys.member_key("bench-camera", CAMERA_RGBD_SIMPLE.name, "pushDepth")
+    frame = _depth_frame(width, height)
+    with zenoh.open(_latency_config(endpoint, listen=False, shm=shm)) as session:
+        pub = session.declare_publisher(key)
+        time.sleep(1.0)  # let the subscriber's interest arrive
+        period, t_next = 1.0 / rate, time.monotonic()
+        for seq in range(int(seconds * rate)):
+            frame.header.seq, frame.header.stampNs = seq, time.time_ns()
+            payload, attachment = codec.encode(frame)
+            pub.put(payload, attachment=attachment)
+            t_next += period
+            time.sleep(max(0.0, t_next - time.monotonic()))
+        pub.undeclare()
+
+
+def bench_latency(*, rate: float = 30.0, seconds: float = 10.0, shm: bool = True, width: int = 640,
+                  height: int = 480, port: int = 17461) -> dict:
+    """One-way latency (publish -> decoded in the other process), ms, over loopback TCP.
+    Percentiles are over the frames after the first second (reported apart as warm-up)."""
+    endpoint = f"tcp/127.0.0.1:{port}"
+    key = keys.member_key("bench-camera", CAMERA_RGBD_SIMPLE.name, "pushDepth")
+    lat: list[float] = []
+    seqs: list[int] = []
+    done = threading.Event()
+    with zenoh.open(_latency_config(endpoint, listen=True, shm=shm)) as session:
+        def on_sample(sample: zenoh.Sample) -> None:
+            msg = codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TDepth)
+            msg.array()
+            lat.append((time.time_ns() - msg.header.stampNs) / 1e6)
+            seqs.append(msg.header.seq)
+
+        sub = session.declare_subscriber(key, on_sample)
+        cmd = [sys.executable, "-m", "rclaser.tools.bench", "_publisher", endpoint, str(rate), str(seconds),
+               "1" if shm else "0", str(width), str(height)]
+        proc = subprocess.Popen(cmd, env=dict(os.environ))
+        try:
+            proc.wait(timeout=seconds + 30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+        time.sleep(0.2)
+        done.set()
+        sub.undeclare()
+    sent = int(seconds * rate)
+    warmup = int(rate)  # the first second carries link set-up and first allocations
+    steady = lat[warmup:]
+    arr = np.array(steady) if steady else np.array([np.nan])
+    return {"frame": f"{width}x{height} uint16", "rate_hz": rate, "seconds": seconds, "shared_memory": shm,
+            "sent": sent, "received": len(lat), "warmup_frames_excluded": warmup,
+            "warmup_max_ms": round(max(lat[:warmup], default=float("nan")), 3),
+            "latency_ms_p50": round(float(np.percentile(arr, 50)), 3),
+            "latency_ms_p99": round(float(np.percentile(arr, 99)), 3),
+            "latency_ms_max": round(float(arr.max()), 3), "target_p99_ms": 5.0}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the chosen benchmarks and print one JSON object."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["_publisher"]:
+        endpoint, rate, seconds, shm, width, height = argv[1:7]
+        run_publisher(endpoint, rate=float(rate), seconds=float(seconds), shm=shm == "1",
+                      width=int(width), height=int(height))
+        return 0
+    parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency"])
+    parser.add_argument("--seconds", type=float, default=10.0, help="latency: how long to stream")
+    parser.add_argument("--rate", type=float, default=30.0, help="latency: frames per second")
+    parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
+    parser.add_argument("--port", type=int, default=17461, help="latency: loopback TCP port")
+    args = parser.parse_args(argv)
+    out: dict = {}
+    if args.what in ("all", "codec"):
+        out["codec"] = bench_codec()
+    if args.what in ("all", "latency"):
+        out["latency"] = bench_latency(rate=args.rate, seconds=args.seconds, shm=not args.no_shm, port=args.port)
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
