@@ -1,0 +1,51 @@
+"""rc-wire-doc: print the wire format (keys, interfaces, message layouts) as Markdown.
+
+The README's wire-format section is this output; tests/test_docs.py keeps them equal.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+from ..interfaces import codec
+from ..interfaces.fields import IDL_NAMES
+from ..interfaces.idsl import INTERFACES
+from ..interfaces.messages import ALL_MESSAGES
+
+
+def _idl(field: codec._Field) -> str:
+    if field.nested is not None:
+        return field.nested.__name__
+    if field.idl.endswith("[]"):
+        return f"sequence<{IDL_NAMES[field.idl[:-2]]}>"
+    return IDL_NAMES[field.idl]
+
+
+def wire_markdown() -> str:
+    """The Markdown text of the interfaces and messages."""
+    out = ["| interface | member | kind | request | reply / payload |", "|---|---|---|---|---|"]
+    for iface in INTERFACES.values():
+        for meth in iface.methods:
+            out.append(f"| {iface.name} | `{meth.name}` | queryable | {meth.request.__name__} "
+                       f"| {meth.response.__name__} |")
+        for stream, cls in iface.streams:
+            out.append(f"| {iface.name} | `{stream}` | publisher | | {cls.__name__} |")
+    out.append("")
+    out.append("Messages (CDR, little-endian, fields in this order; attachment `<Module>/<Type>@<version>`):")
+    out.append("")
+    for cls in ALL_MESSAGES:
+        fields = "; ".join(f"{_idl(f)} {f.name}" for f in codec._fields(cls))
+        out.append(f"- `{cls.WIRE_NAME}@{cls.WIRE_VERSION}`: `struct {cls.__name__} {{ {fields}; }}`"
+                   if fields else f"- `{cls.WIRE_NAME}@{cls.WIRE_VERSION}`: `struct {cls.__name__} {{ }}` (empty)")
+    return "\n".join(out) + "\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Print the Markdown."""
+    sys.stdout.write(wire_markdown())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
