@@ -1,0 +1,1 @@
+"""camerargbd-replay: a CameraRGBDSimple component replaying recorded depth frames."""

@@ -1,0 +1,1 @@
+"""laserrgbd: the fused virtual laser from RGBD cameras (the paper's core)."""
