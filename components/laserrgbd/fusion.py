@@ -1,0 +1,347 @@
+"""The fused virtual laser: depth images and point sensors binned into one planar scan.
+
+Pure numpy, no I/O. Frames: the LaserBaseID frame of the InnerModel (mm; X right, Y up,
+Z forward). Beam i of N covers angles [-FOV/2 + i*FOV/N, -FOV/2 + (i+1)*FOV/N) and is
+reported at its centre; angle 0 = forward (+Z), positive towards +X (a = atan2(x, z)).
+
+Per camera a ``CameraProjector`` precomputes, once per pose, each pixel's ray in the base
+frame with the depth factor folded in and its obstacle test as integer intervals of raw
+depth (``depth_tables``), so a frame costs two multiply-adds, one float32 atan2 (SIMD in
+numpy), four uint16 compares and ONE scatter reduction per pixel, in cache-sized chunks.
+The scatter is partitioned: an obstacle point updates its beam's nearest hit, any other
+observed point its beam's extent -- a beam with a hit never needs its extent.
+
+A source's result is a ``BeamPartial``; ``combine`` merges the partials of every fresh
+source into (dist, state), so when one camera sends a new frame only it is recomputed.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...interfaces.messages import BeamState
+from .depth_tables import BandTables, band_tables
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScanSpec:
+    """Geometry of the scan (the paper's Table I): lengths in mm, angles in rad.
+
+    An obstacle is a point with min_height <= y <= max_height, or y < min_height_neg (a
+    hole), at planar range min_range <= r <= max_range. fov within 1e-3 of 2*pi is 2*pi.
+    """
+
+    laser_size: int = 360
+    fov: float = TWO_PI
+    min_range: float = 100.0
+    max_range: float = 4000.0
+    min_height: float = 100.0
+    max_height: float = 1800.0
+    min_height_neg: float = -100.0
+
+    def __post_init__(self) -> None:
+        if self.laser_size <= 0:
+            raise ValueError(f"LaserSize must be > 0, got {self.laser_size}")
+        if not 0 < self.fov <= TWO_PI + 1e-3:
+            raise ValueError(f"FOV must be in (0, 2*pi], got {self.fov}")
+        if abs(self.fov - TWO_PI) <= 1e-3:
+            object.__setattr__(self, "fov", TWO_PI)
+        if not 0 <= self.min_range < self.max_range:
+            raise ValueError(f"need 0 <= MinRange < MaxRange, got {self.min_range}, {self.max_range}")
+        if self.min_height > self.max_height:
+            raise ValueError(f"MinHeight {self.min_height} > MaxHeight {self.max_height}")
+
+    @property
+    def full_circle(self) -> bool:
+        """True when the beams cover the whole circle (angles wrap at +-pi)."""
+        return self.fov == TWO_PI
+
+    @property
+    def beam_width(self) -> float:
+        """Angle covered by one beam, rad."""
+        return self.fov / self.laser_size
+
+
+def beam_angles(spec: ScanSpec) -> np.ndarray:
+    """(N,) float32 centre angle of each beam, rad, ascending."""
+    i = np.arange(spec.laser_size, dtype=np.float64)
+    return (-spec.fov / 2 + (i + 0.5) * spec.beam_width).astype(np.float32)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CameraModel:
+    """Pinhole intrinsics of a depth camera: size and fx, fy, cx, cy in px (centres at integers)."""
+
+    width: int
+    height: int
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+
+
+@dataclass
+class BeamPartial:
+    """One source's contribution: hit (N,) float32 nearest obstacle range, mm (inf = none);
+    extent (N,) float32 farthest observed range of the points that are not obstacles, mm
+    (-inf = none). Where hit is finite the beam is a hit and extent is not used."""
+
+    hit: np.ndarray
+    extent: np.ndarray
+
+    @classmethod
+    def empty(cls, n: int) -> BeamPartial:
+        """A source that saw nothing."""
+        return cls(np.full(n, np.inf, np.float32), np.full(n, -np.inf, np.float32))
+
+
+class _Binner:
+    """Shared binning of planar points into beams, for cameras and point sensors."""
+
+    def __init__(self, spec: ScanSpec) -> None:
+        self.spec = spec
+        self.n = spec.laser_size
+        self.half = np.float32(spec.fov / 2)
+        self.inv_width = np.float32(spec.laser_size / spec.fov)
+        self.min_r2 = np.float32(spec.min_range) ** 2
+        self.max_r2 = np.float32(spec.max_range) ** 2
+
+    def beam_index(self, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """(P,) int32 beam of each point; N (a spare bin) for points outside the FOV."""
+        a = np.arctan2(x, z)
+        a += self.half
+        a *= self.inv_width  # in [0, N] on the full circle
+        if self.spec.full_circle:
+            # a = +pi sits exactly on the wrap boundary between beam N-1 and beam 0: N-1;
+            # the min and the cast to int32 in one pass
+            idx = np.empty(a.shape, np.int32)
+            np.minimum(a, np.float32(self.n - 1), out=idx, casting="unsafe")
+            return idx
+        np.floor(a, out=a)  # points left of the FOV must go negative, not truncate to 0
+        idx = a.astype(np.int32)
+        u = idx.view(np.uint32)  # negative -> >= 2**31
+        np.minimum(u, np.uint32(self.n), out=u)
+        return idx
+
+    @property
+    def stride(self) -> int:
+        """Bins per half of the accumulator: the power of two >= N + 1."""
+        return 1 << self.n.bit_length()
+
+    def accumulate(self, acc: np.ndarray, idx: np.ndarray, r2: np.ndarray, band: np.ndarray,
+                   invalid: np.ndarray, *, range_checked: bool = False) -> None:
+        """Scatter points into ``acc`` (2 * stride,) float32 with one max-reduction: bins
+        [0, N] hold each beam's max r^2 over the other observed points, bins [stride,
+        stride + N] minus its min r^2 over obstacles (band points at min_range <= r <=
+        max_range; range_checked: band already holds only those). Signs and offsets are set
+        with bit operations (a masked assignment costs several arithmetic passes): an
+        obstacle's r^2 is negated and moved to the second half; an invalid point's r^2 is
+        negated in place, so it never counts as observed. idx and r2 are modified."""
+        obstacle = band
+        if not range_checked:
+            obstacle &= r2 >= self.min_r2
+            obstacle &= r2 <= self.max_r2
+        sign = np.left_shift(obstacle | invalid, 31, dtype=np.uint32)
+        r2.view(np.uint32)[...] |= sign
+        idx |= np.left_shift(obstacle, self.n.bit_length(), dtype=np.int32)
+        np.maximum.at(acc, idx, r2)
+
+    def new_accumulator(self) -> np.ndarray:
+        """An empty accumulator for ``accumulate``."""
+        return np.full(2 * self.stride, -np.inf, np.float32)
+
+    def finish(self, acc: np.ndarray) -> BeamPartial:
+        """The BeamPartial of an accumulator."""
+        n, k = self.n, self.stride
+        extent2, neg_hit2 = acc[:n], acc[k: k + n]
+        hit = np.sqrt(-neg_hit2)  # -(-inf) = inf: no obstacle
+        # an invalid point at r = 0 leaves -0.0, which compares >= 0: test the sign bit
+        extent = np.where(np.signbit(extent2), -np.inf, np.sqrt(np.abs(extent2))).astype(np.float32)
+        return BeamPartial(hit.astype(np.float32), extent)
+
+    def partial(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray, invalid: np.ndarray) -> BeamPartial:
+        """Bin base-frame points (P,) float32 (y None: no height filter)."""
+        acc = self.new_accumulator()
+        spec = self.spec
+        if y is None:
+            band = np.ones(len(x), bool)
+        else:
+            band = (y >= spec.min_height) & (y <= spec.max_height)
+            band |= y < spec.min_height_neg
+        r2 = x * x
+        r2 += z * z
+        self.accumulate(acc, self.beam_index(x, z), r2, band, invalid)
+        return self.finish(acc)
+
+
+class CameraProjector:
+    """Bins one camera's depth images into beams, for a fixed pose and intrinsics.
+
+    base_from_camera: (4, 4) maps camera coordinates (X right, Y up, Z forward, mm) to
+    LaserBaseID coordinates. decimation n: every n-th row and column (0 and 1: all).
+    """
+
+    CHUNK = 65536  # pixels per pass: the temporaries stay in the core's cache
+
+    def __init__(self, *, spec: ScanSpec, camera: CameraModel, base_from_camera: np.ndarray,
+                 decimation: int = 1) -> None:
+        self.spec, self.camera = spec, camera
+        self.step = max(1, int(decimation))
+        self.binner = _Binner(spec)
+        T = np.asarray(base_from_camera, np.float64)
+        if T.shape != (4, 4):
+            raise ValueError(f"base_from_camera must be 4x4, got {T.shape}")
+        self.base_from_camera = T
+        u = np.arange(0, camera.width, self.step, dtype=np.float64)
+        v = np.arange(0, camera.height, self.step, dtype=np.float64)
+        self.shape = (len(v), len(u))
+        uu, vv = np.meshgrid(u, v)
+        rays = np.stack([(uu - camera.cx) / camera.fx, -(vv - camera.cy) / camera.fy, np.ones_like(uu)])
+        self._rays_base = np.einsum("ij,jhw->ihw", T[:3, :3], rays).reshape(3, -1)  # (3, P), per mm of depth
+        self._t = T[:3, 3].astype(np.float32)
+        self._factor: float | None = None
+
+    def _tables(self, depth_factor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, BandTables]:
+        """float32 rays per raw unit (3 x (P,)) and the obstacle intervals, cached per factor."""
+        if depth_factor != self._factor:
+            scaled = self._rays_base * depth_factor
+            spec = self.spec
+            self._band = band_tables(scaled, self.base_from_camera[:3, 3], min_height=spec.min_height,
+                                     max_height=spec.max_height, min_height_neg=spec.min_height_neg,
+                                     min_range=spec.min_range, max_range=spec.max_range)
+            self._rx, self._ry, self._rz = (np.ascontiguousarray(s, np.float32) for s in scaled)
+            self._factor = depth_factor
+        return self._rx, self._ry, self._rz, self._band
+
+    def _sample(self, depth: np.ndarray) -> np.ndarray:
+        cam = self.camera
+        if depth.shape != (cam.height, cam.width):
+            raise ValueError(f"depth is {depth.shape[1]}x{depth.shape[0]}, the camera is {cam.width}x{cam.height}")
+        if depth.dtype != np.uint16:
+            raise ValueError(f"depth must be uint16 raw units, got {depth.dtype}")
+        if self.step > 1:
+            depth = depth[:: self.step, :: self.step]
+        return np.ascontiguousarray(depth).reshape(-1)
+
+    def points(self, depth: np.ndarray, *, depth_factor: float = 1.0,
+               motion: tuple[float, float, float] | None = None) -> tuple[np.ndarray, ...]:
+        """Base-frame (x, y, z) float32 (P,) of every sampled pixel, and (P,) bool where it
+        has no data.
+
+        motion: optional planar (dx, dz, dalpha) applied after the pose (mm, rad), as
+        x' = cos*x + sin*z + dx, z' = -sin*x + cos*z + dz (motion compensation).
+        """
+        raw = self._sample(depth)
+        d = raw.astype(np.float32)
+        rx, ry, rz, _ = self._tables(depth_factor)
+        tx, ty, tz = self._t
+        x, y, z = d * rx + tx, d * ry + ty, d * rz + tz
+        if motion is not None:
+            x, z = _move(x, z, motion)
+        return x, y, z, raw == 0
+
+    def project(self, depth: np.ndarray, *, depth_factor: float = 1.0,
+                motion: tuple[float, float, float] | None = None) -> BeamPartial:
+        """Bin one (H, W) uint16 depth image (raw units; depth_factor mm per unit; 0 = no data).
+
+        motion: optional planar (dx, dz, dalpha) moving the points after the pose (see points).
+        """
+        raw_all = self._sample(depth)
+        rx, _, rz, band = self._tables(depth_factor)
+        tx, _, tz = self._t
+        binner = self.binner
+        acc = binner.new_accumulator()
+        for s in range(0, len(raw_all), self.CHUNK):
+            sl = slice(s, s + self.CHUNK)
+            raw = raw_all[sl]
+            d = raw.astype(np.float32)
+            x = d * rx[sl]
+            x += tx
+            z = d * rz[sl]
+            z += tz
+            if motion is not None:
+                x, z = _move(x, z, motion)
+            idx = binner.beam_index(x, z)
+            x *= x
+            z *= z
+            x += z  # r^2
+            binner.accumulate(acc, idx, x, band.obstacle(raw, sl), raw == 0,
+                              range_checked=not band.min_range_test)
+        return binner.finish(acc)
+
+    def project_direct(self, depth: np.ndarray, *, depth_factor: float = 1.0,
+                       motion: tuple[float, float, float] | None = None) -> BeamPartial:
+        """``project`` computed the plain way (x, y, z, atan2, float height tests), for checks."""
+        x, y, z, invalid = self.points(depth, depth_factor=depth_factor, motion=motion)
+        return self.binner.partial(x, y, z, invalid)
+
+    def classify(self, depth: np.ndarray, *, depth_factor: float = 1.0) -> np.ndarray:
+        """Per sampled pixel label (H', W') uint8 for the debugging overlay: see PIXEL_CLASSES."""
+        x, y, z, invalid = self.points(depth, depth_factor=depth_factor)
+        spec = self.spec
+        r2 = x * x + z * z
+        idx = self.binner.beam_index(x, z)
+        label = np.full(x.shape, PIXEL_CLASSES.index("floor/ceiling"), np.uint8)
+        label[(y >= spec.min_height) & (y <= spec.max_height)] = PIXEL_CLASSES.index("obstacle")
+        label[y < spec.min_height_neg] = PIXEL_CLASSES.index("hole")
+        band = label != PIXEL_CLASSES.index("floor/ceiling")
+        label[band & ((r2 < self.binner.min_r2) | (r2 > self.binner.max_r2))] = PIXEL_CLASSES.index("out of range")
+        label[idx == spec.laser_size] = PIXEL_CLASSES.index("outside FOV")
+        label[invalid] = PIXEL_CLASSES.index("no data")
+        return label.reshape(self.shape)
+
+
+#: labels of CameraProjector.classify, by value.
+PIXEL_CLASSES = ("no data", "obstacle", "hole", "floor/ceiling", "out of range", "outside FOV")
+
+
+def _move(x: np.ndarray, z: np.ndarray, motion: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    dx, dz, da = motion
+    c, s = np.float32(math.cos(da)), np.float32(math.sin(da))
+    return c * x + s * z + np.float32(dx), c * z - s * x + np.float32(dz)
+
+
+def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = False) -> BeamPartial:
+    """Bin base-frame points (M, 3) mm of a laser or point sensor. Every point extends its
+    beam's observed extent; it is an obstacle at min_range <= r <= max_range (and, with
+    height_filter, inside the height band or below min_height_neg). Non-finite rows are
+    ignored."""
+    pts = np.asarray(points, np.float32).reshape(-1, 3)
+    invalid = ~np.isfinite(pts).all(axis=1)
+    x, y, z = (np.where(invalid, 0, pts[:, i]).astype(np.float32) for i in range(3))
+    return _Binner(spec).partial(x, y if height_filter else None, z, invalid)
+
+
+def combine(partials: list[BeamPartial], *, spec: ScanSpec,
+            remembered: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Merge the partials of every fresh source (Eq. 2) into (dist (N,) float32 mm, state (N,) uint8).
+
+    hit: nearest obstacle; free: nothing hit, dist = observed extent capped at max_range;
+    unknown: nothing observed, dist = max_range. remembered: optional (N,) float32 range of
+    remembered obstacles (inf = none), used only where the beam is unknown.
+    """
+    n = spec.laser_size
+    hit = np.full(n, np.inf, np.float32)
+    extent = np.full(n, -np.inf, np.float32)
+    for p in partials:
+        np.minimum(hit, p.hit, out=hit)
+        np.maximum(extent, p.extent, out=extent)
+    max_range = np.float32(spec.max_range)
+    state = np.full(n, BeamState.UNKNOWN, np.uint8)
+    dist = np.full(n, max_range, np.float32)
+    free = extent >= 0
+    state[free] = BeamState.FREE
+    dist[free] = np.minimum(extent[free], max_range)
+    is_hit = np.isfinite(hit)
+    state[is_hit] = BeamState.HIT
+    dist[is_hit] = hit[is_hit]
+    if remembered is not None:
+        mem = (state == BeamState.UNKNOWN) & np.isfinite(remembered)
+        state[mem] = BeamState.REMEMBERED
+        dist[mem] = remembered[mem]
+    return dist, state
