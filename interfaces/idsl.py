@@ -74,7 +74,7 @@ DIFFERENTIAL_ROBOT = Interface(
         Method("setOdometerPose", m.TBasePose, m.Empty),
         Method("correctOdometer", m.TBasePose, m.Empty),
     ),
-    streams=GENERIC_BASE.streams,
+    # a base publishes its state once, on GenericBase/pushBaseState, whatever its kind
 )
 
 CAMERA_RGBD_SIMPLE = Interface(
@@ -86,6 +86,20 @@ CAMERA_RGBD_SIMPLE = Interface(
         Method("getAll", m.TCameraRequest, m.TRGBD),
     ),
     streams=(("pushDepth", m.TDepth), ("pushImage", m.TImage)),
+)
+
+POINT_CLOUD = Interface(
+    "PointCloud",
+    methods=(Method("getPoints", m.TCameraRequest, m.TPoints),),
+    # generic point sensors (sonar, IR, bumpers, 3D sensors): points in the sensor's node frame
+    streams=(("pushPoints", m.TPoints),),
+)
+
+LASER_RGBD_DIAGNOSTICS = Interface(
+    "LaserRGBDDiagnostics",
+    methods=(),
+    # per-camera overlay (header.nodeId = camera): BGR8, colour per pixel class
+    streams=(("pushOverlay", m.TImage),),
 )
 
 COMMON_BEHAVIOR = Interface(
@@ -104,5 +118,6 @@ COMMON_BEHAVIOR = Interface(
 
 #: every interface, by name.
 INTERFACES: dict[str, Interface] = {
-    i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, COMMON_BEHAVIOR)
+    i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
+                        LASER_RGBD_DIAGNOSTICS, COMMON_BEHAVIOR)
 }

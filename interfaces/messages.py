@@ -394,7 +394,8 @@ class TComponentState:
 
     counters[i] named names[i] (e.g. 'received/rgbd1/CameraRGBDSimple/pushDepth',
     'dropped/decode', 'published/Laser/pushLaserData'), counts[i] events since start,
-    rates[i] events/s over the last few seconds.
+    rates[i] events/s over the last few seconds; gauges[i] is a current value
+    gaugeValues[i] (e.g. 'camera/rgbd1/age_ms', 'scan/latency_ms_p99').
     """
 
     component: String = ""
@@ -404,11 +405,19 @@ class TComponentState:
     names: StringList = field(default_factory=list)
     counts: UInt64Array = field(default_factory=lambda: np.zeros(0, np.uint64))
     rates: Float64Array = field(default_factory=lambda: np.zeros(0, np.float64))
+    gauges: StringList = field(default_factory=list)
+    gaugeValues: Float64Array = field(default_factory=lambda: np.zeros(0, np.float64))
 
     def validate(self) -> None:
-        """Raise ValueError unless the counter columns have one length."""
+        """Raise ValueError unless the counter and gauge columns have one length each."""
         if not (len(self.names) == len(self.counts) == len(self.rates)):
             raise ValueError("names/counts/rates lengths differ")
+        if len(self.gauges) != len(self.gaugeValues):
+            raise ValueError("gauges/gaugeValues lengths differ")
+
+    def gauge_values(self) -> dict[str, float]:
+        """gauge name -> value."""
+        return {n: float(v) for n, v in zip(self.gauges, self.gaugeValues, strict=True)}
 
     def counters(self) -> dict[str, tuple[int, float]]:
         """name -> (count, rate per second)."""

@@ -3,7 +3,10 @@
     rc-bench codec     encode+decode of a 640x480 uint16 TDepth (target <= 0.5 ms)
     rc-bench latency   one-way latency of 640x480 depth frames at 30 Hz between two
                        processes on loopback (target p99 <= 5 ms)
-    rc-bench all       both (the default)
+    rc-bench fuse      the fusion of three 640x480 frames beside the plain C loop
+                       (../shared/bench/cfuse.c, built with gcc -O2), same frames, same
+                       run: both medians and the ratio (target <= 0.5)
+    rc-bench all       codec + latency + fuse (the default)
 """
 
 from __future__ import annotations
@@ -127,7 +130,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency"])
+    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency", "fuse"])
+    parser.add_argument("--repeat", type=int, default=50, help="fuse: fusions per side")
+    parser.add_argument("--decimation", type=int, default=1, help="fuse: DecimationLevel (C loop only at 1)")
     parser.add_argument("--seconds", type=float, default=10.0, help="latency: how long to stream")
     parser.add_argument("--rate", type=float, default=30.0, help="latency: frames per second")
     parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
@@ -138,6 +143,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         out["codec"] = bench_codec()
     if args.what in ("all", "latency"):
         out["latency"] = bench_latency(rate=args.rate, seconds=args.seconds, shm=not args.no_shm, port=args.port)
+    if args.what in ("all", "fuse"):
+        from .bench_fuse import bench_fuse
+
+        out["fuse"] = bench_fuse(repeat=args.repeat, decimation=args.decimation)
     print(json.dumps(out, indent=2))
     return 0
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from ..interfaces import codec
 from ..interfaces.fields import IDL_NAMES
@@ -41,8 +42,21 @@ def wire_markdown() -> str:
     return "\n".join(out) + "\n"
 
 
+BEGIN, END = "<!-- wire-doc:begin -->\n", "<!-- wire-doc:end -->"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the Markdown."""
+    """Print the Markdown, or with ``--update README.md`` rewrite that file's section."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--update"] and len(argv) == 2:
+        path = Path(argv[1])
+        text = path.read_text()
+        a, b = text.index(BEGIN) + len(BEGIN), text.index(END)
+        path.write_text(text[:a] + wire_markdown() + text[b:])
+        return 0
+    if argv:
+        print("usage: rc-wire-doc [--update README.md]", file=sys.stderr)
+        return 2
     sys.stdout.write(wire_markdown())
     return 0
 

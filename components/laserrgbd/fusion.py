@@ -164,8 +164,10 @@ class _Binner:
         extent = np.where(np.signbit(extent2), -np.inf, np.sqrt(np.abs(extent2))).astype(np.float32)
         return BeamPartial(hit.astype(np.float32), extent)
 
-    def partial(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray, invalid: np.ndarray) -> BeamPartial:
-        """Bin base-frame points (P,) float32 (y None: no height filter)."""
+    def partial(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray, invalid: np.ndarray,
+                obstacle: np.ndarray | None = None) -> BeamPartial:
+        """Bin base-frame points (P,) float32 (y None: no height filter; obstacle (P,) bool:
+        only these may be obstacles)."""
         acc = self.new_accumulator()
         spec = self.spec
         if y is None:
@@ -173,6 +175,8 @@ class _Binner:
         else:
             band = (y >= spec.min_height) & (y <= spec.max_height)
             band |= y < spec.min_height_neg
+        if obstacle is not None:
+            band &= obstacle
         r2 = x * x
         r2 += z * z
         self.accumulate(acc, self.beam_index(x, z), r2, band, invalid)
@@ -306,15 +310,17 @@ def _move(x: np.ndarray, z: np.ndarray, motion: tuple[float, float, float]) -> t
     return c * x + s * z + np.float32(dx), c * z - s * x + np.float32(dz)
 
 
-def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = False) -> BeamPartial:
-    """Bin base-frame points (M, 3) mm of a laser or point sensor. Every point extends its
-    beam's observed extent; it is an obstacle at min_range <= r <= max_range (and, with
-    height_filter, inside the height band or below min_height_neg). Non-finite rows are
-    ignored."""
+def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = False,
+                   obstacle: np.ndarray | None = None) -> BeamPartial:
+    """Bin base-frame points (M, 3) mm of a laser or point sensor. Every finite point
+    extends its beam's observed extent; it is an obstacle at min_range <= r <= max_range
+    (with height_filter, also only inside the height band or below min_height_neg; with
+    ``obstacle`` (M,) bool, only where it is True -- e.g. not a laser's no-return)."""
     pts = np.asarray(points, np.float32).reshape(-1, 3)
     invalid = ~np.isfinite(pts).all(axis=1)
     x, y, z = (np.where(invalid, 0, pts[:, i]).astype(np.float32) for i in range(3))
-    return _Binner(spec).partial(x, y if height_filter else None, z, invalid)
+    mask = None if obstacle is None else np.asarray(obstacle, bool).reshape(-1)
+    return _Binner(spec).partial(x, y if height_filter else None, z, invalid, mask)
 
 
 def combine(partials: list[BeamPartial], *, spec: ScanSpec,

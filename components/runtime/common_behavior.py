@@ -85,7 +85,10 @@ class CommonBehaviorServant:
     def getState(self) -> m.TComponentState:
         """State and every counter with its rate."""
         snap = self.rt.stats.snapshot()
+        self.rt.worker.update_gauges()
+        gauges = self.rt.stats.gauges()
         return m.TComponentState(
+            gauges=list(gauges), gaugeValues=np.array(list(gauges.values()), np.float64),
             component=self.rt.name,
             state=self.rt.state,
             uptimeS=self.rt.clock.monotonic() - self.rt.started_at,

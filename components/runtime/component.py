@@ -84,6 +84,9 @@ class Worker:
     def on_parameters(self, changed: dict[str, Any]) -> None:
         """Editable parameters changed (setParameterList / reloadConfig); values already set."""
 
+    def update_gauges(self) -> None:
+        """Refresh gauges (``self.rt.stats.gauge``) before getState answers."""
+
 
 class Runtime:
     """Runs one Worker on one Zenoh session."""

@@ -15,6 +15,17 @@ class Stats:
         self._counts: dict[str, int] = defaultdict(int)
         self._recent: dict[str, deque[float]] = defaultdict(deque)
         self._window = window_s
+        self._gauges: dict[str, float] = {}
+
+    def gauge(self, name: str, value: float) -> None:
+        """Set a current value (e.g. 'camera/rgbd1/age_ms')."""
+        with self._lock:
+            self._gauges[name] = float(value)
+
+    def gauges(self) -> dict[str, float]:
+        """Every gauge, by name."""
+        with self._lock:
+            return dict(sorted(self._gauges.items()))
 
     def count(self, name: str, n: int = 1) -> None:
         """Add ``n`` events to counter ``name`` (e.g. 'received/rgbd1/CameraRGBDSimple/pushDepth')."""

@@ -1,0 +1,73 @@
+"""Laser memory (the paper's Fig. 7): recent obstacles fill beams no sensor sees now.
+
+Obstacle points (the hit of each beam of each published scan) are kept in the odometry
+frame with their time; each scan they are moved into the current base frame, those older
+than ``memory_ms`` are dropped, those a fresh sensor now sees free space beyond are
+cleared, and the rest give each beam its nearest remembered obstacle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...interfaces.messages import BeamState
+from .fusion import ScanSpec, points_partial
+
+
+class LaserMemory:
+    """Remembered obstacle points: (M,) x, z in the odometry frame (mm) and stamps (ns)."""
+
+    def __init__(self, *, spec: ScanSpec, memory_ms: int, max_points: int = 200_000) -> None:
+        self.spec, self.memory_ns, self.max_points = spec, int(memory_ms) * 1_000_000, max_points
+        self.x = np.zeros(0, np.float64)
+        self.z = np.zeros(0, np.float64)
+        self.t = np.zeros(0, np.int64)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def remembered(self, *, now_ns: int, pose: tuple[float, float, float]) -> np.ndarray:
+        """(N,) float32 nearest remembered obstacle per beam in the base frame at ``pose``
+        (inf = none), after dropping points older than memory_ms."""
+        keep = self.t >= now_ns - self.memory_ns
+        self.x, self.z, self.t = self.x[keep], self.z[keep], self.t[keep]
+        if not len(self.t):
+            return np.full(self.spec.laser_size, np.inf, np.float32)
+        bx, bz = self._to_base(pose)
+        pts = np.stack([bx, np.zeros_like(bx), bz], axis=1)
+        return points_partial(pts, spec=self.spec).hit
+
+    def update(self, *, now_ns: int, pose: tuple[float, float, float], angle: np.ndarray, dist: np.ndarray,
+               state: np.ndarray) -> None:
+        """Learn this scan's hits; clear memory where it sees free space past a point."""
+        if len(self.t):
+            bx, bz = self._to_base(pose)
+            r = np.hypot(bx, bz)
+            a = np.arctan2(bx, bz)
+            spec = self.spec
+            idx = np.floor((a + spec.fov / 2) / spec.beam_width).astype(np.int64)
+            if spec.full_circle:
+                idx %= spec.laser_size
+            inside = (idx >= 0) & (idx < spec.laser_size)
+            i = np.where(inside, idx, 0)
+            seen_free = inside & (state[i] == BeamState.FREE) & (r < dist[i])
+            seen_hit_beyond = inside & (state[i] == BeamState.HIT) & (r < dist[i] - 1.0)
+            keep = ~(seen_free | seen_hit_beyond)
+            self.x, self.z, self.t = self.x[keep], self.z[keep], self.t[keep]
+        hits = state == BeamState.HIT
+        if hits.any():
+            bx = dist[hits] * np.sin(angle[hits])
+            bz = dist[hits] * np.cos(angle[hits])
+            x0, z0, a0 = pose
+            c, s = np.cos(a0), np.sin(a0)
+            self.x = np.concatenate([self.x, c * bx + s * bz + x0])
+            self.z = np.concatenate([self.z, -s * bx + c * bz + z0])
+            self.t = np.concatenate([self.t, np.full(hits.sum(), now_ns, np.int64)])
+        if len(self.t) > self.max_points:
+            self.x, self.z, self.t = (v[-self.max_points:] for v in (self.x, self.z, self.t))
+
+    def _to_base(self, pose: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+        x0, z0, a0 = pose
+        c, s = np.cos(a0), np.sin(a0)
+        dx, dz = self.x - x0, self.z - z0
+        return c * dx - s * dz, s * dx + c * dz

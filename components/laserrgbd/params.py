@@ -1,0 +1,138 @@
+"""laserRGBD's ``.conf`` keys (the paper's Table I, same names and units) and their checks.
+
+Shared by the component and the offline tool ``laserrgbd-fuse``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from innermodel import InnerModel, InnerModelError
+
+from ..runtime.conf import Config, Param
+from .fusion import TWO_PI, ScanSpec
+
+PARAMS: tuple[Param, ...] = (
+    Param("InnerModelPath", "path", required=True, help="RoboComp InnerModel XML (relative to this .conf)"),
+    Param("LaserBaseID", "str", "robot", "InnerModel node whose frame the scan is in"),
+    Param("LaserSize", "int", 360, "number of beams N", min=1, max=100000),
+    Param("FOV", "float", TWO_PI, "field of view, rad (within 1e-3 of 2*pi: the full circle)"),
+    Param("MinHeight", "float", 100.0, "lowest obstacle height, mm (base frame y)"),
+    Param("MaxHeight", "float", 1800.0, "highest obstacle height, mm"),
+    Param("MinHeightNeg", "float", -100.0, "below this height a point is a hole (negative obstacle), mm"),
+    Param("MinRange", "float", 100.0, "nearer points are the robot's own body, mm", min=0),
+    Param("MaxRange", "float", 4000.0, "farther points are not obstacles; empty beams report it, mm", min=0),
+    Param("DecimationLevel", "int", 1, "use every n-th row and column (0 and 1: every pixel)", min=0, max=64),
+    Param("RGBDNumber", "int", 0, "number of RGBDProxyN/RGBDIDN pairs", min=0),
+    Param("RGBDProxy{n}", "proxy", help="camera component n (CameraRGBDSimple)"),
+    Param("RGBDID{n}", "str", help="InnerModel rgbd node of camera n"),
+    Param("RGBDProxies", "str", "", "'auto' (or a glob of component names): fuse every camera that appears "
+          "whose node is an rgbd node of the InnerModel"),
+    Param("LaserProxy{n}", "proxy", help="laser component n (Laser): its scans are fused too"),
+    Param("LaserID{n}", "str", help="InnerModel node of laser n"),
+    Param("LaserProxy", "proxy", "", "a laser component (RoboComp's single-laser key; the first laser input)"),
+    Param("ActualLaserID", "str", "", "InnerModel node of LaserProxy's laser"),
+    Param("PointsProxy{n}", "proxy", help="point sensor component n (CameraRGBDSimple getPoints stream)"),
+    Param("PointsID{n}", "str", help="InnerModel node of point sensor n"),
+    Param("DifferentialRobotProxy", "proxy", "", "base component for odometry (GenericBase pushBaseState)"),
+    Param("OmniRobotProxy", "proxy", "", "an omni base for odometry (used like DifferentialRobotProxy)"),
+    Param("JointMotorProxy", "proxy", "", "JointMotor for UpdateJoint (no JointMotor interface here yet: ignored)"),
+    Param("UpdateJoint", "bool", False, "update InnerModel joints from JointMotorProxy"),
+    Param("MaxFrameAge", "int", 200, "a camera whose newest frame is older stops contributing, ms (host clock)",
+          min=1, editable=True),
+    Param("PublishRate", "float", 0.0, "most scans per second (0: one per new frame)", min=0, editable=True),
+    Param("MotionCompensation", "bool", False, "move each camera's points to the scan's time with odometry"),
+    Param("MemoryTime", "int", 0, "keep obstacles seen in the last MemoryTime ms for blind beams (0: off)",
+          min=0, editable=True),
+    Param("OverlayRate", "float", 0.0, "per-camera debugging overlay images per second (0: off)", min=0,
+          editable=True),
+)
+
+
+@dataclass
+class InputSpec:
+    """One configured input: the component name and its InnerModel node."""
+
+    component: str
+    node_id: str
+
+
+@dataclass
+class LaserRGBDSettings:
+    """Checked settings of a laserRGBD instance."""
+
+    spec: ScanSpec
+    innermodel: InnerModel
+    base_id: str
+    decimation: int
+    cameras: list[InputSpec] = field(default_factory=list)
+    lasers: list[InputSpec] = field(default_factory=list)
+    point_sensors: list[InputSpec] = field(default_factory=list)
+    auto_pattern: str = ""
+    odometry: str = ""
+
+
+def scan_spec(cfg: Config) -> ScanSpec:
+    """The ScanSpec of a checked config; ConfigError at the offending key."""
+    if cfg["MinHeight"] > cfg["MaxHeight"]:
+        raise cfg.error("MinHeight", f"MinHeight {cfg['MinHeight']} > MaxHeight {cfg['MaxHeight']}")
+    if cfg["MinRange"] >= cfg["MaxRange"]:
+        raise cfg.error("MinRange", f"MinRange {cfg['MinRange']} >= MaxRange {cfg['MaxRange']}")
+    fov = cfg["FOV"]
+    if not 0 < fov <= TWO_PI + 1e-3:
+        raise cfg.error("FOV", f"FOV must be in (0, 2*pi = {TWO_PI:.6f}] rad, got {fov}")
+    return ScanSpec(laser_size=cfg["LaserSize"], fov=fov, min_range=cfg["MinRange"], max_range=cfg["MaxRange"],
+                    min_height=cfg["MinHeight"], max_height=cfg["MaxHeight"], min_height_neg=cfg["MinHeightNeg"])
+
+
+def _pairs(cfg: Config, proxy: str, node: str) -> list[InputSpec]:
+    proxies, nodes = cfg.family(f"{proxy}{{n}}"), cfg.family(f"{node}{{n}}")
+    for n in proxies.keys() - nodes.keys():
+        raise cfg.error(f"{proxy}{n}", f"{proxy}{n} has no {node}{n}")
+    for n in nodes.keys() - proxies.keys():
+        raise cfg.error(f"{node}{n}", f"{node}{n} has no {proxy}{n}")
+    return [InputSpec(proxies[n], nodes[n]) for n in sorted(proxies)]
+
+
+def load_settings(cfg: Config) -> LaserRGBDSettings:
+    """Cross-check the keys and load the InnerModel; ConfigError naming the key."""
+    spec = scan_spec(cfg)
+    path = cfg["InnerModelPath"]
+    if not Path(path).is_file():
+        raise cfg.error("InnerModelPath", f"no such InnerModel file {path}")
+    try:
+        im = InnerModel.load(path)
+    except InnerModelError as exc:
+        raise cfg.error("InnerModelPath", str(exc)) from None
+    base = cfg["LaserBaseID"]
+    if base not in im:
+        raise cfg.error("LaserBaseID", f"{base!r} is not a node of {path}")
+    cameras = _pairs(cfg, "RGBDProxy", "RGBDID")
+    if cfg["RGBDNumber"] and cfg["RGBDNumber"] != len(cameras):
+        raise cfg.error("RGBDNumber", f"RGBDNumber = {cfg['RGBDNumber']} but {len(cameras)} RGBDProxyN are given")
+    rgbd_ids = {node.id for node in im.nodes_of_type("rgbd")}
+    for n, cam in zip(sorted(cfg.family("RGBDProxy{n}")), cameras, strict=True):
+        if cam.node_id not in rgbd_ids:
+            raise cfg.error(f"RGBDID{n}", f"{cam.node_id!r} is not an rgbd node of {path} "
+                            f"(rgbd nodes: {', '.join(sorted(rgbd_ids)) or 'none'})")
+    lasers = _pairs(cfg, "LaserProxy", "LaserID")
+    laser_keys = [f"LaserID{n}" for n in sorted(cfg.family("LaserProxy{n}"))]
+    if cfg["LaserProxy"]:
+        lasers.insert(0, InputSpec(cfg["LaserProxy"], cfg["ActualLaserID"] or "laser"))
+        laser_keys.insert(0, "ActualLaserID")
+    points = _pairs(cfg, "PointsProxy", "PointsID")
+    point_keys = [f"PointsID{n}" for n in sorted(cfg.family("PointsProxy{n}"))]
+    for item, key in (*zip(lasers, laser_keys, strict=True), *zip(points, point_keys, strict=True)):
+        if item.node_id not in im:
+            raise cfg.error(key, f"{item.node_id!r} is not a node of {path}")
+    return LaserRGBDSettings(spec=spec, innermodel=im, base_id=base, decimation=cfg["DecimationLevel"],
+                             cameras=cameras, lasers=lasers, point_sensors=points,
+                             auto_pattern=cfg["RGBDProxies"], odometry=cfg["DifferentialRobotProxy"] or
+                             cfg["OmniRobotProxy"])
+
+
+def fov_degrees(spec: ScanSpec) -> int:
+    """The field of view in whole degrees (LaserConfData.maxDegrees)."""
+    return round(math.degrees(spec.fov))

@@ -1,0 +1,146 @@
+"""laserrgbd-fuse: fuse depth images offline with a laserRGBD .conf, print the scan as JSON.
+
+    laserrgbd-fuse CONF --frame ID=DEPTH.png[:INTRINSICS.json[#KEY]] [--frame ...] [--repeat N] [--json]
+
+CONF is a laserRGBD .conf (its InnerModelPath relative to the .conf's folder); ID an rgbd
+node of its InnerModel; DEPTH a 16-bit PNG; INTRINSICS a JSON with fx, fy, cx, cy and
+depth_units_per_meter (``#KEY`` picks one entry of a file holding several). Without it:
+fx = fy = the node's focal, cx = width/2, cy = height/2, 1000 units per metre.
+Prints ``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"]}`` on stdout.
+Bad input exits 2 with a message naming the frame, and prints nothing on stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..components.laserrgbd.fusion import CameraModel, CameraProjector, beam_angles, combine
+from ..components.laserrgbd.params import load_settings
+from ..components.laserrgbd.worker import LaserRGBD
+from ..components.runtime.conf import ConfigError
+from ..components.runtime.main import load_config
+from ..interfaces.messages import BeamState
+
+
+class FrameError(ValueError):
+    """A --frame that cannot be used."""
+
+
+@dataclass
+class Frame:
+    """A depth image of one camera node: raw uint16 (H, W), mm per unit and intrinsics."""
+
+    node_id: str
+    depth: np.ndarray
+    depth_factor: float
+    camera: CameraModel
+
+
+def _split(arg: str) -> tuple[str, str, str | None]:
+    node, sep, rest = arg.partition("=")
+    if not sep or not node or not rest:
+        raise FrameError(f"--frame {arg!r}: expected ID=DEPTH.png[:INTRINSICS.json]")
+    path, intr = rest, None
+    head, colon, tail = rest.rpartition(":")
+    if colon and (tail.endswith(".json") or ".json#" in tail):
+        path, intr = head, tail
+    return node, path, intr
+
+
+def _intrinsics(spec: str, where: str) -> dict:
+    path, _, key = spec.partition("#")
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as exc:
+        raise FrameError(f"{where}: cannot read intrinsics {path}: {exc}") from None
+    if key:
+        if not isinstance(doc, dict) or key not in doc:
+            raise FrameError(f"{where}: {path} has no entry {key!r}")
+        doc = doc[key]
+    missing = [k for k in ("fx", "fy", "cx", "cy") if not isinstance(doc.get(k), int | float)]
+    if missing:
+        raise FrameError(f"{where}: {spec} lacks {', '.join(missing)}")
+    return doc
+
+
+def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
+    """Read and check one --frame argument against the InnerModel; FrameError naming it."""
+    node_id, path, intr = _split(arg)
+    where = f"--frame {arg}"
+    if node_id not in im or im.node(node_id).type != "rgbd":
+        rgbd = ", ".join(n.id for n in im.nodes_of_type("rgbd")) or "none"
+        raise FrameError(f"{where}: {node_id!r} is not an rgbd node of the InnerModel (rgbd nodes: {rgbd})")
+    node = im.node(node_id)
+    if not Path(path).is_file():
+        raise FrameError(f"{where}: no such file {path}")
+    depth = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
+        kind = "unreadable" if depth is None else f"{depth.dtype} with shape {depth.shape}"
+        raise FrameError(f"{where}: {path} is not a single-channel 16-bit PNG ({kind})")
+    h, w = depth.shape
+    if (w, h) != (int(node.width), int(node.height)):
+        raise FrameError(f"{where}: {w}x{h} image, node {node_id} is {int(node.width)}x{int(node.height)}")
+    if intr:
+        k = _intrinsics(intr, where)
+        if ("width" in k and k["width"] != w) or ("height" in k and k["height"] != h):
+            raise FrameError(f"{where}: {w}x{h} image, the intrinsics are {k.get('width')}x{k.get('height')}")
+        units = float(k.get("depth_units_per_meter", 1000))
+        cam = CameraModel(width=w, height=h, fx=float(k["fx"]), fy=float(k["fy"]), cx=float(k["cx"]),
+                          cy=float(k["cy"]))
+    else:
+        units = 1000.0
+        cam = CameraModel(width=w, height=h, fx=node.focal, fy=node.focal, cx=w / 2, cy=h / 2)
+    if units <= 0:
+        raise FrameError(f"{where}: depth_units_per_meter must be > 0")
+    return Frame(node_id, depth, 1000.0 / units, cam)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    parser = argparse.ArgumentParser(prog="laserrgbd-fuse", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("conf", help="a laserRGBD .conf")
+    parser.add_argument("--frame", action="append", default=[], required=True,
+                        help="ID=DEPTH.png[:INTRINSICS.json[#KEY]] (repeatable)")
+    parser.add_argument("--repeat", type=int, default=1, help="fuse the same frames N times (timing)")
+    parser.add_argument("--json", action="store_true", help="print the scan as JSON (the default output)")
+    args = parser.parse_args(argv)
+    if args.repeat < 1:
+        print("laserrgbd-fuse: --repeat must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        settings = load_settings(load_config(LaserRGBD, args.conf))
+        frames = [load_frame(f, im=settings.innermodel) for f in args.frame]
+    except (ConfigError, FrameError) as exc:
+        print(f"laserrgbd-fuse: {exc}", file=sys.stderr)
+        return 2
+    spec = settings.spec
+    projectors = [CameraProjector(spec=spec, camera=f.camera, decimation=settings.decimation,
+                                  base_from_camera=settings.innermodel.transformation_matrix(settings.base_id,
+                                                                                             f.node_id))
+                  for f in frames]
+    t0 = time.perf_counter()
+    for _ in range(args.repeat):
+        dist, state = combine([p.project(f.depth, depth_factor=f.depth_factor)
+                               for p, f in zip(projectors, frames, strict=True)], spec=spec)
+    elapsed = time.perf_counter() - t0
+    names = {int(s): s.name.lower() for s in BeamState}
+    sys.stdout.write(json.dumps({"angle": beam_angles(spec).astype(float).tolist(),
+                                 "dist": dist.astype(float).tolist(),
+                                 "state": [names[int(s)] for s in state]}) + "\n")
+    print(f"laserrgbd-fuse: {len(frames)} frame(s), {spec.laser_size} beams, "
+          f"{(elapsed / args.repeat) * 1e3:.2f} ms per fusion", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
