@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fusion_reference import FREE, HIT, UNKNOWN, RefScan, assert_scans_match, beam_centres, reference_scan
 from rgbd_data import iter_real_frames, real_frame
 from synthetic_scenes import (
