@@ -6,7 +6,12 @@
     rc-bench fuse      the fusion of three 640x480 frames beside the plain C loop
                        (../shared/bench/cfuse.c, built with gcc -O2), same frames, same
                        run: both medians and the ratio (target <= 0.5)
-    rc-bench all       codec + latency + fuse (the default)
+    rc-bench live      laserrgbd with three replayed 640x480 cameras at 30 Hz, as processes:
+                       CPU share of one core (target <= 35 %, <= 15 % with --decimation 2),
+                       frame arrival -> scan publication p50/p99 (target p99 <= 10 ms),
+                       resident memory start/end and growth per minute (--seconds 600:
+                       the 10-minute run)
+    rc-bench all       codec + latency + fuse (the default; live is run on its own)
 """
 
 from __future__ import annotations
@@ -130,10 +135,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency", "fuse"])
+    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency", "fuse", "live"])
     parser.add_argument("--repeat", type=int, default=50, help="fuse: fusions per side")
-    parser.add_argument("--decimation", type=int, default=1, help="fuse: DecimationLevel (C loop only at 1)")
-    parser.add_argument("--seconds", type=float, default=10.0, help="latency: how long to stream")
+    parser.add_argument("--decimation", type=int, default=1,
+                        help="fuse / live: DecimationLevel (the C loop runs only at 1)")
+    parser.add_argument("--seconds", type=float, default=None,
+                        help="latency / live: how long to stream (default 10 / 30)")
     parser.add_argument("--rate", type=float, default=30.0, help="latency: frames per second")
     parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
     parser.add_argument("--port", type=int, default=17461, help="latency: loopback TCP port")
@@ -142,11 +149,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.what in ("all", "codec"):
         out["codec"] = bench_codec()
     if args.what in ("all", "latency"):
-        out["latency"] = bench_latency(rate=args.rate, seconds=args.seconds, shm=not args.no_shm, port=args.port)
+        out["latency"] = bench_latency(rate=args.rate, seconds=args.seconds or 10.0, shm=not args.no_shm,
+                                       port=args.port)
     if args.what in ("all", "fuse"):
         from .bench_fuse import bench_fuse
 
         out["fuse"] = bench_fuse(repeat=args.repeat, decimation=args.decimation)
+    if args.what == "live":
+        from .bench_live import bench_live
+
+        out["live"] = bench_live(seconds=args.seconds or 30.0, decimation=args.decimation, rate=args.rate)
     print(json.dumps(out, indent=2))
     return 0
 

@@ -7,7 +7,6 @@ contribution of every fresh source; compute() only publishes when sources go sta
 from __future__ import annotations
 
 import fnmatch
-import time
 from collections import deque
 from collections.abc import Sequence
 
@@ -94,7 +93,7 @@ class LaserRGBD(Worker):
 
     def compute(self) -> None:
         """Publish when a scan is due but no frame came (stale sources must turn unknown)."""
-        now = time.monotonic()
+        now = self.rt.clock.monotonic()
         period = self.cfg["Period"] / 1000
         if self.pending or now - self.published_at >= max(period, self.cfg["MaxFrameAge"] / 1000):
             self._publish(now, trigger_s=None)
@@ -103,7 +102,8 @@ class LaserRGBD(Worker):
     def _add_camera(self, component: str, node_id: str) -> CameraSource:
         src = CameraSource("camera", component, node_id, alive=True)
         self.cameras[component] = src
-        self.rt.subscribe(component, CAMERA_RGBD_SIMPLE, "pushDepth", lambda msg, src=src: self._on_depth(src, msg))
+        self.rt.subscribe(component, CAMERA_RGBD_SIMPLE, "pushDepth",
+                          lambda msg, arrival, src=src: self._on_depth(src, msg, arrival), with_arrival=True)
         return src
 
     def _on_camera_join(self, peer: keys.Peer) -> None:
@@ -128,11 +128,10 @@ class LaserRGBD(Worker):
         if src is not None:
             src.alive = False
             src.forget()
-            self._publish(time.monotonic(), trigger_s=None)
+            self._publish(self.rt.clock.monotonic(), trigger_s=None)
 
     # ------------------------------------------------------------------ inputs
-    def _on_depth(self, src: CameraSource, msg: m.TDepth) -> None:
-        arrival = time.monotonic()
+    def _on_depth(self, src: CameraSource, msg: m.TDepth, arrival: float) -> None:
         try:
             src.accept(msg, spec=self.spec, im=self.im, base_id=self.base_id,
                        decimation=self.settings.decimation, arrival_s=arrival)
@@ -145,7 +144,7 @@ class LaserRGBD(Worker):
         self._publish(arrival, trigger_s=arrival)
 
     def _on_other(self, src: Source, msg: object) -> None:
-        arrival = time.monotonic()
+        arrival = self.rt.clock.monotonic()
         try:
             src.accept(msg, spec=self.spec, im=self.im, base_id=self.base_id, arrival_s=arrival)
         except Exception as exc:  # a malformed reading array, an unknown node
@@ -156,7 +155,7 @@ class LaserRGBD(Worker):
 
     def _on_base_state(self, msg: m.TBaseState) -> None:
         self.base_state = msg
-        self.odometry.add(msg.header.stampNs or time.time_ns(), (float(msg.x), float(msg.z), float(msg.alpha)))
+        self.odometry.add(msg.header.stampNs or self.rt.clock.now_ns(), (float(msg.x), float(msg.z), float(msg.alpha)))
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
@@ -168,7 +167,7 @@ class LaserRGBD(Worker):
         fresh = [s for s in (*self.cameras.values(), *self.others) if s.fresh(now, max_age)]
         stamps = [s.capture_ns for s in fresh if s.capture_ns]
         partials = [s.partial for s in fresh]
-        scan_ns = min(stamps) if stamps else time.time_ns()
+        scan_ns = min(stamps) if stamps else self.rt.clock.now_ns()
         if self.cfg["MotionCompensation"] and stamps and len(self.odometry):
             scan_ns = max(stamps)
             to_pose = self.odometry.pose_at(scan_ns)
@@ -190,7 +189,7 @@ class LaserRGBD(Worker):
         self.pub.put(self.scan)
         self.published_at, self.pending = now, False
         if trigger_s is not None:
-            self.latencies.append((time.monotonic() - trigger_s) * 1000)
+            self.latencies.append((self.rt.clock.monotonic() - trigger_s) * 1000)
 
     def _maybe_overlay(self, src: CameraSource, now: float) -> None:
         rate = self.cfg["OverlayRate"]
@@ -202,7 +201,7 @@ class LaserRGBD(Worker):
 
     def update_gauges(self) -> None:
         """Per camera: age of its newest frame (ms) and whether it contributes; scan latency."""
-        now = time.monotonic()
+        now = self.rt.clock.monotonic()
         max_age = self.cfg["MaxFrameAge"] / 1000
         for src in (*self.cameras.values(), *self.others):
             age = (now - src.arrival_s) * 1000 if np.isfinite(src.arrival_s) else -1.0

@@ -131,14 +131,17 @@ class Runtime:
         return Proxy(self.session, interface, component, timeout_s=self.cfg["ProxyTimeoutMs"] / 1000)
 
     def subscribe(self, component: str, interface: Interface, stream: str,
-                  callback: Callable[[Any], None]) -> zenoh.Subscriber:
+                  callback: Callable[..., None], *, with_arrival: bool = False) -> zenoh.Subscriber:
         """Call ``callback(message)`` (under the lock) for each message of ``component``'s
-        stream; payloads that do not decode are dropped, counted and logged."""
+        stream -- ``callback(message, arrival_s)`` with ``with_arrival``, arrival_s being the
+        monotonic time the sample arrived, before decoding and waiting for the lock.
+        Payloads that do not decode are dropped, counted and logged."""
         cls = interface.stream(stream)
         key = keys.member_key(keys.check_name(component), interface.name, stream)
         counter = f"{component}/{interface.name}/{stream}"
 
         def on_sample(sample: zenoh.Sample) -> None:
+            arrival = self.clock.monotonic()
             self.stats.count(f"received/{counter}")
             try:
                 att = sample.attachment.to_bytes() if sample.attachment is not None else None
@@ -148,7 +151,7 @@ class Runtime:
                 return
             with self.lock:
                 try:
-                    callback(msg)
+                    callback(msg, arrival) if with_arrival else callback(msg)
                 except Exception:
                     self.stats.count(f"errors/{counter}")
                     self.log.exception("callback for %s failed", counter)

@@ -1,0 +1,142 @@
+"""rc-bench live: laserrgbd fusing three replayed 640x480 cameras at 30 Hz, as processes.
+
+Measures the laserrgbd process's CPU (share of one core, from /proc), its resident memory
+over the run (start, end, and the growth per minute fitted over the second half), and
+the time from a frame's arrival to the scan's publication (p50/p99, measured inside the
+process from the sample's arrival before decoding). Frames: synthetic rooms
+(tools/indoor_scene.py) written as 16-bit PNGs and served by camerargbd-replay.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import zenoh
+
+from ..components.runtime.rpc import Proxy, ProxyUnavailable
+from ..interfaces.idsl import COMMON_BEHAVIOR
+from .indoor_scene import render_room
+from .status import session_config
+
+CAMS = {"rgbd_front": 0.0, "rgbd_right": 2.0943951, "rgbd_left": -2.0943951}
+
+XML = """<innerModel><transform id="world"><differentialrobot id="robot">
+{cams}
+</differentialrobot></transform></innerModel>
+"""
+CAM = """<transform id="{id}_pose" tx="{tx:.3f}" ty="900" tz="{tz:.3f}" ry="{ry}"><transform id="{id}_tilt" rx="0.15">
+<rgbd id="{id}" width="{w}" height="{h}" focal="525" /></transform></transform>"""
+
+
+def _proc_cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _proc_rss_mb(pid: int) -> float:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0, width: int = 640,
+               height: int = 480, port: int = 17471, warmup_s: float = 5.0) -> dict:
+    """Run laserrgbd + three camerargbd-replay processes; return the figures."""
+    from ..components.laserrgbd.params import PARAMS  # noqa: F401 - fail early if not installed
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        cams = []
+        for cam, yaw in CAMS.items():
+            cams.append(CAM.format(id=cam, tx=150 * math.sin(yaw), tz=150 * math.cos(yaw), ry=yaw, w=width, h=height))
+        (root / "robot.xml").write_text(XML.format(cams="\n".join(cams)))
+        from innermodel import InnerModel
+
+        im = InnerModel.load(root / "robot.xml")
+        endpoint = f"tcp/127.0.0.1:{port}"
+        zen = f"Zenoh.Connect = {endpoint}\nZenoh.Scouting = false\n"
+        procs: list[subprocess.Popen] = []
+        logs = []
+
+        def start(module: str, name: str, text: str, listen: bool = False) -> subprocess.Popen:
+            conf = root / f"{name}.conf"
+            z = f"Zenoh.Listen = {endpoint}\nZenoh.Scouting = false\n" if listen else zen
+            conf.write_text(f"Name = {name}\n{text}{z}")
+            log = open(root / f"{name}.log", "wb")  # noqa: SIM115 - closed below
+            logs.append(log)
+            proc = subprocess.Popen([sys.executable, "-m", module, str(conf), "--log-level", "WARNING"],
+                                    stdout=log, stderr=subprocess.STDOUT)
+            procs.append(proc)
+            return proc
+
+        lrgbd = start("rclaser.components.laserrgbd", "vlaser",
+                      f"InnerModelPath = {root / 'robot.xml'}\nLaserBaseID = robot\nLaserSize = 360\n"
+                      f"MinRange = 300\nMaxRange = 4000\nDecimationLevel = {decimation}\nRGBDProxies = auto\n"
+                      "MaxFrameAge = 200\n", listen=True)
+        time.sleep(1.0)
+        for k, cam in enumerate(CAMS):
+            depth = render_room(im.transformation_matrix("robot", cam), width=width, height=height, seed=k + 1)
+            cv2.imwrite(str(root / f"{cam}.png"), depth)
+            start("rclaser.components.camerargbd_replay", f"cam{k}",
+                  f"CameraID = {cam}\nFrames = {root / (cam + '.png')}\nFocal = 525\nPeriod = {round(1000 / rate)}\n")
+        try:
+            with zenoh.open(session_config(connect=[endpoint], listen=[], scouting=False)) as session:
+                behavior = Proxy(session, COMMON_BEHAVIOR, "vlaser", timeout_s=2.0)
+                time.sleep(warmup_s)
+                t0, cpu0 = time.monotonic(), _proc_cpu_s(lrgbd.pid)
+                rss = [(0.0, _proc_rss_mb(lrgbd.pid))]
+                frames0 = _frames(behavior)
+                while time.monotonic() - t0 < seconds:
+                    time.sleep(min(5.0, max(0.5, seconds / 20)))
+                    rss.append((time.monotonic() - t0, _proc_rss_mb(lrgbd.pid)))
+                t1, cpu1 = time.monotonic(), _proc_cpu_s(lrgbd.pid)
+                state = behavior.getState()
+                frames1 = _frames(behavior)
+        finally:
+            for proc in procs:
+                proc.send_signal(signal.SIGTERM)
+            for proc in procs:
+                try:
+                    proc.wait(10)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+            for log in logs:
+                log.close()
+    gauges, counters = state.gauge_values(), state.counters()
+    scans = counters.get("published/Laser/pushLaserData", (0, 0.0))
+    half = [(t, r) for t, r in rss if t >= seconds / 2]
+    slope = float(np.polyfit([t for t, _ in half], [r for _, r in half], 1)[0]) * 60 if len(half) >= 3 else None
+    elapsed = t1 - t0
+    return {"cameras": len(CAMS), "frame": f"{width}x{height}", "rate_hz": rate, "decimation": decimation,
+            "seconds": round(elapsed, 1), "frames_fused_per_s": round((frames1 - frames0) / elapsed, 1),
+            "scans_per_s": round(scans[1], 1),
+            "cpu_percent_of_one_core": round(100 * (cpu1 - cpu0) / elapsed, 1),
+            "latency_ms_p50": round(gauges.get("scan/latency_ms_p50", float("nan")), 3),
+            "latency_ms_p99": round(gauges.get("scan/latency_ms_p99", float("nan")), 3),
+            "rss_mb_start": round(rss[0][1], 1), "rss_mb_end": round(rss[-1][1], 1),
+            "rss_mb_per_min_second_half": None if slope is None else round(slope, 3),
+            "dropped": {k: v[0] for k, v in counters.items() if k.startswith("dropped/")},
+            "targets": {"cpu_percent": 35 if decimation <= 1 else 15, "latency_ms_p99": 10}}
+
+
+def _frames(behavior: Proxy) -> int:
+    try:
+        counters = behavior.getState().counters()
+    except ProxyUnavailable:
+        return 0
+    return sum(c for name, (c, _) in counters.items() if name.startswith("camera/") and name.endswith("/frames"))
+
+
+if __name__ == "__main__":
+    print(json.dumps(bench_live(seconds=float(sys.argv[1]) if len(sys.argv) > 1 else 30.0), indent=2))
