@@ -268,3 +268,22 @@ def test_hierarchical_fusion_gives_the_same_hits(bus, world):
     assert wait_for(same_hits, timeout=40), bus.log("vlaser") + bus.log("sub")
     s = bus.latest()
     assert np.sum(s.state == m.BeamState.HIT) == hits.sum()
+
+
+def test_overlay_shows_each_pixel_class(bus, world):
+    bus.laserrgbd(extra="RGBDProxies = auto\nOverlayRate = 5\n")
+    images: list[m.TImage] = []
+    times: list[float] = []
+
+    def on(sample) -> None:
+        times.append(time.monotonic())
+        images.append(codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TImage))
+
+    bus.session.declare_subscriber(keys.member_key("vlaser", "LaserRGBDDiagnostics", "pushOverlay"), on)
+    bus.camera("cam_front", "rgbd_front")  # 20 frames/s
+    assert wait_for(lambda: len(images) >= 4, timeout=30), bus.log("vlaser")
+    img = images[-1]
+    assert img.header.nodeId == "rgbd_front" and (img.width, img.height) == (W, H)
+    colours = {tuple(c) for c in img.array().reshape(-1, 3)}
+    assert (0, 0, 255) in colours and (0, 160, 0) in colours  # obstacles (the box) and floor
+    assert min(np.diff(times)) > 0.15  # at most OverlayRate (5) per second, not one per frame

@@ -101,7 +101,9 @@ def print_status(session: zenoh.Session) -> None:
             continue
         top = sorted(st.counters().items(), key=lambda kv: -kv[1][1])[:4]
         rates = ", ".join(f"{k} {c} ({r:.1f}/s)" for k, (c, r) in top)
-        print(f"[status] {name}: {st.state}, up {st.uptimeS:.0f} s; {rates}", flush=True)
+        scan = ", ".join(f"{k.removeprefix('scan/')} {v:g}" for k, v in st.gauge_values().items()
+                         if k.startswith("scan/"))
+        print(f"[status] {name}: {st.state}, up {st.uptimeS:.0f} s; {rates}{'; ' + scan if scan else ''}", flush=True)
 
 
 def run_launch(launch: Launch, *, seconds: float | None) -> int:

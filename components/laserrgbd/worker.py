@@ -177,7 +177,7 @@ class LaserRGBD(Worker):
                 moved = s.recompute(motion) if isinstance(s, CameraSource) and motion and any(motion) else None
                 partials.append(moved or s.partial)
         remembered = None
-        pose = self.odometry.latest or (0.0, 0.0, 0.0)
+        pose = self.odometry.pose_at(scan_ns) or (0.0, 0.0, 0.0)  # the base at the scan's time
         if self.cfg["MemoryTime"]:
             self.memory.memory_ns = self.cfg["MemoryTime"] * 1_000_000
             remembered = self.memory.remembered(now_ns=scan_ns, pose=pose)

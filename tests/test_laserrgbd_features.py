@@ -1,0 +1,501 @@
+"""laserrgbd features, one test each: laser inputs (real SICK scans), point sensors, the laser
+memory, motion compensation with odometry, the RoboComp .conf, start-up errors and --help.
+
+Conventions: mm, rad; base frame X right, Y up, Z forward; beam angle atan2(x, z), 0 = forward,
+positive towards +X. An odometry pose (x0, z0, a) maps base to odometry coordinates as
+X = cos(a) x + sin(a) z + x0, Z = -sin(a) x + cos(a) z + z0 (InnerModel's Ry).
+"""
+
+from __future__ import annotations
+
+import glob
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import shared
+from fusion_reference import assert_scans_match, reference_scan
+from innermodel import InnerModel
+from rclaser.components.laserrgbd.fusion import (
+    BeamPartial,
+    CameraModel,
+    CameraProjector,
+    ScanSpec,
+    beam_angles,
+    combine,
+    points_partial,
+)
+from rclaser.components.laserrgbd.memory import LaserMemory
+from rclaser.components.laserrgbd.odometry import OdometryBuffer, compose, inverse, relative
+from rclaser.components.laserrgbd.sources import CameraSource, LaserSource, PointsSource
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.messages import BeamState
+from synthetic_scenes import Box, Scene, camera_pose, person, render_depth
+
+HIT, FREE, UNKNOWN, REMEMBERED = (int(s) for s in (BeamState.HIT, BeamState.FREE, BeamState.UNKNOWN,
+                                                  BeamState.REMEMBERED))
+W, H, F = 160, 120, 130.0
+SICK = dict(tx=0.0, ty=300.0, tz=780.0)  # MRPT sensor_pose x = 0.78 m forward, z = 0.30 m up
+CAM = dict(tx=0.0, ty=1000.0, tz=100.0, pitch=0.2)
+
+XML = f"""<innerModel>
+  <transform id="world">
+    <differentialrobot id="robot">
+      <transform id="laser_pose" tx="{SICK['tx']}" ty="{SICK['ty']}" tz="{SICK['tz']}">
+        <laser id="laser" measures="361" max="80000" />
+      </transform>
+      <transform id="laser2_pose" ty="300">
+        <laser id="laser2" measures="5" max="3000" />
+      </transform>
+      <transform id="cam_pose" tx="{CAM['tx']}" ty="{CAM['ty']}" tz="{CAM['tz']}">
+        <transform id="cam_tilt" rx="{CAM['pitch']}">
+          <rgbd id="rgbd" width="{W}" height="{H}" focal="{F}" />
+        </transform>
+      </transform>
+      <transform id="level_pose" ty="1000">
+        <rgbd id="level" width="{W}" height="{H}" focal="{F}" />
+      </transform>
+      <transform id="sonar_pose" tx="100" ty="500" tz="200" ry="1.5707963267948966">
+        <transform id="sonar" />
+      </transform>
+    </differentialrobot>
+  </transform>
+</innerModel>
+"""
+LIMITS = dict(min_range=100.0, max_range=4000.0, min_height=100.0, max_height=1800.0, min_height_neg=-100.0)
+
+
+@pytest.fixture(scope="module")
+def im(tmp_path_factory) -> InnerModel:
+    path = tmp_path_factory.mktemp("features") / "robot.xml"
+    path.write_text(XML)
+    return InnerModel.load(path)
+
+
+def beam_of(angle: float, spec: ScanSpec) -> int:
+    """The beam an angle falls in (float64, from the spec: [-FOV/2 + i w, -FOV/2 + (i+1) w))."""
+    a = angle
+    if spec.full_circle:
+        a = (a + math.pi) % (2 * math.pi) - math.pi
+    return int(math.floor((a + spec.fov / 2) / spec.beam_width))
+
+
+def ref_kw(spec: ScanSpec) -> dict:
+    return dict(laser_size=spec.laser_size, fov=spec.fov, min_range=spec.min_range, max_range=spec.max_range,
+                min_height=spec.min_height, max_height=spec.max_height, min_height_neg=spec.min_height_neg)
+
+
+# ---------------------------------------------------------------- 1. laser inputs
+def sick_scans() -> list:
+    from rclaser.components.laser_replay.log import read_laser_log
+
+    files = sorted(glob.glob(str(shared("data", "laser", "mrpt_malaga_sick") / "*.scans.jsonl")))
+    assert len(files) >= 2, files
+    out = []
+    for path in files:
+        scans = read_laser_log(path)
+        out += [(f"{Path(path).name}#{i}", scans[i]) for i in range(0, len(scans), max(1, len(scans) // 6))]
+    return out
+
+
+def laser_msg(angle, dist, state, stamp_ns: int = 1) -> m.TLaserData:
+    return m.TLaserData(header=m.THeader(stampNs=stamp_ns, nodeId="laser"), angle=np.asarray(angle, np.float32),
+                        dist=np.asarray(dist, np.float32), state=np.asarray(state, np.uint8))
+
+
+def sick_base_points(scan) -> np.ndarray:
+    """The HIT and FREE readings as base-frame points (the SICK at SICK, not rotated), float64."""
+    use = (scan.state == HIT) | (scan.state == FREE)
+    a, d = scan.angle[use].astype(np.float64), scan.dist[use].astype(np.float64)
+    return np.stack([d * np.sin(a) + SICK["tx"], np.full_like(d, SICK["ty"]), d * np.cos(a) + SICK["tz"]], axis=1)
+
+
+@pytest.mark.parametrize(("fov", "laser_size", "max_range"),
+                         [(2 * math.pi, 360, 4000.0), (math.radians(240), 100, 8000.0), (2 * math.pi, 181, 2500.0)])
+def test_real_sick_scans_fused_with_a_camera_match_the_reference(im, fov, laser_size, max_range):
+    spec = ScanSpec(laser_size=laser_size, fov=fov, **dict(LIMITS, max_range=max_range))
+    T = im.transformation_matrix("robot", "rgbd")
+    np.testing.assert_allclose(T, camera_pose(CAM["tx"], CAM["ty"], CAM["tz"], pitch=CAM["pitch"]), atol=1e-9)
+    scene = Scene(boxes=[Box(-400, 600, 0, 1000, 1500, 1900)], cylinders=[person(-900, 2400)])
+    depth = render_depth(scene, T_base_cam=T, width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2)
+    frame = dict(depth=depth, depth_factor=1.0, fx=F, fy=F, cx=W / 2, cy=H / 2, T_base_cam=T)
+    cam = CameraProjector(spec=spec, camera=CameraModel(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
+                          base_from_camera=T).project(depth)
+    scans = sick_scans()
+    assert len(scans) >= 10
+    # the logs hold no no-return (FREE) readings: also feed each scan with its invalid readings turned into
+    # no-returns at the laser's maximum (80 m), which only extend the observed extent (capped at MaxRange)
+    from dataclasses import replace
+
+    scans += [(f"{name}+noreturn", replace(scan, state=np.where(scan.state == UNKNOWN, FREE, scan.state)
+                                           .astype(np.uint8), dist=np.where(scan.state == UNKNOWN, 80000.0, scan.dist)
+                                           .astype(np.float32)))
+              for name, scan in scans if (scan.state == UNKNOWN).any()]
+    saw_free = saw_unknown = 0
+    for name, scan in scans:
+        assert np.all(np.diff(scan.angle) > 0) and scan.dist.max() <= 80000
+        saw_free += int((scan.state == FREE).sum())
+        saw_unknown += int((scan.state == UNKNOWN).sum())
+        src = LaserSource("laser", "sick", "laser")
+        src.accept(laser_msg(scan.angle, scan.dist, scan.state), spec=spec, im=im, base_id="robot", arrival_s=0.0)
+        assert src.partial is not None and src.fresh(0.1, 0.2)
+        pts = sick_base_points(scan)
+        try:
+            # the laser alone, then beside the camera
+            ref = reference_scan([], points=[pts], **ref_kw(spec))
+            assert_scans_match(ref, (beam_angles(spec), *combine([src.partial], spec=spec)))
+            ref = reference_scan([frame], points=[pts], **ref_kw(spec))
+            assert_scans_match(ref, (beam_angles(spec), *combine([cam, src.partial], spec=spec)))
+        except AssertionError as e:
+            raise AssertionError(f"scan {name}: {e}") from None
+        assert (ref.state == HIT).sum() > 10, name
+    assert saw_unknown > 0 and saw_free > 0  # invalid readings and no-returns were really exercised
+
+
+def test_laser_no_return_within_max_range_is_free_not_a_hit(im):
+    """A laser whose own maximum (3000 mm) is below MaxRange (4000): its no-return (FREE) readings
+    extend the observed extent to 3000 mm but are NOT obstacles; a HIT at 3000 mm is; an UNKNOWN
+    (invalid) reading adds nothing, the beam stays UNKNOWN."""
+    spec = ScanSpec(laser_size=360, fov=2 * math.pi, **LIMITS)
+    angle = [-1.0, -0.5, 0.01, 0.5, 1.0]
+    dist = [2000.0, 3000.0, 3000.0, 3000.0, 3000.0]
+    state = [HIT, FREE, HIT, UNKNOWN, FREE]
+    src = LaserSource("laser", "short", "laser2")  # at the base origin, 300 mm up
+    src.accept(laser_msg(angle, dist, state), spec=spec, im=im, base_id="robot", arrival_s=0.0)
+    d, s = combine([src.partial], spec=spec)
+    expect = {beam_of(-1.0, spec): (HIT, 2000.0), beam_of(-0.5, spec): (FREE, 3000.0),
+              beam_of(0.01, spec): (HIT, 3000.0), beam_of(0.5, spec): (UNKNOWN, 4000.0),
+              beam_of(1.0, spec): (FREE, 3000.0)}
+    for i, (st, di) in expect.items():
+        assert (int(s[i]), float(d[i])) == pytest.approx((st, di), abs=0.5), (i, int(s[i]), float(d[i]), st, di)
+    others = np.ones(spec.laser_size, bool)
+    others[list(expect)] = False
+    assert np.all(s[others] == UNKNOWN) and np.all(d[others] == 4000.0)
+    # beside a camera that sees nothing there, still FREE; a real obstacle farther away is hidden by nothing
+    d2, s2 = combine([src.partial, BeamPartial.empty(spec.laser_size)], spec=spec)
+    np.testing.assert_array_equal(s2, s)
+    # the same no-return in another laser beside a hit farther out: the hit wins (FREE is no obstacle)
+    far = points_partial(np.array([[3500 * math.sin(-0.5), 300.0, 3500 * math.cos(-0.5)]]), spec=spec)
+    d3, s3 = combine([src.partial, far], spec=spec)
+    i = beam_of(-0.5, spec)
+    assert s3[i] == HIT and abs(d3[i] - 3500) < 0.5
+
+
+# ---------------------------------------------------------------- 2. point sensors
+def test_point_sensor_with_height_filter(im):
+    """TPoints in the sensor's frame (sonar_pose: (100, 500, 200), Ry(pi/2): its +Z is the base's +X)."""
+    spec = ScanSpec(laser_size=360, fov=2 * math.pi, **LIMITS)
+    local = np.array([
+        [0.0, 0.0, 1000.0],  # at sensor height (500 mm): in the band -> hit
+        [300.0, -700.0, 1000.0],  # 200 mm below the floor, below MinHeightNeg: a hole -> hit
+        [-600.0, -500.0, 1500.0],  # on the floor (y = 0): observed, not an obstacle
+        [-300.0, 1500.0, 1000.0],  # 2000 mm up, above MaxHeight: observed, not an obstacle
+        [150.0, 0.0, -70.0],  # base (30, 500, 50): in the band, but 58 mm < MinRange: not a hit
+    ], np.float32)
+    c, s_ = math.cos(math.pi / 2), math.sin(math.pi / 2)
+    base = np.stack([c * local[:, 0] + s_ * local[:, 2] + 100, local[:, 1] + 500,
+                     -s_ * local[:, 0] + c * local[:, 2] + 200], axis=1)
+    np.testing.assert_allclose(base[:4], [[1100, 500, 200], [1100, -200, -100], [1600, 0, 800], [1100, 2000, 500]],
+                               atol=1e-3)
+    msg = m.TPoints(header=m.THeader(stampNs=5, nodeId="sonar"), points=local.reshape(-1))
+    src = PointsSource("points", "sonars", "sonar")
+    src.accept(msg, spec=spec, im=im, base_id="robot", arrival_s=1.0)
+    dist, state = combine([src.partial], spec=spec)
+    r = np.hypot(base[:, 0], base[:, 2])
+    a = np.arctan2(base[:, 0], base[:, 2])
+    expect = [HIT, HIT, FREE, FREE, FREE]
+    beams = [beam_of(x, spec) for x in a]
+    assert len(set(beams)) == len(beams)
+    for i, (b, st) in enumerate(zip(beams, expect, strict=True)):
+        assert state[b] == st and abs(dist[b] - r[i]) < 0.5, (i, b, int(state[b]), float(dist[b]), st, r[i])
+    rest = np.ones(spec.laser_size, bool)
+    rest[beams] = False
+    assert np.all(state[rest] == UNKNOWN)
+    assert src.capture_ns == 5 and src.fresh(1.1, 0.2) and not src.fresh(1.3, 0.2)
+
+
+# ---------------------------------------------------------------- 3. laser memory
+MEM_SPEC = ScanSpec(laser_size=361, fov=2 * math.pi, **LIMITS)  # odd: 0 and -pi/2 fall inside beams
+
+
+def mem_step(mem: LaserMemory, t_ms: int, pose_: tuple, partials: list) -> tuple[np.ndarray, np.ndarray]:
+    """One published scan, as the component does it: remembered -> combine -> update."""
+    now = t_ms * 1_000_000
+    remembered = mem.remembered(now_ns=now, pose=pose_)
+    dist, state = combine(partials, spec=MEM_SPEC, remembered=remembered)
+    mem.update(now_ns=now, pose=pose_, angle=beam_angles(MEM_SPEC).astype(np.float64), dist=dist, state=state)
+    return dist, state
+
+
+def ahead_obstacle() -> BeamPartial:
+    return points_partial(np.array([[0.0, 300.0, 1500.0]]), spec=MEM_SPEC)
+
+
+def at_beam(i: int, *, hit: float = np.inf, extent: float = -np.inf) -> BeamPartial:
+    p = BeamPartial.empty(MEM_SPEC.laser_size)
+    p.hit[i], p.extent[i] = hit, extent
+    return p
+
+
+def test_laser_memory_remembers_clears_and_expires():
+    n = MEM_SPEC.laser_size
+    empty = [BeamPartial.empty(n)]
+    turned = (0.0, 0.0, math.pi / 2)  # turned 90 deg to the right in place
+    ahead, left, right = beam_of(0.0, MEM_SPEC), beam_of(-math.pi / 2, MEM_SPEC), beam_of(math.pi / 2, MEM_SPEC)
+    angles = beam_angles(MEM_SPEC)
+
+    mem = LaserMemory(spec=MEM_SPEC, memory_ms=1000)
+    dist, state = mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    assert state[ahead] == HIT and abs(dist[ahead] - 1500) < 1
+    # turned right: the point is now at the robot's LEFT (-pi/2); no sensor sees anything
+    dist, state = mem_step(mem, 100, turned, empty)
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1, (int(state[left]), float(dist[left]))
+    assert abs(angles[left] - (-math.pi / 2)) <= MEM_SPEC.beam_width / 2 + 1e-6
+    assert np.flatnonzero(state == REMEMBERED).tolist() == [left]
+    assert state[right] == UNKNOWN and state[ahead] == UNKNOWN
+    assert np.all(dist[state == UNKNOWN] == 4000)
+
+    # a current observation always wins (combine only; the memory is not updated here)
+    remembered = mem.remembered(now_ns=150_000_000, pose=turned)
+    d, s = combine([at_beam(left, hit=800.0)], spec=MEM_SPEC, remembered=remembered)
+    assert s[left] == HIT and d[left] == pytest.approx(800)
+    d, s = combine([at_beam(left, extent=1000.0)], spec=MEM_SPEC, remembered=remembered)
+    assert s[left] == FREE and d[left] == pytest.approx(1000)
+    # free only up to 1000 mm does not see past the point at 1500: still remembered afterwards
+    mem_step(mem, 200, turned, [at_beam(left, extent=1000.0)])
+    dist, state = mem_step(mem, 300, turned, empty)
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
+    # free space seen past the point clears it
+    dist, state = mem_step(mem, 400, turned, [at_beam(left, extent=2500.0)])
+    assert state[left] == FREE and dist[left] == pytest.approx(2500)
+    dist, state = mem_step(mem, 500, turned, empty)
+    assert np.all(state == UNKNOWN), np.flatnonzero(state != UNKNOWN)
+
+    # expiry: after MemoryTime the point is forgotten
+    mem = LaserMemory(spec=MEM_SPEC, memory_ms=1000)
+    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    dist, state = mem_step(mem, 900, turned, empty)
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
+    dist, state = mem_step(mem, 1100, turned, empty)
+    assert np.all(state == UNKNOWN) and np.all(dist == 4000)
+
+
+def test_laser_memory_after_translation_and_turn():
+    """Moved 500 mm forward (odometry Z) and turned left by 90 deg (alpha = -pi/2): the obstacle
+    1500 mm ahead of the start is 1000 mm away at the robot's RIGHT (+pi/2)."""
+    mem = LaserMemory(spec=MEM_SPEC, memory_ms=5000)
+    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    dist, state = mem_step(mem, 100, (0.0, 500.0, -math.pi / 2), [BeamPartial.empty(MEM_SPEC.laser_size)])
+    right = beam_of(math.pi / 2, MEM_SPEC)
+    assert np.flatnonzero(state == REMEMBERED).tolist() == [right]
+    assert abs(dist[right] - 1000) <= 1
+
+
+# ---------------------------------------------------------------- 4. motion compensation
+def to_base(pose_: tuple, X: float, Z: float) -> tuple[float, float]:
+    """Odometry (X, Z) -> base coordinates at pose_ (written out from the convention)."""
+    x0, z0, a = pose_
+    c, s = math.cos(a), math.sin(a)
+    dx, dz = X - x0, Z - z0
+    return c * dx - s * dz, s * dx + c * dz
+
+
+def hit_beams(state: np.ndarray) -> np.ndarray:
+    return np.flatnonzero(state == HIT)
+
+
+@pytest.mark.parametrize("pose1", [(0.0, 0.0, 0.2), (150.0, 400.0, 0.2), (-100.0, 200.0, -0.25)])
+def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
+    spec = ScanSpec(laser_size=360, fov=2 * math.pi, **LIMITS)
+    t0, t1 = 1_000_000_000, 1_200_000_000
+    odo = OdometryBuffer()
+    pose0 = (0.0, 0.0, 0.0)
+    for k in range(3):  # odometry every 100 ms, moving linearly
+        w = k / 2
+        odo.add(t0 + k * 100_000_000, tuple(p0 + w * (p1 - p0) for p0, p1 in zip(pose0, pose1, strict=True)))
+    assert odo.pose_at(t0) == pytest.approx(pose0) and odo.pose_at(t1) == pytest.approx(pose1)
+    X, Z = 300.0, 2500.0  # a static person in the odometry frame
+    T = im.transformation_matrix("robot", "level")
+
+    def frame_at(p: tuple) -> np.ndarray:
+        x, z = to_base(p, X, Z)
+        return render_depth(Scene(cylinders=[person(x, z)]), T_base_cam=T, width=W, height=H, fx=F, fy=F,
+                            cx=W / 2, cy=H / 2)
+
+    src = CameraSource("camera", "cam", "level")
+    msg = m.TDepth.from_array(frame_at(pose0), header=m.THeader(stampNs=t0, nodeId="level"))
+    src.accept(msg, spec=spec, im=im, base_id="robot", decimation=1, arrival_s=0.0)
+    motion = relative(odo.pose_at(src.capture_ns), odo.pose_at(t1))
+    moved = src.recompute(motion)
+    assert moved is not None
+    d_moved, s_moved = combine([moved], spec=spec)
+    direct = CameraProjector(spec=spec, camera=CameraModel(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
+                             base_from_camera=T).project(frame_at(pose1))
+    d_direct, s_direct = combine([direct], spec=spec)
+    d_old, s_old = combine([src.partial], spec=spec)
+
+    h_moved, h_direct, h_old = hit_beams(s_moved), hit_beams(s_direct), hit_beams(s_old)
+    assert len(h_direct) >= 6 and len(h_moved) >= 6
+    # compensated: the person is where it is at t1, within one beam at either side
+    assert abs(h_moved.min() - h_direct.min()) <= 1 and abs(h_moved.max() - h_direct.max()) <= 1, (h_moved, h_direct)
+    common = np.intersect1d(h_moved, h_direct)
+    assert len(common) >= len(h_direct) - 2
+    inner = common[(common > h_direct.min() + 1) & (common < h_direct.max() - 1)]  # silhouette beams vary
+    np.testing.assert_allclose(d_moved[inner], d_direct[inner], atol=30)
+    # the centre of the hits moved by -dalpha (seen from the base) and the range changed by the translation
+    x1, z1 = to_base(pose1, X, Z)
+    centre = beam_angles(spec)[h_moved].mean()
+    assert abs(centre - math.atan2(x1, z1)) < math.radians(2), (centre, math.atan2(x1, z1))
+    assert abs(d_moved[common].min() - (math.hypot(x1, z1) - 250)) < 30
+    # without compensation the person stays at its old angle
+    x0_, z0_ = to_base(pose0, X, Z)
+    assert abs(beam_angles(spec)[h_old].mean() - math.atan2(x0_, z0_)) < math.radians(2)
+    assert len(np.intersect1d(h_old, h_direct)) < len(h_direct) - 4
+
+
+def test_odometry_interpolation_compose_inverse_relative():
+    odo = OdometryBuffer()
+    assert odo.pose_at(5) is None and odo.latest is None
+    odo.add(1000, (0.0, 0.0, 0.0))
+    odo.add(2000, (100.0, 200.0, 1.0))
+    assert odo.pose_at(1500) == pytest.approx((50.0, 100.0, 0.5))
+    assert odo.pose_at(1250) == pytest.approx((25.0, 50.0, 0.25))
+    assert odo.pose_at(0) == pytest.approx((0.0, 0.0, 0.0))  # clamped to the ends
+    assert odo.pose_at(9000) == pytest.approx((100.0, 200.0, 1.0))
+    odo.add(1500, (9.0, 9.0, 9.0))  # out of order: ignored
+    assert odo.pose_at(1500) == pytest.approx((50.0, 100.0, 0.5)) and len(odo) == 2
+
+    # across the +-pi seam: 3.0 -> -3.0 rad is a 0.283 rad turn through pi, not -6 rad back through 0
+    wrap = OdometryBuffer()
+    wrap.add(0, (0.0, 0.0, 3.0))
+    wrap.add(1000, (0.0, 0.0, -3.0))
+    a = wrap.pose_at(500)[2]
+    assert abs(math.remainder(a - math.pi, 2 * math.pi)) < 1e-9, a
+    a = wrap.pose_at(250)[2]
+    assert abs(math.remainder(a - (3.0 + (2 * math.pi - 6.0) / 4), 2 * math.pi)) < 1e-9, a
+
+    # relative(p0, p1) maps base coordinates at p0 to base coordinates at p1 (via the odometry frame)
+    p0, p1 = (120.0, -40.0, 0.3), (-60.0, 500.0, -1.1)
+    for x, z in ((0.0, 1000.0), (700.0, -300.0)):
+        c, s = math.cos(p0[2]), math.sin(p0[2])
+        X, Z = c * x + s * z + p0[0], -s * x + c * z + p0[1]
+        want = to_base(p1, X, Z)
+        dx, dz, da = relative(p0, p1)
+        got = (math.cos(da) * x + math.sin(da) * z + dx, -math.sin(da) * x + math.cos(da) * z + dz)
+        assert got == pytest.approx(want, abs=1e-9)
+    assert compose(p0, inverse(p0)) == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+
+
+# ---------------------------------------------------------------- 5. the real RoboComp .conf
+def test_shelly_conf_loads(tmp_path):
+    from rclaser.components.laserrgbd.params import load_settings
+    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.runtime.main import load_config
+
+    original = shared("data", "innermodel", "shelly_laserrgbd.conf")
+    xml = shared("data", "innermodel", "shelly.xml").resolve()
+    text = original.read_text()
+    lines = text.splitlines()
+    assert sum(line.startswith("InnerModelPath") for line in lines) == 1
+    patched = "\n".join(f"InnerModelPath={xml}" if line.startswith("InnerModelPath") else line for line in lines)
+    conf = tmp_path / "shelly_laserrgbd.conf"
+    conf.write_text(patched + "\n")
+    cfg = load_config(LaserRGBD, str(conf))
+    s = load_settings(cfg)
+    assert (s.lasers[0].component, s.lasers[0].node_id) == ("laser", "laserPose")
+    assert [(c.component, c.node_id) for c in s.cameras] == [("rgbd", "rgbd")]
+    assert s.odometry == "omnirobot" and s.base_id == "robot"
+    assert s.spec.laser_size == 200 and s.spec.min_range == 100 and s.spec.max_range == 2000
+    assert (s.spec.min_height, s.spec.max_height, s.spec.min_height_neg) == (200, 2000, -200)
+    assert cfg["UpdateJoint"] is True and cfg["JointMotorProxy"] == "jointmotor"
+    ice = [w for w in cfg.warnings if "Ice." in w]
+    assert len(ice) == 6, cfg.warnings
+    assert not [w for w in cfg.warnings if "Ice." not in w], cfg.warnings  # nothing else is unknown
+
+    # the original, unchanged: its /home/robocomp InnerModel does not exist here -> ConfigError at InnerModelPath
+    from rclaser.components.runtime.conf import ConfigError
+
+    assert original.read_text() == text
+    with pytest.raises(ConfigError) as err:
+        cfg = load_config(LaserRGBD, str(original))  # the component checks its settings while loading
+        load_settings(cfg)
+    assert "InnerModelPath" in str(err.value) and "ursusInWorld.xml" in str(err.value)
+    assert err.value.key == "InnerModelPath"
+
+
+# ---------------------------------------------------------------- 6. start-up errors
+GOOD = {
+    "InnerModelPath": "robot.xml", "LaserBaseID": "robot", "LaserSize": "360", "MinRange": "100",
+    "MaxRange": "4000", "MinHeight": "100", "MaxHeight": "1800", "MinHeightNeg": "-100",
+    "RGBDNumber": "1", "RGBDProxy1": "cam1", "RGBDID1": "rgbd",
+}
+BAD_CASES = {
+    "height-band": ({"MinHeight": "1900"}, ["MinHeight", "MaxHeight"]),
+    "laser-size-0": ({"LaserSize": "0"}, ["LaserSize"]),
+    "fov-0": ({"FOV": "0"}, ["FOV"]),
+    "fov-7": ({"FOV": "7"}, ["FOV"]),
+    "min-range-equal": ({"MinRange": "4000"}, ["MinRange", "MaxRange"]),
+    "min-range-above": ({"MinRange": "5000"}, ["MinRange", "MaxRange"]),
+    "rgbdid-not-rgbd": ({"RGBDID1": "laser"}, ["RGBDID1"]),
+    "proxy2-without-id2": ({"RGBDNumber": "2", "RGBDProxy2": "cam2"}, ["RGBDProxy2", "RGBDID2"]),
+    "missing-innermodel": ({"InnerModelPath": "nowhere/robot.xml"}, ["InnerModelPath"]),
+    "broken-innermodel": ({"InnerModelPath": "BROKEN"}, ["InnerModelPath"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CASES))
+def test_impossible_values_exit_2_before_serving(tmp_path, case):
+    changes, keys = BAD_CASES[case]
+    (tmp_path / "robot.xml").write_text(XML)
+    values = dict(GOOD, **changes)
+    if values["InnerModelPath"] == "BROKEN":
+        values["InnerModelPath"] = str(shared("data", "innermodel", "broken_ursus.xml").resolve())
+    conf = tmp_path / f"{case}.conf"
+    lines = [f"{k} = {v}" for k, v in values.items()] + ["Zenoh.Scouting = false"]
+    conf.write_text("\n".join(lines) + "\n")
+    line_of = {k: i + 1 for i, k in enumerate(values)}
+    try:
+        proc = subprocess.run([sys.executable, "-m", "rclaser.components.laserrgbd", str(conf)],
+                              capture_output=True, text=True, timeout=30)
+    except subprocess.TimeoutExpired as e:
+        pytest.fail(f"{case}: the component started instead of refusing the .conf: {e.stderr!r}")
+    err = proc.stderr
+    assert proc.returncode == 2, (proc.returncode, err)
+    assert "serving" not in err, err
+    named = [k for k in keys if re.search(rf"\b{re.escape(k)}\b", err)]
+    assert named, f"{case}: stderr names none of {keys}: {err}"
+    located = [k for k in keys if k in line_of and f"{conf}:{line_of[k]}" in err]
+    assert located, f"{case}: stderr does not give {conf}:<line of {keys}>: {err}"
+    if case == "missing-innermodel":
+        assert "nowhere" in err and "robot.xml" in err, err
+    if case == "broken-innermodel":
+        assert re.search(r"broken_ursus\.xml:29\b", err) or re.search(r"line 29\b", err), err
+
+
+# ---------------------------------------------------------------- 7. --help
+TABLE_I = ["InnerModelPath", "RGBDNumber", "LaserBaseID", "MinHeight", "MaxHeight", "MinHeightNeg", "LaserSize",
+           "MinRange", "MaxRange", "FOV", "RGBDProxy{n}", "RGBDID{n}", "laserRGBComp.Endpoints", "DecimationLevel",
+           "MaxFrameAge", "PublishRate", "MotionCompensation", "MemoryTime", "DifferentialRobotProxy"]
+
+
+def test_help_lists_every_table_i_key():
+    proc = subprocess.run([sys.executable, "-m", "rclaser.components.laserrgbd", "--help"], capture_output=True,
+                          text=True, timeout=30)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    listed = set(re.findall(r"^\s+(\S+)\s", out, flags=re.M))
+    missing = []
+    for key in TABLE_I:
+        if key.endswith("{n}"):
+            stem = re.escape(key[:-3])
+            if not re.search(rf"^\s+{stem}(\{{n\}}|N|<n>|\d)\s", out, flags=re.M):
+                missing.append(key)
+        elif key not in listed:
+            missing.append(key)
+    assert not missing, f"--help does not list {missing}:\n{out}"
+
