@@ -242,6 +242,8 @@ def test_all_zero_depth_gives_unknown_never_free(bus, world, tmp_path):
     bus.listen()
     bus.camera("cam_zero", "rgbd_front", frame=str(tmp_path / "zero.png"))
     assert wait_for(lambda: bus.counter("camera/rgbd_front/frames") >= 3, timeout=30)
+    n = len(bus.scans)
+    assert wait_for(lambda: len(bus.scans) > n + 2, timeout=10)  # scans made from those frames
     scan = bus.latest()
     assert np.all(scan.state == m.BeamState.UNKNOWN) and np.all(scan.dist == 4000)
 
