@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+import zenoh
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
@@ -28,6 +29,16 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def client_session(port: int) -> zenoh.Session:
+    """A peer session connecting to 127.0.0.1:port (scouting off, 1 s lease): the test's client."""
+    zc = zenoh.Config()
+    zc.insert_json5("mode", '"peer"')
+    zc.insert_json5("scouting/multicast/enabled", "false")
+    zc.insert_json5("connect/endpoints", f'["tcp/127.0.0.1:{port}"]')
+    zc.insert_json5("transport/link/tx/lease", "1000")
+    return zenoh.open(zc)
 
 
 def start_component(module: str, conf: Path, *, log: Path) -> subprocess.Popen:

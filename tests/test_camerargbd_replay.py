@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import free_port, shared, start_component, wait_for
+from conftest import client_session, free_port, shared, start_component, wait_for
 from rclaser.components.camerargbd_replay.recording import Intrinsics, back_project, load_recording
 from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay, recording_of
 from rclaser.components.runtime import ConfigError, RemoteError
@@ -31,13 +31,6 @@ def rgbd(*parts: str):
     return shared("data", "rgbd", *parts)
 
 
-def client_session(port: int) -> zenoh.Session:
-    zc = zenoh.Config()
-    zc.insert_json5("mode", '"peer"')
-    zc.insert_json5("scouting/multicast/enabled", "false")
-    zc.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
-    zc.insert_json5("transport/link/tx/lease", "1000")
-    return zenoh.open(zc)
 
 
 def write_conf(path, text: str, port: int | None = None):

@@ -6,7 +6,6 @@ it calls getLaserData, receives the stream, watches liveliness, and kills the se
 
 from __future__ import annotations
 
-import json
 import signal
 import time
 
@@ -14,7 +13,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import free_port, shared, start_component, wait_for
+from conftest import client_session, free_port, shared, start_component, wait_for
 from rclaser.components.runtime import ProxyUnavailable, RemoteError, Runtime, Worker
 from rclaser.components.runtime.conf import parse_conf_text, resolve
 from rclaser.components.runtime.rpc import Proxy
@@ -25,13 +24,6 @@ from rclaser.interfaces.idsl import COMMON_BEHAVIOR, LASER
 MODULE = "rclaser.components.laser_replay"
 
 
-def client_session(port: int) -> zenoh.Session:
-    zc = zenoh.Config()
-    zc.insert_json5("mode", '"peer"')
-    zc.insert_json5("scouting/multicast/enabled", "false")
-    zc.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{port}"]))
-    zc.insert_json5("transport/link/tx/lease", "1000")
-    return zenoh.open(zc)
 
 
 def write_conf(tmp_path, port: int, *, name: str = "laser1", period: int = 50) -> object:
@@ -165,9 +157,10 @@ def test_truncated_and_foreign_messages_on_the_bus_are_dropped_and_counted(serve
     assert wait_for(lambda: len(rt.worker.scans) >= 2, timeout=15), log.read_text()
     key = keys.member_key("laser1", "Laser", "pushLaserData")
     good, attachment = codec.encode(rt.worker.scans[0])
-    session.put(key, good[: len(good) // 2], attachment=attachment)           # truncated
-    session.put(key, good, attachment=b"RoboCompGenericBase/TBaseState@1")    # wrong type
-    session.put(key, good)                                                    # no envelope
+    block = zenoh.CongestionControl.BLOCK  # never dropped by the sender: the count is exact
+    session.put(key, good[: len(good) // 2], attachment=attachment, congestion_control=block)  # truncated
+    session.put(key, good, attachment=b"RoboCompGenericBase/TBaseState@1", congestion_control=block)  # wrong type
+    session.put(key, good, congestion_control=block)  # no envelope
     assert wait_for(lambda: rt.stats.get("dropped/decode/laser1/Laser/pushLaserData") == 3, timeout=5)
     n = len(rt.worker.scans)
     assert wait_for(lambda: len(rt.worker.scans) > n, timeout=5)  # still receiving after the garbage

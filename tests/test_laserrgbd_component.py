@@ -7,7 +7,6 @@ independent reference (tests/fusion_reference.py).
 
 from __future__ import annotations
 
-import json
 import math
 import signal
 import time
@@ -17,7 +16,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import free_port, start_component, wait_for
+from conftest import client_session, free_port, start_component, wait_for
 from fusion_reference import assert_scans_match, reference_scan
 from innermodel import InnerModel
 from rclaser.components.runtime.rpc import Proxy, ProxyUnavailable
@@ -70,11 +69,7 @@ class Bus:
     def __init__(self, root, tmp_path) -> None:
         self.root, self.tmp, self.port = root, tmp_path, free_port()
         self.procs: dict[str, object] = {}
-        zc = zenoh.Config()
-        zc.insert_json5("mode", '"peer"')
-        zc.insert_json5("scouting/multicast/enabled", "false")
-        zc.insert_json5("connect/endpoints", json.dumps([f"tcp/127.0.0.1:{self.port}"]))
-        self.session = zenoh.open(zc)
+        self.session = client_session(self.port)
         self.scans: list[tuple[float, m.TLaserData]] = []
 
     def zenoh(self, *, listen: bool) -> str:
@@ -230,7 +225,7 @@ def test_wrong_size_frames_and_truncated_messages_are_dropped_and_counted(bus, w
     key = keys.member_key("cam_front", "CameraRGBDSimple", "pushDepth")
     payload, att = codec.encode(m.TDepth.from_array(np.zeros((H, W), np.uint16)))
     for _ in range(3):
-        bus.session.put(key, payload[:-7], attachment=att)
+        bus.session.put(key, payload[:-7], attachment=att, congestion_control=zenoh.CongestionControl.BLOCK)
     assert wait_for(lambda: bus.counter("dropped/decode/cam_front/CameraRGBDSimple/pushDepth") == 3, timeout=10)
     assert matches(bus.latest(), ref)  # the scan is unaffected
     assert bus.procs["vlaser"].poll() is None

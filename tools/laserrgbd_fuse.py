@@ -20,9 +20,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
+from ..components.camerargbd_replay.recording import RecordingError, read_depth_png, read_intrinsics
 from ..components.laserrgbd.fusion import CameraModel, CameraProjector, beam_angles, combine
 from ..components.laserrgbd.params import load_settings
 from ..components.laserrgbd.worker import LaserRGBD
@@ -56,22 +56,6 @@ def _split(arg: str) -> tuple[str, str, str | None]:
     return node, path, intr
 
 
-def _intrinsics(spec: str, where: str) -> dict:
-    path, _, key = spec.partition("#")
-    try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as exc:
-        raise FrameError(f"{where}: cannot read intrinsics {path}: {exc}") from None
-    if key:
-        if not isinstance(doc, dict) or key not in doc:
-            raise FrameError(f"{where}: {path} has no entry {key!r}")
-        doc = doc[key]
-    missing = [k for k in ("fx", "fy", "cx", "cy") if not isinstance(doc.get(k), int | float)]
-    if missing:
-        raise FrameError(f"{where}: {spec} lacks {', '.join(missing)}")
-    return doc
-
-
 def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
     """Read and check one --frame argument against the InnerModel; FrameError naming it."""
     node_id, path, intr = _split(arg)
@@ -82,15 +66,15 @@ def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
     node = im.node(node_id)
     if not Path(path).is_file():
         raise FrameError(f"{where}: no such file {path}")
-    depth = cv2.imread(path, cv2.IMREAD_UNCHANGED)
-    if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
-        kind = "unreadable" if depth is None else f"{depth.dtype} with shape {depth.shape}"
-        raise FrameError(f"{where}: {path} is not a single-channel 16-bit PNG ({kind})")
+    try:
+        depth = read_depth_png(path)
+        k = read_intrinsics(intr) if intr else None
+    except RecordingError as exc:
+        raise FrameError(f"{where}: {exc}") from None
     h, w = depth.shape
     if (w, h) != (int(node.width), int(node.height)):
         raise FrameError(f"{where}: {w}x{h} image, node {node_id} is {int(node.width)}x{int(node.height)}")
-    if intr:
-        k = _intrinsics(intr, where)
+    if k is not None:
         if ("width" in k and k["width"] != w) or ("height" in k and k["height"] != h):
             raise FrameError(f"{where}: {w}x{h} image, the intrinsics are {k.get('width')}x{k.get('height')}")
         units = float(k.get("depth_units_per_meter", 1000))

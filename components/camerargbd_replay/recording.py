@@ -110,7 +110,8 @@ def read_intrinsics(spec: str) -> dict:
     return data
 
 
-def _read_depth(path: str) -> np.ndarray:
+def read_depth_png(path: str) -> np.ndarray:
+    """A single-channel 16-bit PNG as (H, W) uint16; RecordingError naming the file."""
     img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
     if img is None:
         raise RecordingError("Frames", f"cannot read {path} as an image")
@@ -146,7 +147,7 @@ def load_recording(frames: tuple[str, ...], colors: tuple[str, ...] = (), intrin
     Without ``intrinsics``: fx = fy = ``focal``, cx = W/2, cy = H/2. ``units_per_meter``
     overrides the JSON's ``depth_units_per_meter`` (default 1000). Raises RecordingError.
     """
-    depth = tuple(_frozen(_read_depth(p)) for p in frames)
+    depth = tuple(_frozen(read_depth_png(p)) for p in frames)
     h, w = depth[0].shape
     for path, img in zip(frames, depth, strict=True):
         if img.shape != (h, w):
