@@ -100,7 +100,7 @@ class BeamPartial:
         return cls(np.full(n, np.inf, np.float32), np.full(n, -np.inf, np.float32))
 
 
-class _Binner:
+class BeamBinner:
     """Shared binning of planar points into beams, for cameras and point sensors."""
 
     def __init__(self, spec: ScanSpec) -> None:
@@ -196,7 +196,7 @@ class CameraProjector:
                  decimation: int = 1) -> None:
         self.spec, self.camera = spec, camera
         self.step = max(1, int(decimation))
-        self.binner = _Binner(spec)
+        self.binner = BeamBinner(spec)
         T = np.asarray(base_from_camera, np.float64)
         if T.shape != (4, 4):
             raise ValueError(f"base_from_camera must be 4x4, got {T.shape}")
@@ -320,7 +320,7 @@ def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = 
     invalid = ~np.isfinite(pts).all(axis=1)
     x, y, z = (np.where(invalid, 0, pts[:, i]).astype(np.float32) for i in range(3))
     mask = None if obstacle is None else np.asarray(obstacle, bool).reshape(-1)
-    return _Binner(spec).partial(x, y if height_filter else None, z, invalid, mask)
+    return BeamBinner(spec).partial(x, y if height_filter else None, z, invalid, mask)
 
 
 def combine(partials: list[BeamPartial], *, spec: ScanSpec,

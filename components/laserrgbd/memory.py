@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...interfaces.messages import BeamState
-from .fusion import ScanSpec, points_partial
+from .fusion import BeamBinner, ScanSpec, points_partial
 
 
 class LaserMemory:
@@ -19,6 +19,7 @@ class LaserMemory:
 
     def __init__(self, *, spec: ScanSpec, memory_ms: int, max_points: int = 200_000) -> None:
         self.spec, self.memory_ns, self.max_points = spec, int(memory_ms) * 1_000_000, max_points
+        self._binner = BeamBinner(spec)
         self.x = np.zeros(0, np.float64)
         self.z = np.zeros(0, np.float64)
         self.t = np.zeros(0, np.int64)
@@ -43,12 +44,8 @@ class LaserMemory:
         if len(self.t):
             bx, bz = self._to_base(pose)
             r = np.hypot(bx, bz)
-            a = np.arctan2(bx, bz)
-            spec = self.spec
-            idx = np.floor((a + spec.fov / 2) / spec.beam_width).astype(np.int64)
-            if spec.full_circle:
-                idx %= spec.laser_size
-            inside = (idx >= 0) & (idx < spec.laser_size)
+            idx = self._binner.beam_index(bx.astype(np.float32), bz.astype(np.float32))
+            inside = idx < self.spec.laser_size  # N: outside the FOV
             i = np.where(inside, idx, 0)
             seen_free = inside & (state[i] == BeamState.FREE) & (r < dist[i])
             seen_hit_beyond = inside & (state[i] == BeamState.HIT) & (r < dist[i] - 1.0)
