@@ -1,0 +1,1 @@
+"""The simulator: worlds, a simulated differential base, simulated RGBD cameras (groundwork)."""
