@@ -1,0 +1,116 @@
+"""A simulated differential base: speed limits, bounded acceleration, a command watchdog
+and noisy wheel odometry. Pure: time comes in as arguments (real or lockstep clock).
+
+Ground plane (InnerModel): x right, z forward, mm; alpha rad about Y, so the robot moves
+along (sin alpha, cos alpha) and a positive rotation speed turns it clockwise seen from
+above (RoboComp's DifferentialRobot convention).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...interfaces import messages as m
+
+
+@dataclass(frozen=True, kw_only=True)
+class BaseLimits:
+    """max_adv mm/s, max_rot rad/s, max_acc mm/s^2, max_rot_acc rad/s^2, watchdog_s: a base
+    with no command for this long stops; noise: std of the relative error per step of the
+    odometry's distance (odom_dist_noise) and rotation (odom_rot_noise)."""
+
+    max_adv: float = 600.0
+    max_rot: float = 1.2
+    max_acc: float = 800.0
+    max_rot_acc: float = 3.0
+    watchdog_s: float = 0.5
+    odom_dist_noise: float = 0.0
+    odom_rot_noise: float = 0.0
+
+
+def _towards(value: float, target: float, step: float) -> float:
+    return min(value + step, target) if target > value else max(value - step, target)
+
+
+def arc(pose: tuple[float, float, float], adv: float, rot: float, dt: float) -> tuple[float, float, float]:
+    """The pose after moving at adv mm/s and rot rad/s for dt s (exact circular arc)."""
+    x, z, a = pose
+    if abs(rot) < 1e-9:
+        return (x + adv * dt * math.sin(a), z + adv * dt * math.cos(a), a)
+    r = adv / rot
+    a1 = a + rot * dt
+    return (x + r * (math.cos(a) - math.cos(a1)), z + r * (math.sin(a1) - math.sin(a)), a1)
+
+
+class DifferentialBase:
+    """The simulated base: true pose, commanded and actual speeds, odometry."""
+
+    def __init__(self, *, limits: BaseLimits = BaseLimits(), pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                 seed: int = 0) -> None:
+        self.limits = limits
+        self.pose = pose  # ground truth
+        self.odometry = (0.0, 0.0, 0.0)  # what the wheels report, from the start pose
+        self.correction = (0.0, 0.0, 0.0)  # the last correctOdometer pose
+        self.adv = self.rot = 0.0
+        self.target_adv = self.target_rot = 0.0
+        self.last_command_s = -math.inf
+        self.clamped = 0  # commands beyond the limits, counted
+        self._rng = np.random.default_rng(seed)
+
+    def command(self, adv: float, rot: float, *, now_s: float) -> tuple[float, float]:
+        """setSpeedBase: adv mm/s, rot rad/s, clamped to the limits; returns what was kept."""
+        lim = self.limits
+        if not (math.isfinite(adv) and math.isfinite(rot)):
+            raise ValueError(f"speeds must be finite, got adv={adv}, rot={rot}")
+        kept = (max(-lim.max_adv, min(lim.max_adv, adv)), max(-lim.max_rot, min(lim.max_rot, rot)))
+        if kept != (adv, rot):
+            self.clamped += 1
+        self.target_adv, self.target_rot = kept
+        self.last_command_s = now_s
+        return kept
+
+    def stop(self, *, now_s: float) -> None:
+        """stopBase: target speeds zero (the base still decelerates within its limits)."""
+        self.command(0.0, 0.0, now_s=now_s)
+
+    def step(self, dt: float, *, now_s: float) -> None:
+        """Advance dt s ending at now_s: the watchdog, bounded acceleration, motion, odometry."""
+        lim = self.limits
+        if now_s - self.last_command_s > lim.watchdog_s:
+            self.target_adv = self.target_rot = 0.0
+        adv0, rot0 = self.adv, self.rot
+        self.adv = _towards(self.adv, self.target_adv, lim.max_acc * dt)
+        self.rot = _towards(self.rot, self.target_rot, lim.max_rot_acc * dt)
+        adv, rot = (adv0 + self.adv) / 2, (rot0 + self.rot) / 2  # mean speed over the step
+        self.pose = arc(self.pose, adv, rot, dt)
+        noisy_adv = adv * (1 + lim.odom_dist_noise * self._rng.standard_normal()) if lim.odom_dist_noise else adv
+        noisy_rot = rot * (1 + lim.odom_rot_noise * self._rng.standard_normal()) if lim.odom_rot_noise else rot
+        self.odometry = arc(self.odometry, noisy_adv, noisy_rot, dt)
+
+    @property
+    def is_moving(self) -> bool:
+        """True while either speed is non-zero."""
+        return self.adv != 0.0 or self.rot != 0.0
+
+    def set_odometer(self, x: float, z: float, alpha: float) -> None:
+        """setOdometerPose: the odometry now reads (x, z, alpha)."""
+        self.odometry = (float(x), float(z), float(alpha))
+
+    def reset_odometer(self) -> None:
+        """resetOdometer: the odometry reads zero."""
+        self.set_odometer(0.0, 0.0, 0.0)
+
+    def correct_odometer(self, x: float, z: float, alpha: float) -> None:
+        """correctOdometer: an external correction, reported in the corrected* fields."""
+        self.correction = (float(x), float(z), float(alpha))
+
+    def base_state(self, *, stamp_ns: int, node_id: str = "") -> m.TBaseState:
+        """The odometry as RoboComp's TBaseState (advVz forward, advVx 0 for a differential base)."""
+        x, z, a = self.odometry
+        cx, cz, ca = self.correction if self.correction != (0.0, 0.0, 0.0) else self.odometry
+        return m.TBaseState(header=m.THeader(stampNs=stamp_ns, nodeId=node_id), x=x, z=z, alpha=a,
+                            correctedX=cx, correctedZ=cz, correctedAlpha=ca, advVx=0.0, advVz=self.adv,
+                            rotV=self.rot, isMoving=self.is_moving)
