@@ -152,7 +152,8 @@ def decode(payload: bytes | memoryview, attachment: bytes | None, expected: type
             expected.WIRE_NAME, "version", f"payload is version {version}, this build reads {expected.WIRE_VERSION}"
         )
     try:
-        ros = _typestore().deserialize_cdr(payload, ros_name(expected))
+        # a memoryview: rosbags slices off the 4-byte header, which would copy bytes
+        ros = _typestore().deserialize_cdr(memoryview(payload), ros_name(expected))
     except Exception as exc:  # rosbags raises SerdeError, struct.error or ValueError
         raise DecodeError(expected.WIRE_NAME, "size", f"{len(payload)} bytes do not parse: {exc}") from None
     msg = _from_ros(expected, ros)

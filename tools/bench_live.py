@@ -122,6 +122,8 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
             "seconds": round(elapsed, 1), "frames_fused_per_s": round((frames1 - frames0) / elapsed, 1),
             "scans_per_s": round(scans[1], 1),
             "cpu_percent_of_one_core": round(100 * (cpu1 - cpu0) / elapsed, 1),
+            "fuse_ms_per_frame_p50": round(float(np.mean([v for k, v in gauges.items() if k.endswith("fuse_ms_p50")]
+                                                          or [float("nan")])), 3),
             "latency_ms_p50": round(gauges.get("scan/latency_ms_p50", float("nan")), 3),
             "latency_ms_p99": round(gauges.get("scan/latency_ms_p99", float("nan")), 3),
             "rss_mb_start": round(rss[0][1], 1), "rss_mb_end": round(rss[-1][1], 1),

@@ -4,7 +4,9 @@ BeamPartial in the LaserBaseID frame and cached until its next message. No I/O h
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from collections import deque
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -57,6 +59,7 @@ class CameraSource(Source):
     projector_key: tuple = ()
     last_depth: m.TDepth | None = None
     overlay_at_s: float = -np.inf
+    fuse_ms: deque = field(default_factory=lambda: deque(maxlen=300))  # the latest binning times, ms
 
     def accept(self, msg: m.TDepth, *, spec: ScanSpec, im: InnerModel, base_id: str, decimation: int,
                arrival_s: float) -> None:
@@ -78,7 +81,9 @@ class CameraSource(Source):
             cam = CameraModel(width=msg.width, height=msg.height, fx=fx, fy=fy, cx=cx, cy=cy)
             self.projector = CameraProjector(spec=spec, camera=cam, base_from_camera=pose, decimation=decimation)
             self.projector_key = key
+        t0 = time.perf_counter()
         self.partial = self.projector.project(msg.array(), depth_factor=msg.depthFactor)
+        self.fuse_ms.append((time.perf_counter() - t0) * 1e3)
         self.last_depth, self.arrival_s, self.capture_ns = msg, arrival_s, msg.header.stampNs
         self.accepted += 1
 

@@ -207,6 +207,8 @@ class LaserRGBD(Worker):
             age = (now - src.arrival_s) * 1000 if np.isfinite(src.arrival_s) else -1.0
             self.rt.stats.gauge(f"{src.kind}/{src.node_id}/age_ms", round(age, 1))
             self.rt.stats.gauge(f"{src.kind}/{src.node_id}/fresh", float(src.fresh(now, max_age)))
+            if isinstance(src, CameraSource) and src.fuse_ms:
+                self.rt.stats.gauge(f"camera/{src.node_id}/fuse_ms_p50", float(np.median(src.fuse_ms)))
         if self.latencies:
             lat = np.array(self.latencies)
             self.rt.stats.gauge("scan/latency_ms_p50", float(np.percentile(lat, 50)))
