@@ -5,11 +5,12 @@ Z forward). Beam i of N covers angles [-FOV/2 + i*FOV/N, -FOV/2 + (i+1)*FOV/N) a
 reported at its centre; angle 0 = forward (+Z), positive towards +X (a = atan2(x, z)).
 
 Per camera a ``CameraProjector`` precomputes, once per pose, each pixel's ray in the base
-frame with the depth factor folded in and its obstacle test as integer intervals of raw
-depth (``depth_tables``), so a frame costs two multiply-adds, one float32 atan2 (SIMD in
-numpy), four uint16 compares and ONE scatter reduction per pixel, in cache-sized chunks.
-The scatter is partitioned: an obstacle point updates its beam's nearest hit, any other
-observed point its beam's extent -- a beam with a hit never needs its extent.
+frame with the depth factor folded in -- as an outer sum of a per-column and a per-row term,
+so no per-pixel table is streamed from memory -- and bins the image in blocks of rows that
+stay in the core's cache: per pixel three multiply-adds, one float32 atan2 (SIMD in numpy),
+a few compares and ONE scatter reduction. The scatter is partitioned: an obstacle point
+updates its beam's nearest hit, any other observed point its beam's extent -- a beam with a
+hit never needs its extent.
 
 A source's result is a ``BeamPartial``; ``combine`` merges the partials of every fresh
 source into (dist, state), so when one camera sends a new frame only it is recomputed.
@@ -23,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...interfaces.messages import BeamState
-from .depth_tables import BandTables, band_tables
 
 TWO_PI = 2.0 * math.pi
 
@@ -134,18 +134,21 @@ class BeamBinner:
         return 1 << self.n.bit_length()
 
     def accumulate(self, acc: np.ndarray, idx: np.ndarray, r2: np.ndarray, band: np.ndarray,
-                   invalid: np.ndarray, *, range_checked: bool = False) -> None:
+                   invalid: np.ndarray, *, invalid_r2: float | None = None) -> None:
         """Scatter points into ``acc`` (2 * stride,) float32 with one max-reduction: bins
-        [0, N] hold each beam's max r^2 over the other observed points, bins [stride,
-        stride + N] minus its min r^2 over obstacles (band points at min_range <= r <=
-        max_range; range_checked: band already holds only those). Signs and offsets are set
-        with bit operations (a masked assignment costs several arithmetic passes): an
-        obstacle's r^2 is negated and moved to the second half; an invalid point's r^2 is
-        negated in place, so it never counts as observed. idx and r2 are modified."""
+        [0, N] hold each beam's max r^2 over the observed points that are not candidate
+        obstacles, bins [stride, stride + N] minus its min r^2 over the candidates (band
+        points at r >= min_range; ``finish`` turns a nearest candidate beyond max_range into
+        "free to max_range"). Signs and offsets are set with bit operations (a masked
+        assignment costs several arithmetic passes): a candidate's r^2 is negated and moved
+        to the second half; an invalid point's r^2 is negated in place, so it never counts
+        as observed. invalid_r2: the r^2 every invalid point has (a camera's pixels with no
+        depth sit at its origin); when it is below min_range^2 the range test already keeps
+        them out of the obstacles. idx and r2 are modified."""
         obstacle = band
-        if not range_checked:
-            obstacle &= r2 >= self.min_r2
-            obstacle &= r2 <= self.max_r2
+        if invalid_r2 is None or invalid_r2 >= self.min_r2:
+            obstacle &= ~invalid
+        obstacle &= r2 >= self.min_r2
         sign = np.left_shift(obstacle | invalid, 31, dtype=np.uint32)
         r2.view(np.uint32)[...] |= sign
         idx |= np.left_shift(obstacle, self.n.bit_length(), dtype=np.int32)
@@ -158,11 +161,13 @@ class BeamBinner:
     def finish(self, acc: np.ndarray) -> BeamPartial:
         """The BeamPartial of an accumulator."""
         n, k = self.n, self.stride
-        extent2, neg_hit2 = acc[:n], acc[k: k + n]
-        hit = np.sqrt(-neg_hit2)  # -(-inf) = inf: no obstacle
+        extent2, hit2 = acc[:n].copy(), -acc[k: k + n]  # -(-inf) = inf: no candidate
+        beyond = (hit2 > self.max_r2) & (hit2 < np.inf)  # nearest candidate past max_range: no obstacle, but
+        extent2[beyond] = self.max_r2  # the beam was observed at least that far (the cap)
+        hit2[beyond] = np.inf
         # an invalid point at r = 0 leaves -0.0, which compares >= 0: test the sign bit
         extent = np.where(np.signbit(extent2), -np.inf, np.sqrt(np.abs(extent2))).astype(np.float32)
-        return BeamPartial(hit.astype(np.float32), extent)
+        return BeamPartial(np.sqrt(hit2).astype(np.float32), extent)
 
     def partial(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray, invalid: np.ndarray,
                 obstacle: np.ndarray | None = None) -> BeamPartial:
@@ -190,8 +195,6 @@ class CameraProjector:
     LaserBaseID coordinates. decimation n: every n-th row and column (0 and 1: all).
     """
 
-    CHUNK = 65536  # pixels per pass: the temporaries stay in the core's cache
-
     def __init__(self, *, spec: ScanSpec, camera: CameraModel, base_from_camera: np.ndarray,
                  decimation: int = 1) -> None:
         self.spec, self.camera = spec, camera
@@ -201,36 +204,29 @@ class CameraProjector:
         if T.shape != (4, 4):
             raise ValueError(f"base_from_camera must be 4x4, got {T.shape}")
         self.base_from_camera = T
-        u = np.arange(0, camera.width, self.step, dtype=np.float64)
-        v = np.arange(0, camera.height, self.step, dtype=np.float64)
-        self.shape = (len(v), len(u))
-        uu, vv = np.meshgrid(u, v)
-        rays = np.stack([(uu - camera.cx) / camera.fx, -(vv - camera.cy) / camera.fy, np.ones_like(uu)])
-        self._rays_base = np.einsum("ij,jhw->ihw", T[:3, :3], rays).reshape(3, -1)  # (3, P), per mm of depth
+        self.shape = (len(range(0, camera.height, self.step)), len(range(0, camera.width, self.step)))
         self._t = T[:3, 3].astype(np.float32)
         self._factor: float | None = None
 
-    def _tables(self, depth_factor: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, BandTables]:
-        """float32 rays per raw unit (3 x (P,)) and the obstacle intervals, cached per factor."""
+    def _rays(self, depth_factor: float) -> tuple[np.ndarray, np.ndarray]:
+        """Base-frame rays per raw depth unit as outer sums, ray[:, v, u] = col[:, u] + row[:, v]:
+        col (3, W') and row (3, H') float32, cached per depth factor."""
         if depth_factor != self._factor:
-            scaled = self._rays_base * depth_factor
-            spec = self.spec
-            self._band = band_tables(scaled, self.base_from_camera[:3, 3], min_height=spec.min_height,
-                                     max_height=spec.max_height, min_height_neg=spec.min_height_neg,
-                                     min_range=spec.min_range, max_range=spec.max_range)
-            self._rx, self._ry, self._rz = (np.ascontiguousarray(s, np.float32) for s in scaled)
+            cam, R = self.camera, self.base_from_camera[:3, :3] * depth_factor
+            u = np.arange(0, cam.width, self.step, dtype=np.float64)
+            v = np.arange(0, cam.height, self.step, dtype=np.float64)
+            xu, yv = (u - cam.cx) / cam.fx, -(v - cam.cy) / cam.fy
+            self._col = (R[:, 0:1] * xu).astype(np.float32)
+            self._row = (R[:, 1:2] * yv + R[:, 2:3]).astype(np.float32)
             self._factor = depth_factor
-        return self._rx, self._ry, self._rz, self._band
+        return self._col, self._row
 
-    def _sample(self, depth: np.ndarray) -> np.ndarray:
+    def _check(self, depth: np.ndarray) -> None:
         cam = self.camera
         if depth.shape != (cam.height, cam.width):
             raise ValueError(f"depth is {depth.shape[1]}x{depth.shape[0]}, the camera is {cam.width}x{cam.height}")
         if depth.dtype != np.uint16:
             raise ValueError(f"depth must be uint16 raw units, got {depth.dtype}")
-        if self.step > 1:
-            depth = depth[:: self.step, :: self.step]
-        return np.ascontiguousarray(depth).reshape(-1)
 
     def points(self, depth: np.ndarray, *, depth_factor: float = 1.0,
                motion: tuple[float, float, float] | None = None) -> tuple[np.ndarray, ...]:
@@ -240,49 +236,60 @@ class CameraProjector:
         motion: optional planar (dx, dz, dalpha) applied after the pose (mm, rad), as
         x' = cos*x + sin*z + dx, z' = -sin*x + cos*z + dz (motion compensation).
         """
-        raw = self._sample(depth)
+        self._check(depth)
+        raw = depth[:: self.step, :: self.step]
         d = raw.astype(np.float32)
-        rx, ry, rz, _ = self._tables(depth_factor)
+        col, row = self._rays(depth_factor)
         tx, ty, tz = self._t
-        x, y, z = d * rx + tx, d * ry + ty, d * rz + tz
+        x, y, z = ((col[i] + row[i, :, None]) * d + t for i, t in enumerate((tx, ty, tz)))
+        x, y, z = x.reshape(-1), y.reshape(-1), z.reshape(-1)
         if motion is not None:
             x, z = _move(x, z, motion)
-        return x, y, z, raw == 0
+        return x, y, z, raw.reshape(-1) == 0
+
+    ROWS = 48  # image rows per pass: the temporaries stay in the core's L2 cache
 
     def project(self, depth: np.ndarray, *, depth_factor: float = 1.0,
                 motion: tuple[float, float, float] | None = None) -> BeamPartial:
         """Bin one (H, W) uint16 depth image (raw units; depth_factor mm per unit; 0 = no data).
 
+        A pixel's ray is the outer sum of a per-column and a per-row term, so no per-pixel
+        table is streamed from memory: each block of rows is computed in cache.
         motion: optional planar (dx, dz, dalpha) moving the points after the pose (see points).
         """
-        raw_all = self._sample(depth)
-        rx, _, rz, band = self._tables(depth_factor)
-        tx, _, tz = self._t
-        binner = self.binner
+        self._check(depth)
+        col, row = self._rays(depth_factor)
+        tx, ty, tz = self._t
+        spec, binner = self.spec, self.binner
         acc = binner.new_accumulator()
-        for s in range(0, len(raw_all), self.CHUNK):
-            sl = slice(s, s + self.CHUNK)
-            raw = raw_all[sl]
+        step, rows = self.step, self.ROWS
+        # no-depth pixels sit at the camera's origin; with motion they move, so test them
+        invalid_r2 = float(tx) ** 2 + float(tz) ** 2 if motion is None else None
+        for r0 in range(0, row.shape[1], rows):
+            raw = depth[r0 * step: (r0 + rows) * step: step, ::step]
+            rs = slice(r0, r0 + raw.shape[0])
             d = raw.astype(np.float32)
-            x = d * rx[sl]
+            x = col[0] + row[0, rs, None]
+            x *= d
             x += tx
-            z = d * rz[sl]
+            z = col[2] + row[2, rs, None]
+            z *= d
             z += tz
+            y = col[1] + row[1, rs, None]
+            y *= d
+            y += ty
+            x, y, z, raw = x.reshape(-1), y.reshape(-1), z.reshape(-1), raw.reshape(-1)
             if motion is not None:
                 x, z = _move(x, z, motion)
             idx = binner.beam_index(x, z)
+            band = y >= np.float32(spec.min_height)
+            band &= y <= np.float32(spec.max_height)
+            band |= y < np.float32(spec.min_height_neg)
             x *= x
             z *= z
             x += z  # r^2
-            binner.accumulate(acc, idx, x, band.obstacle(raw, sl), raw == 0,
-                              range_checked=not band.min_range_test)
+            binner.accumulate(acc, idx, x, band, raw == 0, invalid_r2=invalid_r2)
         return binner.finish(acc)
-
-    def project_direct(self, depth: np.ndarray, *, depth_factor: float = 1.0,
-                       motion: tuple[float, float, float] | None = None) -> BeamPartial:
-        """``project`` computed the plain way (x, y, z, atan2, float height tests), for checks."""
-        x, y, z, invalid = self.points(depth, depth_factor=depth_factor, motion=motion)
-        return self.binner.partial(x, y, z, invalid)
 
     def classify(self, depth: np.ndarray, *, depth_factor: float = 1.0) -> np.ndarray:
         """Per sampled pixel label (H', W') uint8 for the debugging overlay: see PIXEL_CLASSES."""
