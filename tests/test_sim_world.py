@@ -82,7 +82,6 @@ def test_shipped_world_contents():
     while not arena.collides(r.x, z + 10, r.alpha):
         z += 10
     assert 1000 < z < 1400 and arena.collides(r.x, z + 10, r.alpha)
-    assert not arena.collides(r.x + 200, z, r.alpha) or not arena.collides(r.x - 200, z, r.alpha) or True
     assert arena.collides(r.x + 300, z, r.alpha) and arena.collides(r.x - 300, z, r.alpha)  # no way sideways
     people = load_world("people")
     assert 5 <= people.people.count <= 6 and (people.arena.width, people.arena.depth) == (8000, 8000)
@@ -227,7 +226,7 @@ def test_missing_file_and_unknown_shipped_name(tmp_path):
 def test_top_level_not_a_mapping(tmp_path):
     with pytest.raises(WorldError, match="expected a mapping"):
         load_world(str(write(tmp_path, "- 1\n- 2\n")))
-    with pytest.raises(WorldError, match="bool_key: expected true or false"):
+    with pytest.raises(WorldError, match="bool_key: arena.walls: expected true or false"):
         parse_world({"arena": {"width": 1, "depth": 1, "walls": "no"}, "robot": {"x": 0, "z": 0}},
                     path="bool_key")
 
@@ -256,18 +255,19 @@ def test_collides_rotated_footprint_near_box_corner():
     assert not world.collides(250, 750 - half_diag - 1, math.pi / 4)
     # unrotated it would be clear with a much smaller gap: 750 - 250 = 500 > 353.55
     assert not world.collides(250, 750 - half_diag, 0)
-    # diagonal approach: its edge (at distance 250 from the centre) reaches the corner along the diagonal
-    d = 250.0
-    cx, cz = 250 + 500 - d / math.sqrt(2) * 0 - 0, 0  # placeholder overwritten below
-    cx, cz = 250 + 250 + 1 + half_diag, 750 - half_diag - 250 - 1
-    assert not world.collides(cx, cz, math.pi / 4)
+    # diagonal approach: the footprint's edge faces the box's corner; its bounding box would overlap the box
+    d = 251 / math.sqrt(2)
+    assert not world.collides(250 + d, 750 - d, math.pi / 4)
+    d = 250 / math.sqrt(2)
+    assert world.collides(250 + d, 750 - d, math.pi / 4)
     # a box itself rotated 45 degrees: its corner at (0, 1000 - 353.55); a straight footprint's front edge
     rotated = world_with(Box(x=0, z=1000, alpha=math.pi / 4, width=500, depth=500, height=500))
     front = 1000 - half_diag
     assert rotated.collides(0, front - 250, 0)
     assert not rotated.collides(0, front - 251, 0)
-    assert rotated.collides(100, front - 250 + 100 - 1e-3, 0) is False or True
-    assert rotated.collides(100, front - 250 + 100, 0)  # the edge at 45 degrees, 100 mm sideways
+    # 300 mm sideways the footprint's left edge (x = 50) meets the box's 45-degree edge at z = front + 50
+    assert rotated.collides(300, front + 50 - 250, 0)
+    assert not rotated.collides(300, front + 50 - 251, 0)
 
 
 def test_collides_cylinder_tangent():
@@ -276,10 +276,9 @@ def test_collides_cylinder_tangent():
     assert not world.collides(0, 649, 0)
     # the footprint's corner (250, 250) against a cylinder on the diagonal
     c = 250 + 100 / math.sqrt(2)
-    assert world.collides(1000 - c, 1000 - c, 0)
-    assert not world.collides(1000 - c - 1, 1000 - c - 1, 0)
+    assert world.collides(-c, 1000 - c, 0)
+    assert not world.collides(-c - 1, 1000 - c - 1, 0)
     # rotated footprint: the cylinder's distance from the centre vs the half width
-    assert world.collides(-350 * math.sin(0.7) * 0 + 0, 650, 0.0)
     assert not world.collides(0, 1000 - 100 - 250 * math.sqrt(2) - 1, math.pi / 4)
     assert world.collides(0, 1000 - 100 - 250 * math.sqrt(2), math.pi / 4)
 
@@ -287,7 +286,8 @@ def test_collides_cylinder_tangent():
 def test_collides_arena_walls_pits_tables_and_walls():
     world = world_with()
     assert not world.collides(0, 0, 0)
-    assert world.collides(3751, 0, 0) and not world.collides(3750, 0, 0)  # the arena wall at x = 4000
+    assert world.collides(3750, 0, 0) and not world.collides(3749, 0, 0)  # touching the arena wall at x = 4000
+    assert world.collides(0, -3751, 0.3) and not world.outside_arena(3750, 0, 0)
     open_world = world_with(walls=False)
     assert not open_world.collides(3900, 0, 0)
     pit = world_with(Pit(x=0, z=1000, width=1000, depth=1000))

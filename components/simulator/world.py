@@ -179,7 +179,7 @@ class GoalRules:
     seed: int = 0
 
 
-@dataclass(frozen=True, kw_only=True)
+@dataclass(frozen=True, kw_only=True, eq=False)
 class Polygon:
     """A convex obstacle footprint in the ground plane: ``points`` (N, 2) as (x, z), counter-clockwise
     or clockwise; spans heights [y0, y1] (a pit: [-pit_depth, 0]). kind: box, table_top, table_leg,
@@ -361,11 +361,15 @@ class World:
     def collides(self, x: float, z: float, alpha: float, *, footprint: tuple[float, float] = DEFAULT_FOOTPRINT,
                  walls: bool = True) -> bool:
         """True if a width × depth rectangle centred at (x, z) with heading alpha touches or overlaps any
-        static obstacle (pits included) or, when the arena has walls (and ``walls``), leaves the arena.
+        static obstacle (pits included) or, when the arena has walls (and ``walls``), touches or crosses them.
         Exact: separating axis test against rectangles, closest point against circles."""
         width, depth = footprint
-        if walls and self.arena.walls and self.outside_arena(x, z, alpha, footprint=footprint):
-            return True
+        if walls and self.arena.walls:  # the walls' inner faces are the arena's edges: touching is a collision
+            x0, z0, x1, z1 = self.arena.bounds
+            corners = rect_corners(x, z, alpha, *footprint)
+            if (corners[:, 0].min() <= x0 + CONTACT_EPS or corners[:, 0].max() >= x1 - CONTACT_EPS
+                    or corners[:, 1].min() <= z0 + CONTACT_EPS or corners[:, 1].max() >= z1 - CONTACT_EPS):
+                return True
         return bool(np.any(self._geometry.rect_hits(x, z, alpha, width, depth)))
 
     def outside_arena(self, x: float, z: float, alpha: float, *,
