@@ -136,7 +136,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency", "fuse", "live"])
-    parser.add_argument("--repeat", type=int, default=20, help="fuse: fusions per side and round")
+    parser.add_argument("--repeat", type=int, default=10, help="fuse: fusions per side and round (21 rounds)")
     parser.add_argument("--decimation", type=int, default=1,
                         help="fuse / live: DecimationLevel (the C loop runs only at 1)")
     parser.add_argument("--seconds", type=float, default=None,

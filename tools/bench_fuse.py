@@ -24,7 +24,7 @@ def _frames(cameras: int, width: int, height: int, seed: int) -> list[tuple[np.n
             for y in yaws]
 
 
-def bench_fuse(*, cameras: int = 3, width: int = 640, height: int = 480, repeat: int = 20, rounds: int = 7,
+def bench_fuse(*, cameras: int = 3, width: int = 640, height: int = 480, repeat: int = 10, rounds: int = 21,
                seed: int = 1, decimation: int = 1, cfuse: Path = CFUSE) -> dict:
     """Median ms per fusion of ``cameras`` frames: the C loop and this project, and their ratio.
 
