@@ -34,7 +34,7 @@ PARAMS: tuple[Param, ...] = (
     Param("LaserID{n}", "str", help="InnerModel node of laser n"),
     Param("LaserProxy", "proxy", "", "a laser component (RoboComp's single-laser key; the first laser input)"),
     Param("ActualLaserID", "str", "", "InnerModel node of LaserProxy's laser"),
-    Param("PointsProxy{n}", "proxy", help="point sensor component n (CameraRGBDSimple getPoints stream)"),
+    Param("PointsProxy{n}", "proxy", help="point sensor component n (PointCloud pushPoints, in its node frame)"),
     Param("PointsID{n}", "str", help="InnerModel node of point sensor n"),
     Param("DifferentialRobotProxy", "proxy", "", "base component for odometry (GenericBase pushBaseState)"),
     Param("OmniRobotProxy", "proxy", "", "an omni base for odometry (used like DifferentialRobotProxy)"),
