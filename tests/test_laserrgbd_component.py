@@ -284,3 +284,28 @@ def test_overlay_shows_each_pixel_class(bus, world):
     colours = {tuple(c) for c in img.array().reshape(-1, 3)}
     assert (0, 0, 255) in colours and (0, 160, 0) in colours  # obstacles (the box) and floor
     assert min(np.diff(times)) > 0.15  # at most OverlayRate (5) per second, not one per frame
+
+
+def test_memory_fills_a_dead_cameras_beams_then_expires(bus, world):
+    _, frames = world
+    bus.laserrgbd(extra="RGBDProxies = auto\nMemoryTime = 1500\nPeriod = 50\n")
+    bus.listen()
+    bus.camera("cam_front", "rgbd_front")
+    ref = reference(frames, ["rgbd_front"])
+    assert wait_for(lambda: matches(bus.latest(), ref), timeout=30), bus.log("vlaser")
+    hits = np.asarray(ref.state) == m.BeamState.HIT
+    assert hits.sum() > 5
+    killed = time.monotonic()
+    bus.procs["cam_front"].send_signal(signal.SIGKILL)
+
+    def remembered():
+        s = bus.latest()
+        return s is not None and bus.scans[-1][0] > killed + 0.4 and np.all(s.state[hits] == m.BeamState.REMEMBERED)
+
+    # no odometry: the robot is taken as standing still, so the box stays where it was
+    assert wait_for(remembered, timeout=3), "hits not remembered after the camera died"
+    s = bus.latest()
+    assert np.allclose(s.dist[hits], np.asarray(ref.dist)[hits], atol=1.0)
+    assert np.all(s.state[~hits] != m.BeamState.FREE)  # what was free is now unknown, never free
+    assert wait_for(lambda: np.all(bus.latest().state == m.BeamState.UNKNOWN), timeout=4)  # expired
+    assert "without DifferentialRobotProxy" in bus.log("vlaser")

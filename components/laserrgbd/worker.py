@@ -30,6 +30,8 @@ from .overlay import overlay_image
 from .params import PARAMS, LaserRGBDSettings, fov_degrees, load_settings
 from .sources import CameraSource, FrameRejected, LaserSource, PointsSource, Source
 
+MEMORY_LEARN_NS = 100_000_000  # the laser memory learns from one scan per 100 ms at most
+
 
 class LaserRGBD(Worker):
     """Fuses RGBD cameras, lasers and point sensors into one virtual laser (RoboComp Laser)."""
@@ -65,6 +67,7 @@ class LaserRGBD(Worker):
         self.base_state = m.TBaseState()
         self.odometry = OdometryBuffer()
         self.memory = LaserMemory(spec=self.spec, memory_ms=self.cfg["MemoryTime"])
+        self.memory_learned_ns = -MEMORY_LEARN_NS
         self.published_at = -np.inf
         self.pending = False
         self.latencies: deque[float] = deque(maxlen=2000)
@@ -182,8 +185,11 @@ class LaserRGBD(Worker):
             self.memory.memory_ns = self.cfg["MemoryTime"] * 1_000_000
             remembered = self.memory.remembered(now_ns=scan_ns, pose=pose)
         dist, state = combine(partials, spec=self.spec, remembered=remembered)
-        if self.cfg["MemoryTime"]:
+        if self.cfg["MemoryTime"] and scan_ns - self.memory_learned_ns >= MEMORY_LEARN_NS:
+            # learn (and clear) at most 10 times a second: at 90 scans/s the memory would
+            # otherwise hold ~9x the points for the same picture of the world
             self.memory.update(now_ns=scan_ns, pose=pose, angle=self.angles, dist=dist, state=state)
+            self.memory_learned_ns = scan_ns
         self.scan = m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles,
                                  dist=dist, state=state)
         self.pub.put(self.scan)
