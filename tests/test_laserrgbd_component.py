@@ -309,3 +309,24 @@ def test_memory_fills_a_dead_cameras_beams_then_expires(bus, world):
     assert np.all(s.state[~hits] != m.BeamState.FREE)  # what was free is now unknown, never free
     assert wait_for(lambda: np.all(bus.latest().state == m.BeamState.UNKNOWN), timeout=4)  # expired
     assert "without DifferentialRobotProxy" in bus.log("vlaser")
+
+
+def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):
+    bus.laserrgbd(extra="RGBDProxies = auto\nDifferentialRobotProxy = base\nMotionCompensation = true\n")
+    bus.listen()
+    bus.camera("cam_front", "rgbd_front")
+    assert wait_for(lambda: bus.latest() is not None, timeout=30), bus.log("vlaser")
+    pub = bus.session.declare_publisher(keys.member_key("base", "GenericBase", "pushBaseState"))
+    laser = Proxy(bus.session, LASER, "vlaser", timeout_s=3)
+
+    def state_seen() -> bool:
+        st = m.TBaseState(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), x=120.0, z=-40.0, alpha=0.25,
+                          advVz=200.0, rotV=0.1, isMoving=True)
+        payload, attachment = codec.encode(st)
+        pub.put(payload, attachment=attachment)
+        b = laser.getLaserAndBStateData().bState
+        return b.isMoving and (b.x, b.z) == (120.0, -40.0) and abs(b.alpha - 0.25) < 1e-6
+
+    assert wait_for(state_seen, timeout=10)
+    # a standing robot (constant pose): compensation changes nothing, the scan is still exact
+    assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=10)
