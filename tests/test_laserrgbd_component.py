@@ -303,7 +303,10 @@ def test_memory_fills_a_dead_cameras_beams_then_expires(bus, world):
         return s is not None and bus.scans[-1][0] > killed + 0.4 and np.all(s.state[hits] == m.BeamState.REMEMBERED)
 
     # no odometry: the robot is taken as standing still, so the box stays where it was
-    assert wait_for(remembered, timeout=3), "hits not remembered after the camera died"
+    def history() -> list:
+        return [(round(t - killed, 3), np.bincount(s.state, minlength=4).tolist()) for t, s in bus.scans[-12:]]
+
+    assert wait_for(remembered, timeout=3), f"hits not remembered after the camera died: {history()}"
     s = bus.latest()
     assert np.allclose(s.dist[hits], np.asarray(ref.dist)[hits], atol=1.0)
     assert np.all(s.state[~hits] != m.BeamState.FREE)  # what was free is now unknown, never free

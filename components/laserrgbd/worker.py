@@ -185,9 +185,10 @@ class LaserRGBD(Worker):
             self.memory.memory_ns = self.cfg["MemoryTime"] * 1_000_000
             remembered = self.memory.remembered(now_ns=scan_ns, pose=pose)
         dist, state = combine(partials, spec=self.spec, remembered=remembered)
-        if self.cfg["MemoryTime"] and scan_ns - self.memory_learned_ns >= MEMORY_LEARN_NS:
-            # learn (and clear) at most 10 times a second: at 90 scans/s the memory would
-            # otherwise hold ~9x the points for the same picture of the world
+        has_hits = bool(np.any(state == m.BeamState.HIT))
+        if self.cfg["MemoryTime"] and has_hits and scan_ns - self.memory_learned_ns >= MEMORY_LEARN_NS:
+            # learn (and clear) from at most 10 scans with hits a second: at 90 scans/s the
+            # memory would otherwise hold ~9x the points for the same picture of the world
             self.memory.update(now_ns=scan_ns, pose=pose, angle=self.angles, dist=dist, state=state)
             self.memory_learned_ns = scan_ns
         self.scan = m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles,
