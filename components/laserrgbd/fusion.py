@@ -247,7 +247,7 @@ class CameraProjector:
             x, z = _move(x, z, motion)
         return x, y, z, raw.reshape(-1) == 0
 
-    ROWS = 48  # image rows per pass: the temporaries stay in the core's L2 cache
+    BLOCK = 30720  # sampled pixels per pass (48 rows of 640): the temporaries stay in L2
 
     def project(self, depth: np.ndarray, *, depth_factor: float = 1.0,
                 motion: tuple[float, float, float] | None = None) -> BeamPartial:
@@ -262,7 +262,7 @@ class CameraProjector:
         tx, ty, tz = self._t
         spec, binner = self.spec, self.binner
         acc = binner.new_accumulator()
-        step, rows = self.step, self.ROWS
+        step, rows = self.step, max(1, self.BLOCK // self.shape[1])
         # no-depth pixels sit at the camera's origin; with motion they move, so test them
         invalid_r2 = float(tx) ** 2 + float(tz) ** 2 if motion is None else None
         for r0 in range(0, row.shape[1], rows):
