@@ -102,6 +102,13 @@ LASER_RGBD_DIAGNOSTICS = Interface(
     streams=(("pushOverlay", m.TImage),),
 )
 
+SIMULATOR = Interface(
+    "Simulator",
+    methods=(Method("getGroundTruth", m.Empty, m.TGroundTruth),),
+    # ground truth for evaluation and for the simulated sensors (camerargbd-sim renders from it)
+    streams=(("pushGroundTruth", m.TGroundTruth), ("pushCollision", m.TCollision)),
+)
+
 COMMON_BEHAVIOR = Interface(
     "CommonBehavior",
     methods=(
@@ -119,5 +126,5 @@ COMMON_BEHAVIOR = Interface(
 #: every interface, by name.
 INTERFACES: dict[str, Interface] = {
     i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
-                        LASER_RGBD_DIAGNOSTICS, COMMON_BEHAVIOR)
+                        LASER_RGBD_DIAGNOSTICS, SIMULATOR, COMMON_BEHAVIOR)
 }

@@ -346,6 +346,60 @@ class TRGBD:
         self.points.validate()
 
 
+# --------------------------------------------------------------------------- Simulator
+
+
+@message("RoboCompSimulator")
+@dataclass(kw_only=True)
+class TGroundTruth:
+    """The simulated world's true state at header.stampNs (simulated time): the robot's pose
+    (x, z mm, alpha rad, world frame) and speeds, every person's centre (peopleX/peopleZ,
+    mm, (P,) float32) and radius, the current goal, and the counts so far: collisions that
+    count against the navigator (the robot moving into an obstacle or a person), people
+    walking into the stopped robot, goals reached and failed. simTime: s since the start."""
+
+    header: THeader = field(default_factory=THeader)
+    simTime: Float32 = 0.0
+    robotX: Float32 = 0.0
+    robotZ: Float32 = 0.0
+    robotAlpha: Float32 = 0.0
+    adv: Float32 = 0.0
+    rot: Float32 = 0.0
+    peopleX: Float32Array = field(default_factory=_f32)
+    peopleZ: Float32Array = field(default_factory=_f32)
+    peopleRadius: Float32 = 0.0
+    peopleHeight: Float32 = 0.0
+    goalX: Float32 = 0.0
+    goalZ: Float32 = 0.0
+    goalIndex: Int32 = -1
+    collisions: Int32 = 0
+    personContacts: Int32 = 0
+    goalsReached: Int32 = 0
+    goalsFailed: Int32 = 0
+
+    def validate(self) -> None:
+        """peopleX and peopleZ have one entry per person."""
+        if len(self.peopleX) != len(self.peopleZ):
+            raise ValueError(f"{len(self.peopleX)} peopleX but {len(self.peopleZ)} peopleZ")
+
+
+@message("RoboCompSimulator")
+@dataclass(kw_only=True)
+class TCollision:
+    """A contact event at header.stampNs: kind 'obstacle' (the footprint touched a static obstacle
+    or a wall), 'person' (the moving robot touched a person) or 'person-into-stopped-robot' (a
+    person walked into the robot standing still: not the navigator's fault); the robot's pose
+    (mm, rad) and whether it was moving; what it touched (shape kind or 'person N')."""
+
+    header: THeader = field(default_factory=THeader)
+    kind: String = ""
+    what: String = ""
+    x: Float32 = 0.0
+    z: Float32 = 0.0
+    alpha: Float32 = 0.0
+    moving: Bool = False
+
+
 # --------------------------------------------------------------------------- CommonBehavior
 
 

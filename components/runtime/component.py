@@ -267,6 +267,10 @@ class StreamPublisher:
             header.seq = self.seq
             if not header.stampNs:
                 header.stampNs = self.rt.clock.now_ns()
+        self.send(msg)
+        self.rt.stats.count(self.counter)
+
+    def send(self, msg: object) -> None:
+        """Encode and put on the Zenoh publisher."""
         payload, attachment = codec.encode(msg)
         self._pub.put(payload, attachment=attachment)
-        self.rt.stats.count(self.counter)

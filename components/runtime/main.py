@@ -16,7 +16,7 @@ import zenoh
 
 from ...interfaces import keys
 from .component import Runtime, Worker
-from .conf import ConfigError, load_conf, resolve
+from .conf import ConfFile, ConfigError, load_conf, resolve
 from .session import zenoh_config
 
 
@@ -34,7 +34,12 @@ def keys_help(worker_cls: type[Worker]) -> str:
 
 def load_config(worker_cls: type[Worker], path: str):  # noqa: ANN201 - Config
     """Load, check and cross-check a component's ``.conf``; raises ConfigError."""
-    cfg = resolve(load_conf(path), worker_cls.all_params(),
+    return config_of(worker_cls, load_conf(path))
+
+
+def config_of(worker_cls: type[Worker], conf: ConfFile):  # noqa: ANN201 - Config
+    """Resolve, check and cross-check parsed ``.conf`` entries for a component; raises ConfigError."""
+    cfg = resolve(conf, worker_cls.all_params(),
                   endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
     if cfg["Name"]:
         try:

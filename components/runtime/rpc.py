@@ -75,7 +75,25 @@ def serve_method(
     return session.declare_queryable(key, on_query)
 
 
-class Proxy:
+class MethodsByName:
+    """``proxy.getLaserData(...)`` for ``proxy.call("getLaserData", ...)``: needs ``interface`` and ``call``."""
+
+    interface: Interface
+
+    def call(self, method_name: str, request: object | None = None, **fields: Any) -> Any:
+        raise NotImplementedError
+
+    def __getattr__(self, name: str) -> Callable[..., Any]:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        try:
+            self.interface.method(name)
+        except KeyError as exc:
+            raise AttributeError(str(exc)) from None
+        return lambda request=None, **fields: self.call(name, request, **fields)
+
+
+class Proxy(MethodsByName):
     """A proxy to a component implementing ``interface``: ``proxy.getLaserData()``.
 
     Arguments of a method: one request message, or its fields as keywords
@@ -113,12 +131,3 @@ class Proxy:
             f"no component {self.component!r} answered {self.interface.name}.{method_name} on {key} "
             f"within {self.timeout_s:g} s"
         )
-
-    def __getattr__(self, name: str) -> Callable[..., Any]:
-        if name.startswith("_"):
-            raise AttributeError(name)
-        try:
-            self.interface.method(name)
-        except KeyError as exc:
-            raise AttributeError(str(exc)) from None
-        return lambda request=None, **fields: self.call(name, request, **fields)

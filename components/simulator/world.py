@@ -281,12 +281,17 @@ class _Geometry:
         self.rh = np.array([[o.width / 2, o.depth / 2] for o in r], dtype=float).reshape(-1, 2)
         self.cc = np.array([[c.x, c.z] for c in self.circles], dtype=float).reshape(-1, 2)
         self.cr = np.array([c.radius for c in self.circles], dtype=float)
+        self._centres = np.concatenate([self.rc, self.cc])  # broad phase: bounding circles
+        self._bound = np.concatenate([np.hypot(self.rh[:, 0], self.rh[:, 1]), self.cr])
 
     def rect_hits(self, x: float, z: float, alpha: float, width: float, depth: float) -> np.ndarray:
         """Per obstacle, True where a width × depth rectangle at (x, z, alpha) touches or overlaps it."""
         c, s = math.cos(alpha), math.sin(alpha)
         ax, az = np.array([c, -s]), np.array([s, c])
         hx, hz = width / 2.0, depth / 2.0
+        reach = math.hypot(hx, hz) + CONTACT_EPS
+        if not self._near(x, z, reach).any():  # broad phase: nothing within the bounding circles
+            return np.zeros(len(self.rc) + len(self.cc), dtype=bool)
         rect_hit = np.zeros(0, dtype=bool)
         if len(self.rc):
             t = self.rc - np.array([x, z])
@@ -307,8 +312,17 @@ class _Geometry:
             circle_hit = gx * gx + gz * gz <= (self.cr + CONTACT_EPS) ** 2
         return np.concatenate([rect_hit, circle_hit])
 
+    def _near(self, x: float, z: float, reach: float) -> np.ndarray:
+        """Per obstacle, True where its bounding circle comes within ``reach`` of (x, z)."""
+        if self._centres.shape[0] == 0:
+            return np.zeros(0, dtype=bool)
+        d2 = (self._centres[:, 0] - x) ** 2 + (self._centres[:, 1] - z) ** 2
+        return d2 <= (self._bound + reach) ** 2
+
     def circle_hits(self, x: float, z: float, radius: float) -> np.ndarray:
         """Per obstacle, True where a circle of ``radius`` at (x, z) touches or overlaps it."""
+        if not self._near(x, z, radius + CONTACT_EPS).any():
+            return np.zeros(len(self.rc) + len(self.cc), dtype=bool)
         rect_hit = np.zeros(0, dtype=bool)
         if len(self.rc):
             d = np.array([x, z]) - self.rc

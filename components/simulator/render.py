@@ -1,0 +1,362 @@
+"""Depth images ray-cast analytically from a world: pure numpy, exact for the world's shapes.
+
+Frames: the world frame of ``world.py`` (mm; X right, Y up, Z forward; the floor is y = 0);
+a camera frame as the InnerModel's (X right, Y up, Z forward). Pixel (u, v) -- centres at
+integers -- looks along ``((u - cx)/fx, -(v - cy)/fy, 1)``, so the ray parameter t of a hit
+IS its z-depth. Every shape is a prism (an oriented box between two heights) or an upright
+cylinder; a pit is the floor removed over its rectangle, a ray falling in it ending on the
+pit's walls or bottom. Each shape is cast only over the pixels of its projected bounding
+box (culled when behind the camera or beyond ``max_depth``), so cost follows coverage.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..laserrgbd.fusion import CameraModel
+from .world import Box, Circle, World, rect_corners
+
+#: Arena walls (when ``arena.walls``): boxes this thick and tall just outside the floor rectangle, mm.
+ARENA_WALL_THICKNESS = 100.0
+ARENA_WALL_HEIGHT = 1000.0
+
+#: Object classes in the id image (the simple colour image shades them).
+FLOOR, OBSTACLE, PERSON, PIT, WALL = 1, 2, 3, 4, 5
+
+
+@dataclass(frozen=True, kw_only=True)
+class DepthCameraModel(CameraModel):
+    """A pinhole depth camera: size px, fx fy cx cy px, depth range [min_depth, max_depth] mm."""
+
+    min_depth: float = 300.0
+    max_depth: float = 8000.0
+
+    @classmethod
+    def from_focal(cls, *, width: int, height: int, focal: float, **kw: float) -> DepthCameraModel:
+        """An InnerModel ``rgbd`` node's camera: fx = fy = focal, principal point at the centre."""
+        return cls(width=width, height=height, fx=focal, fy=focal, cx=width / 2, cy=height / 2, **kw)
+
+
+@dataclass(frozen=True)
+class _Prism:
+    """An oriented box: centre (x, z), unit axes ux, uz (ground plane), half sizes, heights [y0, y1]."""
+
+    x: float
+    z: float
+    ux: tuple[float, float]
+    uz: tuple[float, float]
+    hw: float
+    hd: float
+    y0: float
+    y1: float
+    kind: int
+
+    @property
+    def aligned(self) -> bool:
+        """True when its sides are parallel to the world's X and Z axes."""
+        return abs(self.ux[0] * self.ux[1]) < 1e-12
+
+    def corners(self) -> np.ndarray:
+        """(8, 3) corners in the world frame."""
+        out = []
+        for sx in (-1, 1):
+            for sz in (-1, 1):
+                px = self.x + sx * self.hw * self.ux[0] + sz * self.hd * self.uz[0]
+                pz = self.z + sx * self.hw * self.ux[1] + sz * self.hd * self.uz[1]
+                out += [(px, self.y0, pz), (px, self.y1, pz)]
+        return np.array(out)
+
+
+def _prism(x: float, z: float, alpha: float, width: float, depth: float, y0: float, y1: float, kind: int) -> _Prism:
+    c, s = math.cos(alpha), math.sin(alpha)
+    return _Prism(x, z, (c, -s), (s, c), width / 2, depth / 2, y0, y1, kind)
+
+
+@dataclass(frozen=True)
+class _Cyl:
+    x: float
+    z: float
+    r: float
+    y0: float
+    y1: float
+    kind: int
+
+    def corners(self) -> np.ndarray:
+        """(8, 3) corners of the bounding box."""
+        return np.array([(self.x + sx * self.r, y, self.z + sz * self.r)
+                         for sx in (-1, 1) for sz in (-1, 1) for y in (self.y0, self.y1)])
+
+
+class Scene:
+    """A world's static geometry in the caster's form (built once per world)."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+        self.prisms: list[_Prism] = []
+        self.cylinders: list[_Cyl] = []
+        self.pits: list[_Prism] = []
+        for fp in world.obstacle_footprints():
+            if isinstance(fp, Circle):
+                self.cylinders.append(_Cyl(fp.x, fp.z, fp.radius, fp.y0, fp.y1, OBSTACLE))
+                continue
+            p = fp.points  # rectangle corners in order (-,-), (+,-), (+,+), (-,+)
+            ux, uz = p[1] - p[0], p[3] - p[0]
+            w, d = float(np.hypot(*ux)), float(np.hypot(*uz))
+            centre = p.mean(axis=0)
+            prism = _Prism(float(centre[0]), float(centre[1]), tuple(ux / w), tuple(uz / d), w / 2, d / 2,
+                           fp.y0, fp.y1, WALL if fp.kind == "wall" else OBSTACLE)
+            (self.pits if fp.kind == "pit" else self.prisms).append(prism)
+        a = world.arena
+        if a.walls:
+            x0, z0, x1, z1 = a.bounds
+            t, h = ARENA_WALL_THICKNESS, ARENA_WALL_HEIGHT
+            for box in (Box(x=(x0 + x1) / 2, z=z0 - t / 2, width=x1 - x0 + 2 * t, depth=t, height=h),
+                        Box(x=(x0 + x1) / 2, z=z1 + t / 2, width=x1 - x0 + 2 * t, depth=t, height=h),
+                        Box(x=x0 - t / 2, z=(z0 + z1) / 2, width=t, depth=z1 - z0, height=h),
+                        Box(x=x1 + t / 2, z=(z0 + z1) / 2, width=t, depth=z1 - z0, height=h)):
+                self.prisms.append(_prism(box.x, box.z, 0.0, box.width, box.depth, 0.0, box.height, WALL))
+
+
+def pose_matrix(x: float, z: float, alpha: float, *, y: float = 0.0) -> np.ndarray:
+    """4x4 world_from_robot of a ground-plane pose (rotation alpha about Y, as InnerModel's ry)."""
+    c, s = math.cos(alpha), math.sin(alpha)
+    return np.array([[c, 0, s, x], [0, 1, 0, y], [-s, 0, c, z], [0, 0, 0, 1.0]])
+
+
+class _Rays:
+    """World-frame ray directions of one camera pose over a pixel window, as outer sums.
+
+    Every direction component along a ground-plane axis (ex, 0, ez) or along Y is
+    ``a * u_n[u] + b_v[v]``: a (W,) and an (H,) term, broadcast only where needed.
+    """
+
+    def __init__(self, rot: np.ndarray, un: np.ndarray, vn: np.ndarray) -> None:
+        self.rot, self.un, self.vn = rot, un, vn
+        self._inv: dict[int, np.ndarray] = {}
+
+    def inverse(self, axis: int, v0: int, v1: int, u0: int, u1: int) -> np.ndarray:
+        """1 / (direction component along world axis 0 = X, 1 = Y, 2 = Z) over the window (cached per
+        pose over the whole image: shared by every axis-aligned prism)."""
+        inv = self._inv.get(axis)
+        if inv is None:
+            e = [0.0, 0.0, 0.0]
+            e[axis] = 1.0
+            inv = self._inv[axis] = 1.0 / self.along(*e, 0, len(self.vn), 0, len(self.un))
+        return inv[v0:v1, u0:u1]
+
+    def along(self, ex: float, ey: float, ez: float, v0: int, v1: int, u0: int, u1: int) -> np.ndarray:
+        """(v1-v0, u1-u0) component of the directions along the unit vector (ex, ey, ez)."""
+        r = self.rot
+        cu = ex * r[0, 0] + ey * r[1, 0] + ez * r[2, 0]
+        cv = ex * r[0, 1] + ey * r[1, 1] + ez * r[2, 1]
+        c0 = ex * r[0, 2] + ey * r[1, 2] + ez * r[2, 2]
+        return (float(cv) * self.vn[v0:v1] + float(c0))[:, None] + float(cu) * self.un[None, u0:u1]
+
+
+class DepthCaster:
+    """Renders one camera's z-depth (and object-class) images of a scene."""
+
+    def __init__(self, camera: DepthCameraModel) -> None:
+        self.camera = camera
+        # float32: at 8 m its rounding is 0.5 um, and the SIMD work halves
+        self._un = ((np.arange(camera.width) - camera.cx) / camera.fx).astype(np.float32)
+        self._vn = (-(np.arange(camera.height) - camera.cy) / camera.fy).astype(np.float32)
+
+    def cast(self, scene: Scene, world_from_camera: np.ndarray, *,
+             people: np.ndarray | None = None, person_radius: float = 250.0,
+             person_height: float = 1700.0, with_ids: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """(depth (H, W) float32 mm z-depth, 0 = no return; ids (H, W) uint8 object class, 0 = none,
+        or None without ``with_ids``).
+
+        world_from_camera: 4x4 (mm). people: (P, 2) person centres (x, z) mm, upright cylinders.
+        A return nearer than min_depth or beyond max_depth is no return.
+        """
+        cam = self.camera
+        rot = world_from_camera[:3, :3]
+        origin = [float(v) for v in world_from_camera[:3, 3]]  # python floats keep the arrays float32
+        rays = _Rays(rot, self._un, self._vn)
+        ids = np.zeros((cam.height, cam.width), dtype=np.uint8) if with_ids else None
+        camera_from_world = np.linalg.inv(world_from_camera)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            tbuf = self._floor(scene, rays, origin, camera_from_world, ids)
+            shapes: list[_Prism | _Cyl] = [*scene.prisms, *scene.cylinders]
+            if people is not None:
+                shapes += [_Cyl(float(px), float(pz), person_radius, 0.0, person_height, PERSON) for px, pz in people]
+            for shape in shapes:
+                window = self._window(shape.corners(), camera_from_world)
+                if window is None:
+                    continue
+                hit = _hit_prism if isinstance(shape, _Prism) else _hit_cylinder
+                t = hit(shape, rays, window, origin)
+                v0, v1, u0, u1 = window
+                tb = tbuf[v0:v1, u0:u1]
+                if ids is not None:
+                    ids[v0:v1, u0:u1][t < tb] = shape.kind
+                np.minimum(tb, t, out=tb)
+        valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
+        if ids is not None:
+            ids[~valid] = 0
+        tbuf[~valid] = 0.0
+        return tbuf, ids
+
+    def _window(self, corners: np.ndarray, camera_from_world: np.ndarray) -> tuple[int, int, int, int] | None:
+        """Pixel rows/columns [v0, v1) x [u0, u1) the shape can cover; None if it cannot be seen."""
+        cam = self.camera
+        pc = corners @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
+        front = pc[:, 2] > 1e-6
+        if not front.any() or pc[:, 2].min() > cam.max_depth:  # convex: its nearest z is at a corner
+            return None
+        if not front.all():
+            return 0, cam.height, 0, cam.width
+        u = pc[:, 0] / pc[:, 2] * cam.fx + cam.cx
+        v = -pc[:, 1] / pc[:, 2] * cam.fy + cam.cy
+        u0, u1 = max(0, math.floor(u.min())), min(cam.width, math.ceil(u.max()) + 1)
+        v0, v1 = max(0, math.floor(v.min())), min(cam.height, math.ceil(v.max()) + 1)
+        if u0 >= u1 or v0 >= v1:
+            return None
+        return v0, v1, u0, u1
+
+    def _floor(self, scene: Scene, rays: _Rays, origin: list[float], camera_from_world: np.ndarray,
+               ids: np.ndarray | None) -> np.ndarray:
+        """The depth buffer with the floor plane y = 0 in it, the pits cut out of it (a ray into a pit
+        ends on its walls or bottom)."""
+        cam = self.camera
+        full = (0, cam.height, 0, cam.width)
+        dy = rays.along(0.0, 1.0, 0.0, *full)
+        t = -float(origin[1]) / dy if origin[1] > 0 else np.full(dy.shape, np.inf, dtype=np.float32)
+        t[~(t > 0)] = np.inf
+        if ids is not None:
+            ids[np.isfinite(t)] = FLOOR
+        for pit in scene.pits:
+            top = pit.corners()[1::2]  # its rim at y = 0
+            window = self._window(top, camera_from_world)
+            if window is None:
+                continue
+            v0, v1, u0, u1 = window
+            tw = t[v0:v1, u0:u1]
+            dlx, dlz, olx, olz = _local(pit, rays, window, origin)
+            inside = np.isfinite(tw) & (np.abs(olx + tw * dlx) < pit.hw) & (np.abs(olz + tw * dlz) < pit.hd)
+            if inside.any():
+                _, fx = _slab(olx, dlx, -pit.hw, pit.hw)
+                _, fz = _slab(olz, dlz, -pit.hd, pit.hd)
+                _, fy = _slab(origin[1], dy[v0:v1, u0:u1], pit.y0, pit.y1)
+                tw[inside] = np.minimum(np.minimum(fx, fz), fy)[inside]
+                if ids is not None:
+                    ids[v0:v1, u0:u1][inside] = PIT
+        return t
+
+
+def _local(p: _Prism, rays: _Rays, window: tuple[int, int, int, int],
+           origin: list[float]) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """Ray direction components along the prism's axes over the window, and the origin's local coordinates."""
+    ox, oz = origin[0] - p.x, origin[2] - p.z
+    dlx = rays.along(p.ux[0], 0.0, p.ux[1], *window)
+    dlz = rays.along(p.uz[0], 0.0, p.uz[1], *window)
+    return dlx, dlz, ox * p.ux[0] + oz * p.ux[1], ox * p.uz[0] + oz * p.uz[1]
+
+
+def _slab(o: float, dd: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """Entry and exit ray parameters of the slab lo <= o + t*dd <= hi (a ray parallel to it: -inf/inf
+    inside, never outside). Call under np.errstate(divide/invalid ignored)."""
+    return _slab_inv(o, 1.0 / dd, lo, hi)
+
+
+def _slab_inv(o: float, inv: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
+    """``_slab`` given 1 / dd."""
+    t0, t1 = (lo - o) * inv, (hi - o) * inv
+    return np.minimum(t0, t1), np.maximum(t0, t1)
+
+
+def _hit_prism(p: _Prism, rays: _Rays, window: tuple[int, int, int, int], origin: list[float]) -> np.ndarray:
+    """Ray parameter of the first hit with the prism from outside (inf: none), over the window."""
+    if p.aligned:  # an axis-aligned box: world-axis slabs, their inverses shared
+        ex = abs(p.hw * p.ux[0]) + abs(p.hd * p.uz[0])
+        ez = abs(p.hw * p.ux[1]) + abs(p.hd * p.uz[1])
+        nx, fx = _slab_inv(origin[0], rays.inverse(0, *window), p.x - ex, p.x + ex)
+        nz, fz = _slab_inv(origin[2], rays.inverse(2, *window), p.z - ez, p.z + ez)
+    else:
+        dlx, dlz, olx, olz = _local(p, rays, window, origin)
+        nx, fx = _slab(olx, dlx, -p.hw, p.hw)
+        nz, fz = _slab(olz, dlz, -p.hd, p.hd)
+    ny, fy = _slab_inv(origin[1], rays.inverse(1, *window), p.y0, p.y1)
+    near = np.maximum(np.maximum(nx, nz), ny)
+    far = np.minimum(np.minimum(fx, fz), fy)
+    near[~((near <= far) & (near > 0))] = np.inf
+    return near
+
+
+def _hit_cylinder(c: _Cyl, rays: _Rays, window: tuple[int, int, int, int], origin: list[float]) -> np.ndarray:
+    """Ray parameter of the first hit with an upright cylinder (side or caps) from outside (inf: none)."""
+    ox, oy, oz = origin[0] - c.x, origin[1], origin[2] - c.z
+    dx = rays.along(1.0, 0.0, 0.0, *window)
+    dy = rays.along(0.0, 1.0, 0.0, *window)
+    dz = rays.along(0.0, 0.0, 1.0, *window)
+    a = dx * dx + dz * dz
+    b = ox * dx + oz * dz
+    disc = b * b - a * (ox * ox + oz * oz - c.r * c.r)
+    t = (-b - np.sqrt(disc)) / a
+    y = oy + t * dy
+    t[~((t > 0) & (y >= c.y0) & (y <= c.y1))] = np.inf  # NaN (no real root) fails every test
+    for yc in (c.y0, c.y1):
+        if yc == oy:
+            continue
+        tc = (yc - oy) / dy
+        hx, hz = ox + tc * dx, oz + tc * dz
+        cap = (tc > 0) & (hx * hx + hz * hz <= c.r * c.r) & (tc < t)
+        t[cap] = tc[cap]
+    return t
+
+
+@dataclass(frozen=True, kw_only=True)
+class DepthNoise:
+    """Kinect-like noise: z-depth std ``sigma_per_m2`` mm per m^2 of depth (sigma = k*z^2), and
+    dropout: pixels next to a depth edge (relative jump > ``edge_jump``) go missing with
+    probability ``edge_dropout``, any pixel with probability ``dropout``."""
+
+    sigma_per_m2: float = 1.4
+    edge_jump: float = 0.05
+    edge_dropout: float = 0.5
+    dropout: float = 0.0
+
+    def apply(self, depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A noisy copy of ``depth`` (mm, 0 = no return)."""
+        valid = depth > 0
+        zm = depth * 1e-3
+        out = np.where(valid, depth + rng.standard_normal(depth.shape) * self.sigma_per_m2 * zm * zm, 0.0)
+        if self.edge_dropout > 0:
+            edge = np.zeros_like(valid)
+            for axis in (0, 1):
+                jump = np.abs(np.diff(depth, axis=axis)) > self.edge_jump * np.maximum(
+                    depth[:-1, :] if axis == 0 else depth[:, :-1], depth[1:, :] if axis == 0 else depth[:, 1:])
+                if axis == 0:
+                    edge[:-1, :] |= jump
+                    edge[1:, :] |= jump
+                else:
+                    edge[:, :-1] |= jump
+                    edge[:, 1:] |= jump
+            out[edge & (rng.random(depth.shape) < self.edge_dropout)] = 0.0
+        if self.dropout > 0:
+            out[rng.random(depth.shape) < self.dropout] = 0.0
+        return np.maximum(out, 0.0)
+
+
+PALETTE = np.array([[0, 0, 0], [150, 150, 150], [40, 90, 170], [60, 60, 200], [30, 30, 30], [200, 200, 210]],
+                   dtype=np.float32)  # BGR per object class
+
+
+def colour_image(depth: np.ndarray, ids: np.ndarray, *, max_depth: float = 8000.0) -> np.ndarray:
+    """(H, W, 3) uint8 BGR: each object class in its colour, darker with distance."""
+    shade = 1.0 - 0.6 * np.clip(depth / max_depth, 0.0, 1.0)
+    return (PALETTE[ids] * shade[..., None]).astype(np.uint8)
+
+
+def to_depth16(depth: np.ndarray) -> np.ndarray:
+    """mm z-depth (0 = none) as the uint16 image a CameraRGBDSimple sends (depthFactor 1)."""
+    return np.clip(np.rint(depth), 0, 65535).astype(np.uint16)
+
+
+__all__ = ["DepthCameraModel", "DepthCaster", "DepthNoise", "Scene", "colour_image", "pose_matrix", "rect_corners",
+           "to_depth16"]

@@ -1,0 +1,155 @@
+"""The simulation core: a world, its people, the differential base, collisions and goals.
+
+Pure: ``step(dt)`` advances simulated time; nothing here reads a clock or touches the bus.
+Frames and units of ``world.py`` (mm, rad; ground plane X right / Z forward).
+
+Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that
+would is undone and the base stops (a bumper). A contact is an event once, when it starts:
+``obstacle`` and ``person`` (the robot was moving: they count against the navigator) or
+``person-into-stopped-robot`` (a person walked into it standing: recorded apart).
+Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the
+robot's centre, failed after ``goal_timeout_s`` s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .base import BaseLimits, DifferentialBase
+from .people import CONTACT_MARGIN, PeopleWalkers
+from .world import DEFAULT_FOOTPRINT, World
+
+#: The trajectory keeps one pose per this many seconds of simulated time.
+TRAJECTORY_EVERY_S = 0.1
+
+
+@dataclass(frozen=True, kw_only=True)
+class Collision:
+    """A contact event: simulated time s, kind, what was touched, the robot pose, whether it moved."""
+
+    time_s: float
+    kind: str
+    what: str
+    pose: tuple[float, float, float]
+    moving: bool
+
+
+@dataclass
+class GoalResult:
+    """One goal's outcome: (x, z) mm, reached or not, time taken s."""
+
+    x: float
+    z: float
+    reached: bool
+    time_s: float
+
+
+@dataclass
+class Counters:
+    """What happened so far."""
+
+    collisions: int = 0
+    person_contacts: int = 0
+    blocked_steps: int = 0
+    goals: list[GoalResult] = field(default_factory=list)
+
+
+class Simulation:
+    """The simulated world state, advanced by ``step``."""
+
+    def __init__(self, world: World, *, limits: BaseLimits | None = None, seed: int = 0,
+                 footprint: tuple[float, float] = DEFAULT_FOOTPRINT, goal_tolerance: float = 300.0,
+                 goal_timeout_s: float = 120.0) -> None:
+        self.world = world
+        self.footprint = footprint
+        start = (world.robot.x, world.robot.z, world.robot.alpha)
+        self.base = DifferentialBase(limits=limits or BaseLimits(), pose=start, seed=seed)
+        self.people = PeopleWalkers(world, seed=seed, footprint=footprint)
+        self.goals = world.goal_points(footprint=footprint)
+        self.goal_index = 0 if self.goals else -1
+        self.goal_started_s = 0.0
+        self.goal_tolerance, self.goal_timeout_s = goal_tolerance, goal_timeout_s
+        self.time_s = 0.0
+        self.counters = Counters()
+        self.trajectory: list[tuple[float, float, float]] = [self.base.pose]
+        self._last_sample_s = 0.0
+        self._in_contact: set[str] = set()
+        self._near_footprint = (footprint[0] + 2 * CONTACT_MARGIN, footprint[1] + 2 * CONTACT_MARGIN)
+        self._near_obstacle = False
+
+    def command(self, adv: float, rot: float) -> tuple[float, float]:
+        """setSpeedBase now (mm/s, rad/s), clamped; returns what was kept."""
+        return self.base.command(adv, rot, now_s=self.time_s)
+
+    def _blocked_by(self, pose: tuple[float, float, float]) -> str:
+        x, z, a = pose
+        self._near_obstacle = self.world.collides(x, z, a, footprint=self._near_footprint)
+        if self._near_obstacle and self.world.collides(x, z, a, footprint=self.footprint):
+            return "obstacle"
+        if self.people.overlapping(pose):
+            return "person"
+        return ""
+
+    def step(self, dt: float) -> list[Collision]:
+        """Advance dt s: base (watchdog, limits, motion), people, collisions, goals; the new contacts."""
+        self.time_s += dt
+        before = self.base.pose
+        moving = self.base.is_moving or self.base.target_adv != 0.0 or self.base.target_rot != 0.0
+        self.base.step(dt, now_s=self.time_s)
+        blocked = self._blocked_by(self.base.pose)
+        if blocked:  # the bumper: undo the step and stop
+            self.base.pose = before
+            self.base.adv = self.base.rot = 0.0
+            self.base.target_adv = self.base.target_rot = 0.0
+            self.counters.blocked_steps += 1
+        self.people.step(dt, now_s=self.time_s, robot=self.base.pose)
+        events = self._contacts(blocked, moving)
+        self._goals()
+        if self.time_s - self._last_sample_s >= TRAJECTORY_EVERY_S - 1e-9:
+            self.trajectory.append(self.base.pose)
+            self._last_sample_s = self.time_s
+        return events
+
+    def _contacts(self, blocked: str, moving: bool) -> list[Collision]:
+        now: set[str] = set()
+        if blocked == "obstacle" or self._near_obstacle:  # the pose kept is within one step of the tested one
+            now.add("obstacle")
+        for i in self.people.touching(self.base.pose):
+            now.add(f"person {i}")
+        events = []
+        for what in sorted(now - self._in_contact):
+            if what == "obstacle":
+                kind = "obstacle"
+            else:
+                kind = "person" if moving else "person-into-stopped-robot"
+            if kind == "person-into-stopped-robot":
+                self.counters.person_contacts += 1
+            else:
+                self.counters.collisions += 1
+            events.append(Collision(time_s=self.time_s, kind=kind, what=what, pose=self.base.pose, moving=moving))
+        self._in_contact = now  # a contact lasts while within CONTACT_MARGIN
+        return events
+
+    def _goals(self) -> None:
+        if self.goal_index < 0:
+            return
+        gx, gz = self.goals[self.goal_index]
+        x, z, _ = self.base.pose
+        elapsed = self.time_s - self.goal_started_s
+        reached = math.hypot(gx - x, gz - z) <= self.goal_tolerance
+        if reached or elapsed >= self.goal_timeout_s:
+            self.counters.goals.append(GoalResult(gx, gz, reached, elapsed))
+            self.goal_index = self.goal_index + 1 if self.goal_index + 1 < len(self.goals) else -1
+            self.goal_started_s = self.time_s
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        """The current goal (x, z) mm, None when all are done."""
+        return None if self.goal_index < 0 else self.goals[self.goal_index]
+
+    def people_xz(self) -> np.ndarray:
+        """(P, 2) person centres, mm."""
+        return self.people.pos

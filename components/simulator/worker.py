@@ -1,0 +1,248 @@
+"""simulator: the simulated world and differential base as a RoboComp component.
+
+Serves DifferentialRobot exactly as a real base driver (setSpeedBase, stopBase,
+getBaseState, the odometry stream on GenericBase/pushBaseState), stopping when no command
+arrives within WatchdogMs, and Simulator (ground truth: the robot's true pose, the people,
+collisions, goals). compute() is one physics step every Period ms of the clock it is given:
+real time live, the simulated clock in lockstep. The cameras are separate components
+(``camerargbd-sim``) that render from the ground truth stream.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from innermodel import InnerModel, InnerModelError
+
+from ...interfaces import messages as m
+from ...interfaces.idsl import DIFFERENTIAL_ROBOT, GENERIC_BASE, SIMULATOR, Interface
+from ..runtime import Config, Param, Worker, run_component
+from .base import BaseLimits
+from .picture import top_down_png
+from .sim import Simulation
+from .world import DEFAULT_FOOTPRINT, WorldError, check_world, load_world
+
+#: A real-time step longer than this (a stalled process) is cut to it, and counted.
+MAX_STEP_S = 0.1
+
+WORLD_PARAMS = (
+    Param("World", "str", required=True,
+          help="world: a YAML file (relative to this .conf), a shipped name (arena5x5, people, office), "
+               "barn:N or barn:PATH#N"),
+    Param("InnerModelPath", "path", required=True, help="the robot's InnerModel XML"),
+    Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
+)
+
+
+def world_of(cfg: Config):  # noqa: ANN201 - World
+    """The world a .conf names (a path relative to the .conf, a shipped name, barn:N); ConfigError."""
+    spec = cfg["World"]
+    local = cfg.conf.folder / spec
+    try:
+        return load_world(local if local.suffix in (".yaml", ".yml") and local.exists() else spec)
+    except WorldError as exc:
+        raise cfg.error("World", str(exc)) from None
+
+
+def robot_of(cfg: Config) -> tuple[InnerModel, str]:
+    """The InnerModel and its differentialrobot node id; ConfigError if there is none."""
+    try:
+        im = InnerModel.load(cfg["InnerModelPath"])
+    except (InnerModelError, OSError) as exc:
+        raise cfg.error("InnerModelPath", str(exc)) from None
+    robots = [n.id for n in im.nodes_of_type("differentialrobot")]
+    robot_id = cfg["RobotID"] or (robots[0] if robots else "")
+    if robot_id not in robots:
+        raise cfg.error("RobotID" if cfg["RobotID"] else "InnerModelPath",
+                        f"no differentialrobot node {robot_id!r} in {cfg['InnerModelPath']} (has {robots})")
+    return im, robot_id
+
+
+class SimulatorWorker(Worker):
+    """The simulated world, people and differential base (DifferentialRobot + Simulator)."""
+
+    NAME = "simulator"
+    HELP = "Simulate a world with moving people and a differential robot (DifferentialRobot, ground truth)."
+    DEFAULT_PERIOD_MS = 20
+    IMPLEMENTS = ((DIFFERENTIAL_ROBOT, "DifferentialRobot"), (SIMULATOR, "Simulator"))
+    PARAMS = (
+        *WORLD_PARAMS,
+        Param("Seed", "int", 0, "random seed (people, odometry noise); a lockstep run depends only on it"),
+        Param("MaxAdvance", "float", 600.0, "max advance speed, mm/s", min=1),
+        Param("MaxRotation", "float", 1.2, "max rotation speed, rad/s", min=0.01),
+        Param("MaxAcceleration", "float", 800.0, "max advance acceleration, mm/s^2", min=1),
+        Param("MaxRotAcceleration", "float", 3.0, "max rotation acceleration, rad/s^2", min=0.01),
+        Param("WatchdogMs", "int", 500, "the base stops when no command came for this long, ms", min=1),
+        Param("OdometryNoise", "float", 0.0, "std of the odometry's relative error per step (distance)", min=0),
+        Param("OdometryRotNoise", "float", 0.0, "std of the odometry's relative error per step (rotation)", min=0),
+        Param("FootprintWidth", "float", DEFAULT_FOOTPRINT[0], "robot footprint along X, mm", min=1),
+        Param("FootprintDepth", "float", DEFAULT_FOOTPRINT[1], "robot footprint along Z, mm", min=1),
+        Param("GoalTolerance", "float", 300.0, "a goal is reached within this distance, mm", min=1),
+        Param("GoalTimeout", "float", 120.0, "a goal not reached within this time failed, s", min=1),
+        Param("PicturePath", "path", "", "write a top-down PNG of the world, path and goals here at exit"),
+    )
+
+    @classmethod
+    def check(cls, cfg: Config) -> None:
+        """The world loads and is valid for this footprint; the InnerModel has the robot."""
+        world = world_of(cfg)
+        robot_of(cfg)
+        problems = check_world(world, footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]))
+        if problems:
+            raise cfg.error("World", "; ".join(problems))
+
+    def node_id(self, interface: Interface) -> str:
+        """The robot's node."""
+        return self.robot_id
+
+    def __init__(self, rt: object) -> None:
+        super().__init__(rt)
+        self.im, self.robot_id = robot_of(self.cfg)
+
+    def start(self) -> None:
+        """Build the simulation; declare the streams."""
+        cfg = self.cfg
+        self.world = world_of(cfg)
+        limits = BaseLimits(max_adv=cfg["MaxAdvance"], max_rot=cfg["MaxRotation"], max_acc=cfg["MaxAcceleration"],
+                            max_rot_acc=cfg["MaxRotAcceleration"], watchdog_s=cfg["WatchdogMs"] / 1000,
+                            odom_dist_noise=cfg["OdometryNoise"], odom_rot_noise=cfg["OdometryRotNoise"])
+        self.sim = Simulation(self.world, limits=limits, seed=cfg["Seed"],
+                              footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]),
+                              goal_tolerance=cfg["GoalTolerance"], goal_timeout_s=cfg["GoalTimeout"])
+        self.base_pub = self.rt.publisher(GENERIC_BASE, "pushBaseState")
+        self.truth_pub = self.rt.publisher(SIMULATOR, "pushGroundTruth")
+        self.collision_pub = self.rt.publisher(SIMULATOR, "pushCollision")
+        self.last_s: float | None = None
+        self.log.info("world %s: %d shapes, %d people, %d goals; robot %s at (%.0f, %.0f, %.2f)", self.world.name,
+                      len(self.world.shapes), len(self.sim.people), len(self.sim.goals), self.robot_id,
+                      *self.sim.base.pose)
+
+    def compute(self) -> None:
+        """One physics step (the time since the last one), then base state, ground truth, contacts."""
+        now = self.rt.clock.monotonic()
+        if self.last_s is None:
+            self.last_s = now
+            dt = 0.0
+        else:
+            dt, self.last_s = now - self.last_s, now
+        if dt > MAX_STEP_S:
+            self.rt.stats.count("lag/steps-cut")
+            dt = MAX_STEP_S
+        stamp = self.rt.clock.now_ns()
+        events = self.sim.step(dt) if dt > 0 else []
+        self.base_pub.put(self.sim.base.base_state(stamp_ns=stamp, node_id=self.robot_id))
+        self.truth_pub.put(self.getGroundTruth(stamp))
+        for ev in events:
+            x, z, a = ev.pose
+            self.log.info("contact at %.1f s: %s (%s) at (%.0f, %.0f)", ev.time_s, ev.kind, ev.what, x, z)
+            self.collision_pub.put(m.TCollision(header=m.THeader(stampNs=stamp, nodeId=self.robot_id), kind=ev.kind,
+                                                what=ev.what, x=x, z=z, alpha=a, moving=ev.moving))
+
+    def update_gauges(self) -> None:
+        """Simulated time, collisions, goals."""
+        c = self.sim.counters
+        g = self.rt.stats.gauge
+        g("sim/time_s", self.sim.time_s)
+        g("sim/collisions", c.collisions)
+        g("sim/person_contacts", c.person_contacts)
+        g("sim/goals_reached", sum(r.reached for r in c.goals))
+        g("sim/goals_failed", sum(not r.reached for r in c.goals))
+        g("base/clamped_commands", self.sim.base.clamped)
+
+    def stop(self) -> None:
+        """Write the picture, if asked."""
+        if self.cfg["PicturePath"]:
+            path = Path(self.cfg["PicturePath"])
+            self.write_picture(path)
+            self.log.info("picture of the run: %s", path)
+
+    def write_picture(self, path: Path) -> None:
+        """Top-down PNG: the world, the path so far, the goals (reached green, failed red, pending rings)."""
+        results = self.sim.counters.goals
+        top_down_png(self.world, path, trajectory=np.array(self.sim.trajectory),
+                     goals_reached=[(r.x, r.z) for r in results if r.reached],
+                     goals_failed=[(r.x, r.z) for r in results if not r.reached])
+
+    # ----------------------------------------------------------------- Simulator
+    def getGroundTruth(self, stamp: int | None = None) -> m.TGroundTruth:
+        """The true state now."""
+        s, c = self.sim, self.sim.counters
+        x, z, a = s.base.pose
+        goal = s.goal
+        ppl = s.people_xz().astype(np.float32)
+        return m.TGroundTruth(
+            header=m.THeader(stampNs=stamp or self.rt.clock.now_ns(), nodeId=self.robot_id), simTime=s.time_s,
+            robotX=x, robotZ=z, robotAlpha=a, adv=s.base.adv, rot=s.base.rot,
+            peopleX=np.ascontiguousarray(ppl[:, 0]), peopleZ=np.ascontiguousarray(ppl[:, 1]),
+            peopleRadius=s.people.radius, peopleHeight=s.people.height,
+            goalX=goal[0] if goal else 0.0, goalZ=goal[1] if goal else 0.0, goalIndex=s.goal_index,
+            collisions=c.collisions, personContacts=c.person_contacts,
+            goalsReached=sum(r.reached for r in c.goals), goalsFailed=sum(not r.reached for r in c.goals))
+
+    # ----------------------------------------------------------------- DifferentialRobot
+    def getBaseState(self) -> m.TBaseState:
+        """The odometry (not the true pose)."""
+        return self.sim.base.base_state(stamp_ns=self.rt.clock.now_ns(), node_id=self.robot_id)
+
+    def getBasePose(self) -> m.TBasePose:
+        """The odometry pose."""
+        x, z, a = self.sim.base.odometry
+        return m.TBasePose(x=x, z=z, alpha=a)
+
+    def setSpeedBase(self, request: m.TSpeedBase) -> None:
+        """Command speeds (mm/s, rad/s); clamped to the limits; feeds the watchdog."""
+        kept = self.sim.command(float(request.adv), float(request.rot))
+        if kept != (request.adv, request.rot):
+            self.rt.stats.count("base/clamped")
+
+    def stopBase(self) -> None:
+        """Stop (decelerating within the limits)."""
+        self.sim.base.stop(now_s=self.sim.time_s)
+
+    def resetOdometer(self) -> None:
+        """The odometry reads zero."""
+        self.sim.base.reset_odometer()
+
+    def setOdometer(self, request: m.TBaseState) -> None:
+        """The odometry reads the given x, z, alpha."""
+        self.sim.base.set_odometer(request.x, request.z, request.alpha)
+
+    def setOdometerPose(self, request: m.TBasePose) -> None:
+        """The odometry reads the given pose."""
+        self.sim.base.set_odometer(request.x, request.z, request.alpha)
+
+    def correctOdometer(self, request: m.TBasePose) -> None:
+        """An external correction (reported in the corrected* fields)."""
+        self.sim.base.correct_odometer(request.x, request.z, request.alpha)
+
+
+def check_main(spec: str, *, footprint: tuple[float, float] = DEFAULT_FOOTPRINT) -> int:
+    """``simulator --check WORLD``: 0 if valid, 2 with the problems on stderr."""
+    try:
+        world = load_world(spec)
+    except WorldError as exc:
+        print(f"simulator: {exc}", file=sys.stderr)
+        return 2
+    problems = check_world(world, footprint=footprint)
+    for p in problems:
+        print(f"simulator: {spec}: {p}", file=sys.stderr)
+    if not problems:
+        print(f"{spec}: ok ({world.name}: {len(world.shapes)} shapes, "
+              f"{world.people.count if world.people else 0} people)")
+    return 2 if problems else 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point: ``simulator CONF`` or ``simulator --check WORLD``."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    if args and args[0] == "--check":
+        parser = argparse.ArgumentParser(prog="simulator --check", description="validate a world and exit 0 or 2")
+        parser.add_argument("world", help="a world file, a shipped name (arena5x5) or barn:N")
+        ns = parser.parse_args(args[1:])
+        return check_main(ns.world)
+    return run_component(SimulatorWorker, args)

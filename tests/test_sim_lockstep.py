@@ -1,0 +1,130 @@
+"""The simulation core (collisions, people, goals) and the lockstep run of the whole robot:
+simulator + three simulated cameras + laserrgbd + wander in one process on a simulated clock."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from rclaser.components.runtime.local import LocalBus, LocalProxy
+from rclaser.components.simulator.base import BaseLimits
+from rclaser.components.simulator.lockstep import simulated_robot
+from rclaser.components.simulator.sim import Simulation
+from rclaser.components.simulator.world import parse_world
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT
+
+
+def open_world(shapes: list[dict], **extra: object):
+    return parse_world({"arena": {"width": 6000, "depth": 6000}, "robot": {"x": 0, "z": 0}, "shapes": shapes,
+                        **extra})
+
+
+def test_driving_into_a_wall_is_one_collision_and_the_robot_stops_at_it():
+    sim = Simulation(open_world([{"type": "box", "x": 0, "z": 1000, "width": 2000, "depth": 200, "height": 800}]))
+    events = []
+    for k in range(400):  # 4 s at 500 mm/s towards a box whose face is 650 mm from the robot's front
+        if k % 10 == 0:
+            sim.command(500.0, 0.0)
+        events += sim.step(0.01)
+    assert [e.kind for e in events] == ["obstacle"] and events[0].moving
+    assert sim.counters.collisions == 1
+    assert 900 - 250 - 20 < sim.base.pose[1] + 250 <= 900  # stopped at the face (z = 900), not through it
+    assert not sim.base.is_moving
+
+
+def test_a_person_walking_into_the_stopped_robot_is_recorded_apart():
+    w = open_world([], people={"count": 1, "region": [-2500, -2500, 2500, 2500], "speed": [800, 800], "seed": 0})
+    sim = Simulation(w)
+    sim.people.pos[0] = (0.0, 1500.0)
+    sim.people.target[0] = (0.0, 0.0)  # straight at the robot
+    sim.people.walking[0] = True
+    events = []
+    for _ in range(300):
+        events += sim.step(0.01)
+    assert [e.kind for e in events] == ["person-into-stopped-robot"]
+    assert sim.counters.person_contacts == 1 and sim.counters.collisions == 0
+    assert np.hypot(*sim.people.pos[0]) >= 250 + 250 - 1  # it stopped at the robot, not inside it
+
+
+def test_goals_are_reached_in_turn():
+    w = open_world([], goals=[[0, 1000], [0, 2000]])
+    sim = Simulation(w, goal_tolerance=200.0)
+    for k in range(800):
+        if k % 10 == 0:
+            sim.command(400.0, 0.0)
+        sim.step(0.01)
+    assert [g.reached for g in sim.counters.goals] == [True, True] and sim.goal is None
+
+
+def run_robot(tmp_path, *, seed: int, seconds: float = 8.0, **kw: object):
+    ls = simulated_robot(folder=tmp_path, world="arena5x5", seed=seed, **kw)
+    ls.start()
+    ls.run(seconds)
+    sim = ls.runtime("simulator").worker.sim
+    scan = ls.runtime("laserrgbd").worker.scan
+    result = (np.array(sim.trajectory), sim.people_xz().copy(), np.asarray(scan.dist).copy(),
+              np.asarray(scan.state).copy())
+    ls.close()
+    return result
+
+
+def test_a_lockstep_run_is_bit_identical_when_repeated(tmp_path):
+    a = run_robot(tmp_path / "a", seed=3)
+    b = run_robot(tmp_path / "b", seed=3)
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x, y)
+    assert np.hypot(*(a[0][-1, :2] - a[0][0, :2])) > 300  # the wander moved it
+    c = run_robot(tmp_path / "c", seed=4)
+    assert not np.array_equal(a[1], c[1])  # another seed: the people walk elsewhere
+
+
+def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
+    world = {"name": "box-ahead", "arena": {"width": 8000, "depth": 8000}, "robot": {"x": 0, "z": 0, "alpha": 0},
+             "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 800},
+                        {"type": "cylinder", "x": -1732, "z": -1000, "radius": 100, "height": 1500}]}
+    path = tmp_path / "box.yaml"
+    path.write_text(yaml.safe_dump(world))
+    ls = simulated_robot(folder=tmp_path, world=str(path), wander=False)
+    ls.start()
+    ls.run(1.0)
+    scan = ls.runtime("laserrgbd").worker.scan
+    angles, dist, state = np.asarray(scan.angle), np.asarray(scan.dist), np.asarray(scan.state)
+    ahead = np.argmin(np.abs(angles))
+    assert state[ahead] == m.BeamState.HIT and dist[ahead] == pytest.approx(1900.0, abs=15.0)
+    # the pole at 240 degrees (-120), 2 m away: its near side at 1900 mm, seen by the left camera
+    pole = np.argmin(np.abs(angles - math.atan2(-1732, -1000)))
+    assert state[pole] == m.BeamState.HIT and dist[pole] == pytest.approx(1900.0, abs=20.0)
+    # the gap between the front and right cameras (about 60 degrees) is unknown, never free
+    gap = np.argmin(np.abs(angles - math.radians(60)))
+    assert state[gap] == m.BeamState.UNKNOWN
+    ls.close()
+
+
+def test_the_base_stops_when_commands_stop_coming(tmp_path):
+    ls = simulated_robot(folder=tmp_path, wander=False, simulator={"WatchdogMs": 300})
+    ls.start()
+    base = LocalProxy(ls.bus, DIFFERENTIAL_ROBOT, "simulator")
+    base.setSpeedBase(adv=300.0, rot=0.0)
+    ls.run(0.25)
+    assert base.getBaseState().isMoving
+    ls.run(1.0)
+    state = base.getBaseState()
+    assert not state.isMoving and state.advVz == 0.0
+    ls.close()
+
+
+def test_the_local_bus_counts_what_it_carries():
+    bus = LocalBus()
+    got = []
+    bus.subscribers["k"] = [got.append]
+    bus.publish("k", m.TSpeedBase(adv=1.0, rot=2.0))
+    assert got == [m.TSpeedBase(adv=1.0, rot=2.0)] and got[0] is not None
+
+
+def test_base_limits_clamp_in_the_simulation():
+    sim = Simulation(open_world([]), limits=BaseLimits(max_adv=300.0))
+    assert sim.command(900.0, 0.0) == (300.0, 0.0)
