@@ -1,15 +1,23 @@
-# The main job on one machine (`bash deploy/main`), until the simulator lands: two real
-# Kinect recordings replayed as the front and right cameras of deploy/innermodel/robot3cams.xml,
-# a real SICK log as its laser, and laserrgbd fusing them all (cameras found by discovery).
-# The launcher runs a Zenoh router on loopback; every .conf connects to it (scouting off).
+# The main job on one machine (`bash deploy/main`): the simulated robot end to end, no hardware.
+# The simulator (arena5x5, two people), its three cameras as their own processes, laserrgbd
+# fusing them, the scripted wander driving the base, and the live browser scene of sim-viewer
+# (http://127.0.0.1:8080). Drive by hand instead: remove the wander entry and run
+# `rc-teleop --connect tcp/127.0.0.1:7447`. The launcher runs a Zenoh router on loopback.
+# The replayed real recordings are deploy/replay.yaml.
 router: tcp/127.0.0.1:7447
-status_every_s: 5
+status_every_s: 10
 components:
+  - command: simulator
+    conf: conf/sim-simulator.conf
+  - command: camerargbd-sim
+    conf: conf/sim-camera-front.conf
+  - command: camerargbd-sim
+    conf: conf/sim-camera-right.conf
+  - command: camerargbd-sim
+    conf: conf/sim-camera-left.conf
   - command: laserrgbd
-    conf: conf/laserrgbd.conf
-  - command: laser-replay
-    conf: conf/laser-replay.conf
-  - command: camerargbd-replay
-    conf: conf/camerargbd-replay-five-people.conf
-  - command: camerargbd-replay
-    conf: conf/camerargbd-replay-office.conf
+    conf: conf/sim-laserrgbd.conf
+  - command: wander
+    conf: conf/sim-wander.conf
+  - command: sim-viewer
+    conf: conf/sim-viewer.conf

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -57,3 +58,16 @@ def wait_for(predicate, *, timeout: float = 10.0, step: float = 0.02):
             return value
         time.sleep(step)
     return predicate()
+
+
+def stop_processes(procs, *, timeout: float = 10.0) -> None:
+    """SIGTERM every process still running, wait for each (up to ``timeout`` s), kill what is left."""
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGTERM)
+    for proc in procs:
+        try:
+            proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import client_session, free_port, start_component, wait_for
+from conftest import client_session, free_port, start_component, stop_processes, wait_for
 from fusion_reference import assert_scans_match, reference_scan
 from innermodel import InnerModel
 from rclaser.components.runtime.rpc import Proxy, ProxyUnavailable
@@ -117,14 +117,7 @@ class Bus:
         return (self.tmp / f"{name}.log").read_text()
 
     def close(self) -> None:
-        for proc in self.procs.values():
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGTERM)
-        for proc in self.procs.values():
-            try:
-                proc.wait(10)
-            except Exception:
-                proc.kill()
+        stop_processes(self.procs.values())
         self.session.close()
 
 

@@ -10,6 +10,7 @@ ground truth (simulator gone) it publishes nothing: a stale world is never sent 
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -164,3 +165,7 @@ class CameraRGBDSim(Worker):
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point."""
     return run_component(CameraRGBDSim, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

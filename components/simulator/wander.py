@@ -12,6 +12,7 @@ clear up to their observed extent. Deterministic: the same scans give the same c
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 
 import numpy as np
@@ -101,3 +102,7 @@ class Wander(Worker):
 def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point."""
     return run_component(Wander, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

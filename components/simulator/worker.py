@@ -246,3 +246,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ns = parser.parse_args(args[1:])
         return check_main(ns.world)
     return run_component(SimulatorWorker, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
