@@ -12,6 +12,7 @@ box (culled when behind the camera or beyond ``max_depth``), so cost follows cov
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -180,22 +181,9 @@ class DepthCaster:
         rays = _Rays(rot, self._un, self._vn)
         ids = np.zeros((cam.height, cam.width), dtype=np.uint8) if with_ids else None
         camera_from_world = np.linalg.inv(world_from_camera)
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            tbuf = self._floor(scene, rays, origin, camera_from_world, ids)
-            shapes: list[_Prism | _Cyl] = [*scene.prisms, *scene.cylinders]
-            if people is not None:
-                shapes += [_Cyl(float(px), float(pz), person_radius, 0.0, person_height, PERSON) for px, pz in people]
-            for shape in shapes:
-                window = self._window(shape.corners(), camera_from_world)
-                if window is None:
-                    continue
-                hit = _hit_prism if isinstance(shape, _Prism) else _hit_cylinder
-                t = hit(shape, rays, window, origin)
-                v0, v1, u0, u1 = window
-                tb = tbuf[v0:v1, u0:u1]
-                if ids is not None:
-                    ids[v0:v1, u0:u1][t < tb] = shape.kind
-                np.minimum(tb, t, out=tb)
+        tbuf = _cast(scene, rays, origin, (0, cam.height, 0, cam.width),
+                     lambda corners: self._window(corners, camera_from_world), ids,
+                     _people(people, person_radius, person_height))
         valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
         if ids is not None:
             ids[~valid] = 0
@@ -219,34 +207,90 @@ class DepthCaster:
             return None
         return v0, v1, u0, u1
 
-    def _floor(self, scene: Scene, rays: _Rays, origin: list[float], camera_from_world: np.ndarray,
-               ids: np.ndarray | None) -> np.ndarray:
-        """The depth buffer with the floor plane y = 0 in it, the pits cut out of it (a ray into a pit
-        ends on its walls or bottom)."""
-        cam = self.camera
-        full = (0, cam.height, 0, cam.width)
-        dy = rays.along(0.0, 1.0, 0.0, *full)
-        t = -float(origin[1]) / dy if origin[1] > 0 else np.full(dy.shape, np.inf, dtype=np.float32)
-        t[~(t > 0)] = np.inf
-        if ids is not None:
-            ids[np.isfinite(t)] = FLOOR
-        for pit in scene.pits:
-            top = pit.corners()[1::2]  # its rim at y = 0
-            window = self._window(top, camera_from_world)
+
+
+class _RayList:
+    """Arbitrary world-frame ray directions (N, 3) in the ``_Rays`` interface: one row of N."""
+
+    def __init__(self, dirs: np.ndarray) -> None:
+        self.dirs = np.asarray(dirs, dtype=np.float32)
+        self._inv: dict[int, np.ndarray] = {}
+
+    def along(self, ex: float, ey: float, ez: float, v0: int, v1: int, u0: int, u1: int) -> np.ndarray:
+        """(1, u1-u0) component of the directions along (ex, ey, ez)."""
+        d = self.dirs[u0:u1]
+        return (float(ex) * d[:, 0] + float(ey) * d[:, 1] + float(ez) * d[:, 2])[None, :]
+
+    def inverse(self, axis: int, v0: int, v1: int, u0: int, u1: int) -> np.ndarray:
+        """1 / (direction component along world axis ``axis``) over the window."""
+        inv = self._inv.get(axis)
+        if inv is None:
+            inv = self._inv[axis] = (1.0 / self.dirs[:, axis])[None, :]
+        return inv[:, u0:u1]
+
+
+Window = tuple[int, int, int, int]
+
+
+def _people(people: np.ndarray | None, radius: float, height: float) -> list[_Cyl]:
+    return [] if people is None else [_Cyl(float(px), float(pz), radius, 0.0, height, PERSON) for px, pz in people]
+
+
+def _cast(scene: Scene, rays: _Rays | _RayList, origin: list[float], full: Window,
+          window_of: Callable[[np.ndarray], Window | None], ids: np.ndarray | None, extra: list[_Cyl]) -> np.ndarray:
+    """The ray parameters of the first hits over ``full`` (inf: none): the floor and its pits, then every
+    shape over the window ``window_of(its corners)`` (None: not seen); ``ids`` gets each pixel's class."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        tbuf = _floor(scene, rays, origin, full, window_of, ids)
+        for shape in [*scene.prisms, *scene.cylinders, *extra]:
+            window = window_of(shape.corners())
             if window is None:
                 continue
+            hit = _hit_prism if isinstance(shape, _Prism) else _hit_cylinder
+            t = hit(shape, rays, window, origin)
             v0, v1, u0, u1 = window
-            tw = t[v0:v1, u0:u1]
-            dlx, dlz, olx, olz = _local(pit, rays, window, origin)
-            inside = np.isfinite(tw) & (np.abs(olx + tw * dlx) < pit.hw) & (np.abs(olz + tw * dlz) < pit.hd)
-            if inside.any():
-                _, fx = _slab(olx, dlx, -pit.hw, pit.hw)
-                _, fz = _slab(olz, dlz, -pit.hd, pit.hd)
-                _, fy = _slab(origin[1], dy[v0:v1, u0:u1], pit.y0, pit.y1)
-                tw[inside] = np.minimum(np.minimum(fx, fz), fy)[inside]
-                if ids is not None:
-                    ids[v0:v1, u0:u1][inside] = PIT
-        return t
+            tb = tbuf[v0:v1, u0:u1]
+            if ids is not None:
+                ids[v0:v1, u0:u1][t < tb] = shape.kind
+            np.minimum(tb, t, out=tb)
+    return tbuf
+
+
+def _floor(scene: Scene, rays: _Rays | _RayList, origin: list[float], full: Window,
+           window_of: Callable[[np.ndarray], Window | None], ids: np.ndarray | None) -> np.ndarray:
+    """The depth buffer with the floor plane y = 0 in it, the pits cut out of it (a ray into a pit
+    ends on its walls or bottom)."""
+    dy = rays.along(0.0, 1.0, 0.0, *full)
+    t = -float(origin[1]) / dy if origin[1] > 0 else np.full(dy.shape, np.inf, dtype=np.float32)
+    t[~(t > 0)] = np.inf
+    if ids is not None:
+        ids[np.isfinite(t)] = FLOOR
+    for pit in scene.pits:
+        window = window_of(pit.corners()[1::2])  # its rim at y = 0
+        if window is None:
+            continue
+        v0, v1, u0, u1 = window
+        tw = t[v0:v1, u0:u1]
+        dlx, dlz, olx, olz = _local(pit, rays, window, origin)
+        inside = np.isfinite(tw) & (np.abs(olx + tw * dlx) < pit.hw) & (np.abs(olz + tw * dlz) < pit.hd)
+        if inside.any():
+            _, fx = _slab(olx, dlx, -pit.hw, pit.hw)
+            _, fz = _slab(olz, dlz, -pit.hd, pit.hd)
+            _, fy = _slab(origin[1], dy[v0:v1, u0:u1], pit.y0, pit.y1)
+            tw[inside] = np.minimum(np.minimum(fx, fz), fy)[inside]
+            if ids is not None:
+                ids[v0:v1, u0:u1][inside] = PIT
+    return t
+
+
+def cast_rays(scene: Scene, origin: np.ndarray, dirs: np.ndarray, *, people: np.ndarray | None = None,
+              person_radius: float = 250.0, person_height: float = 1700.0) -> np.ndarray:
+    """(N,) float32 distance to the first hit along each unit direction (inf: none) from ``origin``
+    (3,) mm; dirs (N, 3) world frame. For simulated lasers: every shape is tested against every ray."""
+    n = len(dirs)
+    full = (0, 1, 0, n)
+    return _cast(scene, _RayList(dirs), [float(v) for v in origin], full, lambda corners: full, None,
+                 _people(people, person_radius, person_height))[0]
 
 
 def _local(p: _Prism, rays: _Rays, window: tuple[int, int, int, int],
