@@ -128,3 +128,36 @@ def test_the_local_bus_counts_what_it_carries():
 def test_base_limits_clamp_in_the_simulation():
     sim = Simulation(open_world([]), limits=BaseLimits(max_adv=300.0))
     assert sim.command(900.0, 0.0) == (300.0, 0.0)
+
+
+def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
+    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.simulator.laser import LaserSim
+    from rclaser.components.simulator.lockstep import Lockstep, robot_innermodel
+    from rclaser.components.simulator.worker import SimulatorWorker
+
+    world = {"name": "box", "arena": {"width": 8000, "depth": 8000, "walls": False}, "robot": {"x": 0, "z": 0},
+             "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 800}]}
+    (tmp_path / "w.yaml").write_text(yaml.safe_dump(world))
+    (tmp_path / "robot.xml").write_text(robot_innermodel(cameras=(), laser=True))
+    ls = Lockstep(folder=tmp_path)
+    ls.add(SimulatorWorker, {"World": "w.yaml", "InnerModelPath": "robot.xml"})
+    laser = ls.add(LaserSim, {"World": "w.yaml", "InnerModelPath": "robot.xml"})
+    fused = ls.add(LaserRGBD, {"InnerModelPath": "robot.xml", "LaserBaseID": "robot", "LaserSize": 360,
+                               "MinRange": 300, "MaxRange": 4000, "RGBDNumber": 0, "LaserProxy1": "laser-sim",
+                               "LaserID1": "laser"})
+    ls.start()
+    ls.run(0.5)
+    scan = laser.worker.current
+    angle, dist, state = np.asarray(scan.angle), np.asarray(scan.dist), np.asarray(scan.state)
+    assert len(angle) == 361 and angle[0] == pytest.approx(-math.pi / 2) and angle[-1] == pytest.approx(math.pi / 2)
+    ahead = 180
+    assert state[ahead] == m.BeamState.HIT and dist[ahead] == pytest.approx(1900 - 200, abs=0.01)
+    # 10 degrees to the right: the box face at z = 1900, seen from (0, 200): (1700 / cos 10 deg)
+    right = 200  # 361 beams over 180 degrees: 0.5 degree apart
+    assert dist[right] == pytest.approx(1700 / math.cos(math.radians(10)), abs=0.05)
+    assert state[0] == m.BeamState.FREE and dist[0] == 30000  # open floor, no walls: a no-return at max
+    out = fused.worker.scan
+    i = int(np.argmin(np.abs(np.asarray(out.angle))))
+    assert out.state[i] == m.BeamState.HIT and float(out.dist[i]) == pytest.approx(1900, abs=10)
+    ls.close()

@@ -30,8 +30,9 @@ CAMERA_LAYOUT = (("rgbd_front", 0.0), ("rgbd_right", 2 * math.pi / 3), ("rgbd_le
 
 def robot_innermodel(*, width: int = 160, height: int = 120, focal: float | None = None,
                      cameras: tuple[tuple[str, float], ...] = CAMERA_LAYOUT, rim: float = 150.0,
-                     camera_height: float = 900.0, tilt: float = 0.15) -> str:
-    """InnerModel XML of a differentialrobot ``robot`` with rgbd cameras (id, yaw rad) on its rim.
+                     camera_height: float = 900.0, tilt: float = 0.15, laser: bool = False) -> str:
+    """InnerModel XML of a differentialrobot ``robot`` with rgbd cameras (id, yaw rad) on its rim, and
+    with ``laser`` a 180 degree, 361-beam laser ``laser`` 300 mm high, 200 mm ahead of the centre.
 
     focal defaults to 525 px scaled to the width (a Kinect's 58 degree field of view)."""
     f = focal if focal is not None else 525.0 * width / 640
@@ -42,6 +43,9 @@ def robot_innermodel(*, width: int = 160, height: int = 120, focal: float | None
                      f'ry="{yaw:.9f}"><transform id="{cam_id}_tilt" rx="{tilt:g}">'
                      f'<rgbd id="{cam_id}" width="{width}" height="{height}" focal="{f:.4f}" />'
                      '</transform></transform>')
+    if laser:
+        parts.append('<transform id="laser_pose" ty="300" tz="200"><laser id="laser" min="100" max="30000" '
+                     'measures="361" angle="3.14159265" /></transform>')
     body = "\n".join(parts)
     return (f'<innerModel>\n<transform id="world">\n<differentialrobot id="robot">\n{body}\n'
             '</differentialrobot>\n</transform>\n</innerModel>\n')

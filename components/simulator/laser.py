@@ -1,0 +1,153 @@
+"""laser-sim: a simulated 2D laser (an InnerModel ``laser`` node) as a RoboComp Laser component.
+
+Every Period ms it casts the node's ``measures`` beams, spread evenly over its ``angle`` rad
+field of view centred ahead (RoboComp's convention: angle 0 forward, positive towards +X,
+ascending), in the node's plane from its pose on the robot at the simulator's true pose,
+and publishes the ranges (mm). A beam that hits nothing within the node's ``max`` range is a
+no-return: state *free* at max (as a real laser reports it); a hit nearer than ``min`` is
+*unknown* (blinded). Optional Gaussian range noise (``NoiseSigma`` mm). Like the cameras it
+publishes nothing without fresh ground truth.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from ...interfaces import messages as m
+from ...interfaces.idsl import LASER, SIMULATOR, Interface
+from ..runtime import Config, Param, Worker, run_component
+from .render import Scene, cast_rays, pose_matrix
+from .worker import WORLD_PARAMS, robot_of, world_of
+
+
+def laser_node(cfg: Config):  # noqa: ANN201 - LaserNode
+    """The .conf's LaserID node of the InnerModel; ConfigError if it is not a laser node."""
+    im, _ = robot_of(cfg)
+    lasers = {n.id: n for n in im.nodes_of_type("laser")}
+    node = lasers.get(cfg["LaserID"])
+    if node is None:
+        raise cfg.error("LaserID", f"{cfg['LaserID']!r} is not a laser node of {cfg['InnerModelPath']} "
+                        f"(laser nodes: {sorted(lasers)})")
+    for key in ("measures", "angle", "max"):
+        if key not in node.values:
+            raise cfg.error("LaserID", f"laser node {node.id!r} has no {key!r} attribute")
+    return node
+
+
+def beam_angles(measures: int, fov: float) -> np.ndarray:
+    """(measures,) float32 beam angles, rad, evenly spread over [-fov/2, fov/2] (ascending)."""
+    if measures == 1:
+        return np.zeros(1, np.float32)
+    return np.linspace(-fov / 2, fov / 2, measures).astype(np.float32)
+
+
+class LaserSim(Worker):
+    """A simulated planar laser following the simulated robot."""
+
+    NAME = "laser-sim"
+    HELP = "Simulated 2D laser: casts an InnerModel laser node's beams in the simulator's world."
+    DEFAULT_PERIOD_MS = 100
+    IMPLEMENTS = ((LASER, "laserComp"),)
+    PARAMS = (
+        *WORLD_PARAMS,
+        Param("LaserID", "str", "laser", "the laser node of the InnerModel"),
+        Param("SimulatorProxy", "str", "simulator", "the simulator whose ground truth it follows"),
+        Param("NoiseSigma", "float", 0.0, "std of the range noise, mm", min=0),
+        Param("Seed", "int", 0, "noise seed"),
+        Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
+    )
+
+    @classmethod
+    def check(cls, cfg: Config) -> None:
+        """World, robot and laser node must exist."""
+        world_of(cfg)
+        laser_node(cfg)
+
+    def node_id(self, interface: Interface) -> str:
+        """The laser's InnerModel node."""
+        return self.cfg["LaserID"]
+
+    def start(self) -> None:
+        """Build the scene and the beams; follow the ground truth."""
+        cfg = self.cfg
+        self.scene = Scene(world_of(cfg))
+        node = laser_node(cfg)
+        im, robot_id = robot_of(cfg)
+        self.robot_from_laser = im.transformation_matrix(robot_id, cfg["LaserID"])
+        self.min_range = float(node.values.get("min", 0.0))
+        self.max_range = node.max
+        self.angles = beam_angles(node.measures, node.angle)
+        a = self.angles.astype(np.float64)
+        self.local_dirs = np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=1)  # x = sin a, z = cos a
+        self.rng = np.random.default_rng(cfg["Seed"])
+        self.truth: m.TGroundTruth | None = None
+        self.truth_s = -np.inf
+        self.current: m.TLaserData | None = None
+        self.pub = self.rt.publisher(LASER, "pushLaserData")
+        self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth, with_arrival=True)
+        self.log.info("laser %s: %d beams over %.1f deg, %g-%g mm", cfg["LaserID"], len(a), np.degrees(node.angle),
+                      self.min_range, self.max_range)
+
+    def _on_truth(self, msg: m.TGroundTruth, arrival_s: float) -> None:
+        self.truth, self.truth_s = msg, arrival_s
+
+    def scan_at(self, truth: m.TGroundTruth) -> m.TLaserData:
+        """The scan the laser sees with the world as ``truth`` says."""
+        world_from_laser = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ self.robot_from_laser
+        dirs = self.local_dirs @ world_from_laser[:3, :3].T
+        people = np.stack([truth.peopleX, truth.peopleZ], axis=1) if len(truth.peopleX) else None
+        rng = cast_rays(self.scene, world_from_laser[:3, 3], dirs, people=people,
+                        person_radius=truth.peopleRadius or 250.0, person_height=truth.peopleHeight or 1700.0)
+        if self.cfg["NoiseSigma"]:
+            rng = rng + self.rng.standard_normal(rng.shape) * self.cfg["NoiseSigma"]
+        state = np.full(rng.shape, m.BeamState.HIT, np.uint8)
+        far = ~(rng <= self.max_range)
+        state[far] = m.BeamState.FREE
+        state[rng < self.min_range] = m.BeamState.UNKNOWN
+        dist = np.where(far, self.max_range, np.maximum(rng, 0.0)).astype(np.float32)
+        return m.TLaserData(header=m.THeader(stampNs=truth.header.stampNs, nodeId=self.cfg["LaserID"]),
+                            angle=self.angles, dist=dist, state=state)
+
+    def compute(self) -> None:
+        """Publish one scan from the newest ground truth (nothing if it is stale)."""
+        if self.truth is None:
+            self.rt.stats.count("waiting/ground-truth")
+            return
+        if (self.rt.clock.monotonic() - self.truth_s) * 1000 > self.cfg["MaxTruthAge"]:
+            self.rt.drop("stale-ground-truth", "no fresh ground truth: not publishing")
+            return
+        self.current = self.scan_at(self.truth)
+        self.pub.put(self.current)
+
+    # ----------------------------------------------------------------- Laser
+    def getLaserData(self) -> m.TLaserData:
+        """The latest scan."""
+        if self.current is None:
+            raise RuntimeError("no scan yet (waiting for the simulator's ground truth)")
+        return self.current
+
+    def getLaserAndBStateData(self) -> m.TLaserAndBState:
+        """The latest scan; the base state is the simulator's (ask it), here all zero."""
+        return m.TLaserAndBState(laserData=self.getLaserData(), bState=m.TBaseState())
+
+    def getLaserConfData(self) -> m.LaserConfData:
+        """Beams, field of view and range of the node."""
+        n = len(self.angles)
+        res = float(self.angles[1] - self.angles[0]) if n > 1 else 0.0
+        return m.LaserConfData(driver="laser-sim", device=self.cfg["LaserID"], staticConf=1, maxMeasures=n,
+                               maxDegrees=round(float(np.degrees(self.angles[-1] - self.angles[0]))),
+                               maxRange=int(self.max_range), minRange=int(self.min_range), iniRange=0,
+                               endRange=n - 1, cluster=1, sampleRate=round(1000 / max(self.cfg["Period"], 1)),
+                               angleRes=res, angleIni=float(self.angles[0]))
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    return run_component(LaserSim, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
