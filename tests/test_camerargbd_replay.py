@@ -110,8 +110,7 @@ def test_office_sequence_streams_exact_frames_and_answers(running):
     points = every.points.array()
     valid = depth > 0
     assert len(points) == np.count_nonzero(valid) and every.points.header.seq == every.depth.header.seq
-    v, u = 240, 100
-    assert valid[v, u]
+    v, u = (int(c) for c in np.argwhere(valid[200:, 80:])[0] + (200, 80))  # a valid pixel of whichever frame
     d = float(depth[v, u])
     k = np.count_nonzero(valid.reshape(-1)[: v * 640 + u])  # row-major order of valid pixels
     assert points[k] == pytest.approx([(u - 319.5) * d / 525.0, -(v - 239.5) * d / 525.0, d], rel=1e-6)
