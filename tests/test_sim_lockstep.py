@@ -161,3 +161,17 @@ def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
     i = int(np.argmin(np.abs(np.asarray(out.angle))))
     assert out.state[i] == m.BeamState.HIT and float(out.dist[i]) == pytest.approx(1900, abs=10)
     ls.close()
+
+
+def test_the_simulator_writes_the_picture_of_the_run_at_exit(tmp_path):
+    import cv2
+
+    ls = simulated_robot(folder=tmp_path, seed=1, simulator={"PicturePath": "run.png"})
+    ls.start()
+    ls.run(3.0)
+    ls.close()
+    from rclaser.components.simulator.picture import PATH_COLOUR
+
+    img = cv2.imread(str(tmp_path / "run.png"))
+    assert img is not None and img.shape[0] > 300 and img.shape[1] > 300
+    assert np.all(img == np.array(PATH_COLOUR, np.uint8), axis=2).sum() > 20  # the path the wander drove

@@ -67,7 +67,8 @@ class SimulatorWorker(Worker):
     """The simulated world, people and differential base (DifferentialRobot + Simulator)."""
 
     NAME = "simulator"
-    HELP = "Simulate a world with moving people and a differential robot (DifferentialRobot, ground truth)."
+    HELP = ("Simulate a world with moving people and a differential robot (DifferentialRobot, ground truth). "
+            "`simulator --check WORLD` validates a world file, shipped name or barn:N and exits 0 or 2.")
     DEFAULT_PERIOD_MS = 20
     IMPLEMENTS = ((DIFFERENTIAL_ROBOT, "DifferentialRobot"), (SIMULATOR, "Simulator"))
     PARAMS = (
