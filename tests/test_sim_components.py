@@ -181,3 +181,32 @@ def test_the_viewer_serves_its_page(bus):
     html = wait_for(page, timeout=30)
     assert "<html" in html.lower(), bus.log("sim-viewer")
     assert wait_for(lambda: f"open http://127.0.0.1:{port}" in bus.log("sim-viewer"), timeout=10)
+
+
+def test_a_simulated_camera_killed_and_restarted_behaves_like_a_real_driver(bus):
+    bus.simulator()
+    scans: list[tuple[float, m.TLaserData]] = []
+    bus.session.declare_subscriber(keys.member_key("laserrgbd", "Laser", "pushLaserData"),
+                                   lambda s: scans.append((time.monotonic(), codec.decode(
+                                       s.payload.to_bytes(), s.attachment.to_bytes(), m.TLaserData))))
+    bus.camera("rgbd_front")
+    bus.start("laserrgbd", "rclaser.components.laserrgbd",
+              "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 360\nMinRange = 300\nMaxRange = 4000\n"
+              "RGBDProxies = camera-*\nMaxFrameAge = 400\nPeriod = 50\n")
+
+    def ahead(state: int) -> bool:
+        if not scans:
+            return False
+        s = scans[-1][1]
+        return s.state[int(np.argmin(np.abs(np.asarray(s.angle))))] == state
+
+    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=30), bus.log("laserrgbd")
+    bus.procs["camera-rgbd_front"].send_signal(signal.SIGKILL)
+    killed = time.monotonic()
+    assert wait_for(lambda: ahead(m.BeamState.UNKNOWN), timeout=5)
+    first = next(t for t, s in scans if t > killed and s.state[int(np.argmin(np.abs(np.asarray(s.angle))))]
+                 == m.BeamState.UNKNOWN)
+    assert first - killed < 0.4 + 0.3  # MaxFrameAge, the 50 ms period, slack
+    assert all(s.state[int(np.argmin(np.abs(np.asarray(s.angle))))] != m.BeamState.FREE for t, s in scans if t > killed)
+    bus.camera("rgbd_front")  # restarted: fused again without restarting laserrgbd
+    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=30), bus.log("laserrgbd")
