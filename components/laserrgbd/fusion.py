@@ -1,16 +1,17 @@
 """The fused virtual laser: depth images and point sensors binned into one planar scan.
 
-Pure numpy, no I/O. Frames: the LaserBaseID frame of the InnerModel (mm; X right, Y up,
-Z forward). Beam i of N covers angles [-FOV/2 + i*FOV/N, -FOV/2 + (i+1)*FOV/N) and is
-reported at its centre; angle 0 = forward (+Z), positive towards +X (a = atan2(x, z)).
+No I/O. Frames: the LaserBaseID frame of the InnerModel (mm; X right, Y up, Z forward).
+Beam i of N covers angles [-FOV/2 + i*FOV/N, -FOV/2 + (i+1)*FOV/N) and is reported at its
+centre; angle 0 = forward (+Z), positive towards +X (a = atan2(x, z)).
 
 Per camera a ``CameraProjector`` precomputes, once per pose, each pixel's ray in the base
 frame with the depth factor folded in -- as an outer sum of a per-column and a per-row term,
-so no per-pixel table is streamed from memory -- and bins the image in blocks of rows that
-stay in the core's cache: per pixel three multiply-adds, one float32 atan2 (SIMD in numpy),
-a few compares and ONE scatter reduction. The scatter is partitioned: an obstacle point
+so no per-pixel table is streamed from memory -- and bins an image in one call of a compiled
+kernel (kernel.py, numba): per row, a SIMD loop computes each pixel's point, beam (a float32
+polynomial atan2) and height/range class, then a scalar loop does one max-update per pixel
+into an accumulator partitioned like ``BeamBinner.accumulate``'s: an obstacle candidate
 updates its beam's nearest hit, any other observed point its beam's extent -- a beam with a
-hit never needs its extent.
+hit never needs its extent. Point sensors and lasers go through ``BeamBinner`` (numpy).
 
 A source's result is a ``BeamPartial``; ``combine`` merges the partials of every fresh
 source into (dist, state), so when one camera sends a new frame only it is recomputed.
@@ -24,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...interfaces.messages import BeamState
+from . import kernel
 
 TWO_PI = 2.0 * math.pi
 
@@ -134,7 +136,7 @@ class BeamBinner:
         return 1 << self.n.bit_length()
 
     def accumulate(self, acc: np.ndarray, idx: np.ndarray, r2: np.ndarray, band: np.ndarray,
-                   invalid: np.ndarray, *, invalid_r2: float | None = None) -> None:
+                   invalid: np.ndarray) -> None:
         """Scatter points into ``acc`` (2 * stride,) float32 with one max-reduction: bins
         [0, N] hold each beam's max r^2 over the observed points that are not candidate
         obstacles, bins [stride, stride + N] minus its min r^2 over the candidates (band
@@ -142,12 +144,9 @@ class BeamBinner:
         "free to max_range"). Signs and offsets are set with bit operations (a masked
         assignment costs several arithmetic passes): a candidate's r^2 is negated and moved
         to the second half; an invalid point's r^2 is negated in place, so it never counts
-        as observed. invalid_r2: the r^2 every invalid point has (a camera's pixels with no
-        depth sit at its origin); when it is below min_range^2 the range test already keeps
-        them out of the obstacles. idx and r2 are modified."""
-        obstacle = band
-        if invalid_r2 is None or invalid_r2 >= self.min_r2:
-            obstacle &= ~invalid
+        as observed. idx and r2 are modified. (The camera kernel, kernel.py, fills the same
+        layout, with a dump bin for the pixels with no depth.)"""
+        obstacle = band & ~invalid
         obstacle &= r2 >= self.min_r2
         sign = np.left_shift(obstacle | invalid, 31, dtype=np.uint32)
         r2.view(np.uint32)[...] |= sign
@@ -207,6 +206,13 @@ class CameraProjector:
         self.shape = (len(range(0, camera.height, self.step)), len(range(0, camera.width, self.step)))
         self._t = T[:3, 3].astype(np.float32)
         self._factor: float | None = None
+        b = self.binner
+        self._limits = np.array([spec.min_height, spec.max_height, spec.min_height_neg, b.min_r2, b.half,
+                                 b.inv_width], np.float32)
+        n = spec.laser_size  # out of the FOV: bin N; on the full circle a = +pi (rounded) is beam N-1
+        below, above = (0, n - 1) if spec.full_circle else (n, n)
+        self._bins = np.array([n, below, above, b.stride, 2 * b.stride], np.int32)  # the last: the dump bin
+        kernel.warm_up()
 
     def _rays(self, depth_factor: float) -> tuple[np.ndarray, np.ndarray]:
         """Base-frame rays per raw depth unit as outer sums, ray[:, v, u] = col[:, u] + row[:, v]:
@@ -247,49 +253,24 @@ class CameraProjector:
             x, z = _move(x, z, motion)
         return x, y, z, raw.reshape(-1) == 0
 
-    BLOCK = 30720  # sampled pixels per pass (48 rows of 640): the temporaries stay in L2
-
     def project(self, depth: np.ndarray, *, depth_factor: float = 1.0,
                 motion: tuple[float, float, float] | None = None) -> BeamPartial:
         """Bin one (H, W) uint16 depth image (raw units; depth_factor mm per unit; 0 = no data).
 
-        A pixel's ray is the outer sum of a per-column and a per-row term, so no per-pixel
-        table is streamed from memory: each block of rows is computed in cache.
-        motion: optional planar (dx, dz, dalpha) moving the points after the pose (see points).
+        One call of the compiled kernel (kernel.py): per pixel the point from the outer-sum
+        rays, its beam and the height/range test in SIMD, then one max-update per pixel.
+        motion: optional planar (dx, dz, dalpha) moving the points after the pose (see points);
+        it is folded into the rays and the origin, so it costs nothing per pixel.
         """
         self._check(depth)
         col, row = self._rays(depth_factor)
-        tx, ty, tz = self._t
-        spec, binner = self.spec, self.binner
-        acc = binner.new_accumulator()
-        step, rows = self.step, max(1, self.BLOCK // self.shape[1])
-        # no-depth pixels sit at the camera's origin; with motion they move, so test them
-        invalid_r2 = float(tx) ** 2 + float(tz) ** 2 if motion is None else None
-        for r0 in range(0, row.shape[1], rows):
-            raw = depth[r0 * step: (r0 + rows) * step: step, ::step]
-            rs = slice(r0, r0 + raw.shape[0])
-            d = raw.astype(np.float32)
-            x = col[0] + row[0, rs, None]
-            x *= d
-            x += tx
-            z = col[2] + row[2, rs, None]
-            z *= d
-            z += tz
-            y = col[1] + row[1, rs, None]
-            y *= d
-            y += ty
-            x, y, z, raw = x.reshape(-1), y.reshape(-1), z.reshape(-1), raw.reshape(-1)
-            if motion is not None:
-                x, z = _move(x, z, motion)
-            idx = binner.beam_index(x, z)
-            band = y >= np.float32(spec.min_height)
-            band &= y <= np.float32(spec.max_height)
-            band |= y < np.float32(spec.min_height_neg)
-            x *= x
-            z *= z
-            x += z  # r^2
-            binner.accumulate(acc, idx, x, band, raw == 0, invalid_r2=invalid_r2)
-        return binner.finish(acc)
+        t = self._t
+        if motion is not None:
+            col, row, t = _move_rays(col, row, t, motion)
+        acc = np.full((self._bins[4] + 1) * kernel.LANES, -np.inf, np.float32)
+        kernel.bin_image(np.ascontiguousarray(depth), self.step, tuple(col), tuple(row), t, self._limits,
+                         self._bins, acc)
+        return self.binner.finish(kernel.merge_lanes(acc))
 
     def classify(self, depth: np.ndarray, *, depth_factor: float = 1.0) -> np.ndarray:
         """Per sampled pixel label (H', W') uint8 for the debugging overlay: see PIXEL_CLASSES."""
@@ -315,6 +296,24 @@ def _move(x: np.ndarray, z: np.ndarray, motion: tuple[float, float, float]) -> t
     dx, dz, da = motion
     c, s = np.float32(math.cos(da)), np.float32(math.sin(da))
     return c * x + s * z + np.float32(dx), c * z - s * x + np.float32(dz)
+
+
+def _move_rays(col: np.ndarray, row: np.ndarray, t: np.ndarray,
+               motion: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rays (3, W'), (3, H') and origin (3,) float32 after the planar motion of ``_move``:
+    a point t + d * ray moves to move(t) + d * rotate(ray), so the motion is applied once per
+    frame to the tables instead of per pixel."""
+    dx, dz, da = motion
+    c, s = math.cos(da), math.sin(da)
+
+    def rotate(a: np.ndarray, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+        a = a.astype(np.float64)
+        out = a.copy()
+        out[0] = c * a[0] + s * a[2] + shift[0]
+        out[2] = c * a[2] - s * a[0] + shift[1]
+        return out.astype(np.float32)
+
+    return rotate(col), rotate(row), rotate(t, (dx, dz))
 
 
 def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = False,

@@ -23,6 +23,7 @@ from ...interfaces.idsl import (
     Interface,
 )
 from ..runtime import Config, Param, Worker, run_component
+from . import kernel
 from .fusion import beam_angles, combine
 from .memory import LaserMemory
 from .odometry import OdometryBuffer, relative
@@ -56,6 +57,7 @@ class LaserRGBD(Worker):
         """Load the InnerModel, subscribe to every configured input, watch for cameras."""
         self.settings: LaserRGBDSettings = load_settings(self.cfg)
         s = self.settings
+        kernel.warm_up()  # compile or load the fusion kernel now: the first frame must not wait for it
         self.spec, self.im, self.base_id = s.spec, s.innermodel, s.base_id
         self.angles = beam_angles(self.spec)
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}

@@ -1,0 +1,158 @@
+"""The compiled loop behind ``CameraProjector.project``: bins one depth image in one call.
+
+Frames and units as in fusion.py (LaserBaseID frame, mm, beam angle a = atan2(x, z)).
+Per row of sampled pixels, two loops over row-sized buffers that stay in L1:
+
+1. vectorised (numba lets LLVM compile it to 8-wide float32 SIMD): the base-frame point
+   x, y, z = t + d * (col[u] + row[v]) (the per-column and per-row ray terms, depth factor
+   folded in), r^2 = x^2 + z^2, the height/range test, and the beam index from a float32
+   polynomial atan2 (error <= 3.5e-7 rad, 1.5 float32 steps of pi: see ATAN_MAX_ERROR).
+   Out: per pixel an accumulator bin and a key, as BeamBinner.accumulate lays them out --
+   bin i in [0, N] with key r^2 for a non-candidate, bin stride + i with key -r^2 for an
+   obstacle candidate (band and r >= min_range), and a dump bin for pixels with no depth.
+2. scalar: acc[bin] = max(acc[bin], key). Consecutive pixels mostly share a bin, so each
+   update would wait for the previous store; alternate pixels go to LANES interleaved
+   copies of the accumulator, merged by ``merge_lanes``.
+
+Measured on this project's 2-core Xeon, one 640x480 frame: 0.6 ms here, against 2.3 ms for
+a scalar loop that found each pixel's beam by walking cross-product tests against the beam
+boundaries (a mispredicted branch at every tenth pixel), and 2.5-3.5 ms for the numpy passes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import cache
+
+import numba
+import numpy as np
+
+#: interleaved copies of the accumulator (2 measured fastest: 4 and 8 gain nothing)
+LANES = 2
+
+#: atan(t) ~= t * P(t^2) on [0, 1], P of degree 7 (a minimax fit, float32 coefficients)
+_C = tuple(np.float32(c) for c in (
+    0.9999993443489075, -0.33329859375953674, 0.19946566224098206, -0.1390862911939621,
+    0.0964219719171524, -0.0559123158454895, 0.021862948313355446, -0.00405456405133009))
+_C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7 = _C
+_HALF_PI, _PI, _TINY, _ZERO = np.float32(math.pi / 2), np.float32(math.pi), np.float32(1e-30), np.float32(0)
+
+#: bound on |atan2_f32(x, z) - atan2(x, z)| in rad, checked by tests/test_fusion_kernel.py: 1.5 float32
+#: steps of pi (numpy's float32 arctan2, used before, is off by up to 3.3e-7 on the same test grid)
+ATAN_MAX_ERROR = 3.5e-7
+
+_OPTIONS = dict(nogil=True, fastmath={"contract"})  # contract: FMAs only, no reassociation or inf/nan shortcuts
+
+
+def _jit(fn: Callable | None = None, *, signature: object = None, **options: object) -> Callable:
+    """numba.njit with the disk cache, or without it where numba finds no writable cache
+    folder (it raises at decoration then): an installed read-only tree still runs."""
+    def wrap(f: Callable) -> Callable:
+        args = (signature,) if signature else ()
+        try:
+            return numba.njit(*args, cache=True, **_OPTIONS, **options)(f)
+        except RuntimeError:
+            return numba.njit(*args, cache=False, **_OPTIONS, **options)(f)
+    return wrap if fn is None else wrap(fn)
+
+
+@_jit(inline="always")
+def _atan2_f32(x: np.float32, z: np.float32) -> np.float32:
+    ax, az = abs(x), abs(z)
+    t = min(ax, az) / max(max(ax, az), _TINY)  # in [0, 1]; (0, 0) gives 0
+    s = t * t
+    p = t * (((((((_C7 * s + _C6) * s + _C5) * s + _C4) * s + _C3) * s + _C2) * s + _C1) * s + _C0)
+    a = _HALF_PI - p if ax > az else p
+    a = _PI - a if z < _ZERO else a
+    return -a if x < _ZERO else a
+
+
+def atan2_f32(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The kernel's float32 atan2(x, z) of float32 arrays (rad, in [-pi, pi]), for tests."""
+    return _atan2_array(np.ascontiguousarray(x, np.float32).ravel(),
+                        np.ascontiguousarray(z, np.float32).ravel()).reshape(np.shape(x))
+
+
+@_jit
+def _atan2_array(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    out = np.empty(x.shape, np.float32)
+    for k in range(x.shape[0]):
+        out[k] = _atan2_f32(x[k], z[k])
+    return out
+
+
+_F32 = numba.types.Array(numba.float32, 1, "C")
+#: depth is typed read-only (frames decoded from messages are), which also accepts writable arrays
+_SIGNATURE = numba.void(numba.types.Array(numba.uint16, 2, "C", readonly=True), numba.int64, *[_F32] * 8,
+                        numba.types.Array(numba.int32, 1, "C"), _F32)
+
+
+@cache
+def _bin_image() -> Callable:
+    """The compiled kernel, built (or loaded from numba's cache) on first use."""
+    return _jit(signature=_SIGNATURE)(_bin_image_py)
+
+
+def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarray, colz: np.ndarray,
+                  rowx: np.ndarray, rowy: np.ndarray, rowz: np.ndarray, t: np.ndarray, limits: np.ndarray,
+                  bins: np.ndarray, acc: np.ndarray) -> None:
+    min_h, max_h, min_neg, min_r2, half, inv_w = limits[0], limits[1], limits[2], limits[3], limits[4], limits[5]
+    n, below, above, stride, dump = bins[0], bins[1], bins[2], bins[3], bins[4]
+    tx, ty, tz = t[0], t[1], t[2]
+    ncol = colx.shape[0]
+    buf = np.empty(ncol, np.uint16)
+    idx = np.empty(ncol, np.int32)
+    key = np.empty(ncol, np.float32)
+    for v in range(rowx.shape[0]):
+        line = depth[v * step]
+        if step != 1:  # a contiguous row, so that the loop below vectorises
+            for u in range(ncol):
+                buf[u] = line[u * step]
+            line = buf
+        rx, ry, rz = rowx[v], rowy[v], rowz[v]
+        for u in range(ncol):
+            raw = line[u]
+            d = np.float32(raw)
+            x = tx + d * (colx[u] + rx)
+            z = tz + d * (colz[u] + rz)
+            y = ty + d * (coly[u] + ry)
+            r2 = x * x + z * z
+            i = np.int32(math.floor((_atan2_f32(x, z) + half) * inv_w))
+            i = below if i < 0 else i
+            i = above if i >= n else i
+            candidate = ((y >= min_h) & (y <= max_h) | (y < min_neg)) & (r2 >= min_r2)
+            i = i + stride if candidate else i
+            idx[u] = dump if raw == 0 else i
+            key[u] = -r2 if candidate else r2
+        for u in range(ncol):
+            k = idx[u] * LANES + (u & (LANES - 1))
+            acc[k] = max(acc[k], key[u])
+
+
+def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tuple[np.ndarray, ...],
+              t: np.ndarray, limits: np.ndarray, bins: np.ndarray, acc: np.ndarray) -> None:
+    """Bin the pixels depth[v*step, u*step] into ``acc`` (see the module docstring).
+
+    depth: (H, W) uint16 C-contiguous raw units (0 = no data); col: (colx, coly, colz) (W',)
+    and row: (rowx, rowy, rowz) (H',) float32, the base-frame ray per raw unit of pixel (u, v)
+    is col[:][u] + row[:][v]; t: (3,) float32 camera origin in the base frame, mm.
+    limits: float32 (min_height, max_height, min_height_neg, min_range^2, fov/2, N/fov).
+    bins: int32 (N, beam of angles below the FOV, beam of angles at or above N, stride, dump);
+    acc: ((dump + 1) * LANES,) float32 accumulator, bin b of lane l at b * LANES + l, updated in place.
+    """
+    _bin_image()(depth, step, *col, *row, t, limits, bins, acc)
+
+
+def merge_lanes(acc: np.ndarray) -> np.ndarray:
+    """(bins,) float32: the max over the LANES copies of each bin."""
+    return acc.reshape(-1, LANES).max(axis=1)
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the kernel now, so that the first frame is not late."""
+    f = np.zeros(2, np.float32)
+    depth = np.zeros((1, 2), np.uint16)
+    depth.setflags(write=False)  # frames decoded from messages are read-only; the signature accepts both
+    bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.zeros(6, np.float32),
+              np.array([1, 0, 0, 2, 4], np.int32), np.zeros(5 * LANES, np.float32))
