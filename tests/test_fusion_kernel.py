@@ -95,7 +95,7 @@ def test_motion_folded_into_the_rays_equals_the_moved_pose(fov, laser_size, deci
 
 
 def test_input_layouts_give_the_same_partial():
-    """A read-only frame (as decoded from a message), a non-contiguous view and a depth factor."""
+    """A read-only frame (as decoded from a message), non-contiguous and unaligned views, and a depth factor."""
     f = next(iter_real_frames())
     spec = fusion.ScanSpec(**LIMITS)
     cam = fusion.CameraModel(width=f.depth.shape[1], height=f.depth.shape[0], fx=f.fx, fy=f.fy, cx=f.cx, cy=f.cy)
@@ -105,7 +105,10 @@ def test_input_layouts_give_the_same_partial():
     ro.setflags(write=False)
     wide = np.zeros((f.depth.shape[0], 2 * f.depth.shape[1]), np.uint16)
     wide[:, ::2] = f.depth
-    for depth in (ro, wide[:, ::2], np.asfortranarray(f.depth)):
+    raw = bytearray(1) + f.depth.tobytes()
+    unaligned = np.frombuffer(raw, np.uint16, count=f.depth.size, offset=1).reshape(f.depth.shape)
+    assert not unaligned.flags.aligned
+    for depth in (ro, wide[:, ::2], np.asfortranarray(f.depth), unaligned):
         p = proj.project(depth, depth_factor=f.depth_factor)
         np.testing.assert_array_equal(p.hit, base.hit)
         np.testing.assert_array_equal(p.extent, base.extent)
@@ -131,3 +134,31 @@ def test_no_writable_cache_folder_falls_back_to_no_disk_cache(monkeypatch):
         return a + b
 
     assert kernel._jit(add)(2, 3) == 5 and seen == [True, False]
+
+
+def test_unusable_geometry_is_refused_before_the_kernel():
+    """The kernel turns angles into indices: a pose, depth factor or motion giving inf or nan points is an error."""
+    spec = fusion.ScanSpec(**LIMITS)
+    cam = fusion.CameraModel(width=8, height=6, **K)
+    bad = camera_pose()
+    bad[0, 3] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=bad)
+    proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=camera_pose())
+    depth = np.full((6, 8), 1000, np.uint16)
+    for kw in (dict(depth_factor=np.inf), dict(depth_factor=1e30), dict(motion=(np.nan, 0.0, 0.0))):
+        with pytest.raises(ValueError, match="usable geometry"):
+            proj.project(depth, **kw)
+    assert np.isfinite(proj.project(depth).hit).any()
+
+
+@pytest.mark.parametrize("width", [W, W - 1])
+def test_decimation_2_reads_pixel_pairs_or_single_pixels(width):
+    """DecimationLevel 2 takes the low halves of uint32 pixel pairs when the width is even, else single pixels."""
+    T = camera_pose(0, 800, 0, yaw=0.3)
+    depth = np.ascontiguousarray(render_depth(_scene(), T_base_cam=T, width=W, height=H, **K)[:, :width])
+    spec = fusion.ScanSpec(**LIMITS)
+    cam = fusion.CameraModel(width=width, height=H, **K)
+    proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=T, decimation=2)
+    ref = reference_scan([frame(depth, T)], laser_size=360, fov=2 * np.pi, decimation=2, **LIMITS)
+    assert_scans_match(ref, fusion.combine([proj.project(depth)], spec=spec))

@@ -202,6 +202,8 @@ class CameraProjector:
         T = np.asarray(base_from_camera, np.float64)
         if T.shape != (4, 4):
             raise ValueError(f"base_from_camera must be 4x4, got {T.shape}")
+        if not np.isfinite(T).all():
+            raise ValueError("base_from_camera must be finite")
         self.base_from_camera = T
         self.shape = (len(range(0, camera.height, self.step)), len(range(0, camera.width, self.step)))
         self._t = T[:3, 3].astype(np.float32)
@@ -218,13 +220,15 @@ class CameraProjector:
         """Base-frame rays per raw depth unit as outer sums, ray[:, v, u] = col[:, u] + row[:, v]:
         col (3, W') and row (3, H') float32, cached per depth factor."""
         if depth_factor != self._factor:
+            if not math.isfinite(depth_factor):
+                raise ValueError(f"depth factor {depth_factor}: not a usable geometry")
             cam, R = self.camera, self.base_from_camera[:3, :3] * depth_factor
             u = np.arange(0, cam.width, self.step, dtype=np.float64)
             v = np.arange(0, cam.height, self.step, dtype=np.float64)
             xu, yv = (u - cam.cx) / cam.fx, -(v - cam.cy) / cam.fy
-            self._col = (R[:, 0:1] * xu).astype(np.float32)
-            self._row = (R[:, 1:2] * yv + R[:, 2:3]).astype(np.float32)
-            self._factor = depth_factor
+            col, row = (R[:, 0:1] * xu).astype(np.float32), (R[:, 1:2] * yv + R[:, 2:3]).astype(np.float32)
+            _check_reach(col, row, self._t, f"depth factor {depth_factor}")
+            self._col, self._row, self._factor = col, row, depth_factor
         return self._col, self._row
 
     def _check(self, depth: np.ndarray) -> None:
@@ -267,10 +271,14 @@ class CameraProjector:
         t = self._t
         if motion is not None:
             col, row, t = _move_rays(col, row, t, motion)
+            _check_reach(col, row, t, f"motion {motion}")
         acc = np.full((self._bins[4] + 1) * kernel.LANES, -np.inf, np.float32)
-        kernel.bin_image(np.ascontiguousarray(depth), self.step, tuple(col), tuple(row), t, self._limits,
+        if not (depth.flags.c_contiguous and depth.flags.aligned):
+            depth = np.array(depth, order="C")  # the kernel takes C-contiguous, aligned images
+        kernel.bin_image(depth, self.step, tuple(col), tuple(row), t, self._limits,
                          self._bins, acc)
-        return self.binner.finish(kernel.merge_lanes(acc))
+        b = self.binner
+        return BeamPartial(*kernel.finish(acc, n=b.n, stride=b.stride, max_r2=b.max_r2))
 
     def classify(self, depth: np.ndarray, *, depth_factor: float = 1.0) -> np.ndarray:
         """Per sampled pixel label (H', W') uint8 for the debugging overlay: see PIXEL_CLASSES."""
@@ -296,6 +304,14 @@ def _move(x: np.ndarray, z: np.ndarray, motion: tuple[float, float, float]) -> t
     dx, dz, da = motion
     c, s = np.float32(math.cos(da)), np.float32(math.sin(da))
     return c * x + s * z + np.float32(dx), c * z - s * x + np.float32(dz)
+
+
+def _check_reach(col: np.ndarray, row: np.ndarray, t: np.ndarray, what: str) -> None:
+    """ValueError unless every point t + d * (col + row), d <= 65535, has a finite float32 r^2
+    (the kernel turns each point's angle into an array index: it must never see inf or nan)."""
+    reach = (np.abs(col).max(initial=0) + np.abs(row).max(initial=0)) * 65535.0 + np.abs(t).max()
+    if not reach < 1e18:
+        raise ValueError(f"{what}: points would reach {reach} mm, not a usable geometry")
 
 
 def _move_rays(col: np.ndarray, row: np.ndarray, t: np.ndarray,

@@ -12,7 +12,7 @@ Per row of sampled pixels, two loops over row-sized buffers that stay in L1:
    obstacle candidate (band and r >= min_range), and a dump bin for pixels with no depth.
 2. scalar: acc[bin] = max(acc[bin], key). Consecutive pixels mostly share a bin, so each
    update would wait for the previous store; alternate pixels go to LANES interleaved
-   copies of the accumulator, merged by ``merge_lanes``.
+   copies of the accumulator, merged by ``finish``.
 
 Measured on this project's 2-core Xeon, one 640x480 frame: 0.6 ms here, against 2.3 ms for
 a scalar loop that found each pixel's beam by walking cross-product tests against the beam
@@ -22,6 +22,7 @@ boundaries (a mispredicted branch at every tenth pixel), and 2.5-3.5 ms for the 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from functools import cache
 
@@ -36,6 +37,7 @@ _C = tuple(np.float32(c) for c in (
     0.9999993443489075, -0.33329859375953674, 0.19946566224098206, -0.1390862911939621,
     0.0964219719171524, -0.0559123158454895, 0.021862948313355446, -0.00405456405133009))
 _C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7 = _C
+_LOW16, _LITTLE_ENDIAN = np.uint32(0xFFFF), sys.byteorder == "little"
 _HALF_PI, _PI, _TINY, _ZERO = np.float32(math.pi / 2), np.float32(math.pi), np.float32(1e-30), np.float32(0)
 
 #: bound on |atan2_f32(x, z) - atan2(x, z)| in rad, checked by tests/test_fusion_kernel.py: 1.5 float32
@@ -104,9 +106,15 @@ def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarr
     buf = np.empty(ncol, np.uint16)
     idx = np.empty(ncol, np.int32)
     key = np.empty(ncol, np.float32)
+    pairs = _LITTLE_ENDIAN and step == 2 and depth.shape[1] % 2 == 0
     for v in range(rowx.shape[0]):
         line = depth[v * step]
-        if step != 1:  # a contiguous row, so that the loop below vectorises
+        if pairs:  # every other pixel: the low halves of the little-endian uint32 pairs (vectorises)
+            line32 = line.view(np.uint32)
+            for u in range(ncol):
+                buf[u] = np.uint16(line32[u] & _LOW16)
+            line = buf
+        elif step != 1:  # a contiguous row, so that the loop below vectorises
             for u in range(ncol):
                 buf[u] = line[u * step]
             line = buf
@@ -144,9 +152,28 @@ def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tu
     _bin_image()(depth, step, *col, *row, t, limits, bins, acc)
 
 
-def merge_lanes(acc: np.ndarray) -> np.ndarray:
-    """(bins,) float32: the max over the LANES copies of each bin."""
-    return acc.reshape(-1, LANES).max(axis=1)
+@_jit
+def _finish(acc: np.ndarray, n: int, stride: int, max_r2: np.float32) -> tuple[np.ndarray, np.ndarray]:
+    hit = np.empty(n, np.float32)
+    extent = np.empty(n, np.float32)
+    for b in range(n):
+        e, h = acc[b * LANES], acc[(stride + b) * LANES]
+        for lane in range(1, LANES):
+            e = max(e, acc[b * LANES + lane])
+            h = max(h, acc[(stride + b) * LANES + lane])
+        h = -h  # the nearest candidate's r^2; -(-inf) = inf: none
+        if max_r2 < h < np.inf:  # nearest candidate past max_range: no obstacle, but
+            e, h = max_r2, np.inf  # the beam was observed at least that far (the cap)
+        hit[b] = math.sqrt(h)
+        extent[b] = math.sqrt(e) if e >= 0 else -np.inf
+    return hit, extent
+
+
+def finish(acc: np.ndarray, *, n: int, stride: int, max_r2: np.float32) -> tuple[np.ndarray, np.ndarray]:
+    """(hit, extent) (n,) float32 mm of an accumulator filled by ``bin_image``: lanes merged,
+    as ``BeamBinner.finish`` reads its accumulator (a nearest candidate beyond max_range
+    makes the beam free to max_range), in one compiled call."""
+    return _finish(acc, n, stride, np.float32(max_r2))
 
 
 def warm_up() -> None:
@@ -156,3 +183,4 @@ def warm_up() -> None:
     depth.setflags(write=False)  # frames decoded from messages are read-only; the signature accepts both
     bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.zeros(6, np.float32),
               np.array([1, 0, 0, 2, 4], np.int32), np.zeros(5 * LANES, np.float32))
+    finish(np.zeros(5 * LANES, np.float32), n=1, stride=2, max_r2=np.float32(1))
