@@ -80,6 +80,10 @@ def test_a_lockstep_run_is_bit_identical_when_repeated(tmp_path):
     assert np.hypot(*(a[0][-1, :2] - a[0][0, :2])) > 300  # the wander moved it
     c = run_robot(tmp_path / "c", seed=4)
     assert not np.array_equal(a[1], c[1])  # another seed: the people walk elsewhere
+    # through the wire codec, as live: the same run
+    d = run_robot(tmp_path / "d", seed=3, use_codec=True)
+    for x, y in zip(a, d, strict=True):
+        assert np.array_equal(x, y)
 
 
 def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
@@ -118,7 +122,7 @@ def test_the_base_stops_when_commands_stop_coming(tmp_path):
 
 
 def test_the_local_bus_counts_what_it_carries():
-    bus = LocalBus()
+    bus = LocalBus(use_codec=True)
     got = []
     bus.subscribers["k"] = [got.append]
     bus.publish("k", m.TSpeedBase(adv=1.0, rot=2.0))

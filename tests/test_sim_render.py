@@ -136,3 +136,18 @@ def test_noise_grows_with_depth_squared_and_edges_drop_out():
     step = np.where(np.arange(200)[None, :] < 100, 1000.0, 3000.0) * np.ones((200, 1))
     dropped = DepthNoise(sigma_per_m2=0.0, edge_dropout=1.0).apply(step, rng)
     assert np.all(dropped[:, 99:101] == 0) and np.all(dropped[:, :98] == 1000)
+
+
+@pytest.mark.parametrize("height,pitch,yaw", [(900.0, 0.15, 0.3), (1500.0, 0.5, -2.0), (1200.0, 0.05, 2.5)])
+def test_the_arena_walls_cast_as_a_room_equal_the_wall_boxes(height, pitch, yaw):
+    w = world([{"type": "box", "x": 500, "z": 1000, "width": 400, "depth": 400, "height": 500}], walls=True,
+              size=5000.0)
+    T = camera_pose(tx=-1500.0, ty=height, tz=-1000.0, yaw=yaw, pitch=pitch)
+    room = Scene(w)
+    boxes = Scene(w)
+    boxes.room = None  # the four wall prisms, cast one by one
+    a, ids_a = DepthCaster(CAM).cast(room, T)
+    b, ids_b = DepthCaster(CAM).cast(boxes, T)
+    assert (ids_a == 5).sum() > 100  # walls seen
+    agree = np.abs(a - b) <= 0.05 + 2e-6 * b
+    assert (~agree).sum() <= 2, np.argwhere(~agree)[:10]

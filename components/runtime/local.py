@@ -50,7 +50,7 @@ class SimClock:
 class LocalBus:
     """Streams, servants and liveliness tokens of the components of one process."""
 
-    def __init__(self, *, use_codec: bool = True) -> None:
+    def __init__(self, *, use_codec: bool = False) -> None:
         self.use_codec = use_codec
         self.subscribers: dict[str, list[Callable[[Any], None]]] = {}
         self.servants: dict[tuple[str, str], object] = {}

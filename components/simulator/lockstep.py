@@ -54,7 +54,7 @@ def robot_innermodel(*, width: int = 160, height: int = 120, focal: float | None
 class Lockstep:
     """Components stepped in a fixed order on one simulated clock."""
 
-    def __init__(self, *, folder: str | Path, tick_ms: int = 10, use_codec: bool = True) -> None:
+    def __init__(self, *, folder: str | Path, tick_ms: int = 10, use_codec: bool = False) -> None:
         self.folder = Path(folder)
         self.tick_ns = int(tick_ms) * 1_000_000
         self.clock = SimClock()
@@ -108,9 +108,10 @@ class Lockstep:
 def simulated_robot(*, folder: str | Path, world: str = "arena5x5", width: int = 160, height: int = 120,
                     rate_hz: float = 10.0, seed: int = 0, wander: bool = True, noise: bool = False,
                     laser: Mapping[str, object] | None = None, simulator: Mapping[str, object] | None = None,
-                    use_codec: bool = True) -> Lockstep:
+                    use_codec: bool = False) -> Lockstep:
     """The simulator, three cameras (``CAMERA_LAYOUT``) at width x height and rate_hz, laserrgbd fusing
-    them (360 beams, 2 pi) and optionally the wander, ready to ``start()``; files go to ``folder``."""
+    them (360 beams, 2 pi) and optionally the wander, ready to ``start()``; files go to ``folder``.
+    use_codec: round-trip every message through the CDR codec as on the wire (the same run, 20 % slower)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     im_path = folder / "robot.xml"

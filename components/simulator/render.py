@@ -111,6 +111,10 @@ class Scene:
                            fp.y0, fp.y1, WALL if fp.kind == "wall" else OBSTACLE)
             (self.pits if fp.kind == "pit" else self.prisms).append(prism)
         a = world.arena
+        #: the arena's inside (x0, z0, x1, z1) when walled: seen from in there, the four wall prisms are
+        #: cast at once as the room's inner faces (and their tops), one pass over the image
+        self.room: tuple[float, float, float, float] | None = a.bounds if a.walls else None
+        self.walls: list[_Prism] = []
         if a.walls:
             x0, z0, x1, z1 = a.bounds
             t, h = ARENA_WALL_THICKNESS, ARENA_WALL_HEIGHT
@@ -118,7 +122,7 @@ class Scene:
                         Box(x=(x0 + x1) / 2, z=z1 + t / 2, width=x1 - x0 + 2 * t, depth=t, height=h),
                         Box(x=x0 - t / 2, z=(z0 + z1) / 2, width=t, depth=z1 - z0, height=h),
                         Box(x=x1 + t / 2, z=(z0 + z1) / 2, width=t, depth=z1 - z0, height=h)):
-                self.prisms.append(_prism(box.x, box.z, 0.0, box.width, box.depth, 0.0, box.height, WALL))
+                self.walls.append(_prism(box.x, box.z, 0.0, box.width, box.depth, 0.0, box.height, WALL))
 
 
 def pose_matrix(x: float, z: float, alpha: float, *, y: float = 0.0) -> np.ndarray:
@@ -242,7 +246,14 @@ def _cast(scene: Scene, rays: _Rays | _RayList, origin: list[float], full: Windo
     shape over the window ``window_of(its corners)`` (None: not seen); ``ids`` gets each pixel's class."""
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         tbuf = _floor(scene, rays, origin, full, window_of, ids)
-        for shape in [*scene.prisms, *scene.cylinders, *extra]:
+        walls = scene.walls
+        if scene.room is not None and _inside_room(scene.room, origin):
+            t = _hit_room(scene.room, rays, full, origin)
+            if ids is not None:
+                ids[t < tbuf] = WALL
+            np.minimum(tbuf, t, out=tbuf)
+            walls = []
+        for shape in [*walls, *scene.prisms, *scene.cylinders, *extra]:
             window = window_of(shape.corners())
             if window is None:
                 continue
@@ -254,6 +265,34 @@ def _cast(scene: Scene, rays: _Rays | _RayList, origin: list[float], full: Windo
                 ids[v0:v1, u0:u1][t < tb] = shape.kind
             np.minimum(tb, t, out=tb)
     return tbuf
+
+
+def _inside_room(room: tuple[float, float, float, float], origin: list[float]) -> bool:
+    x0, z0, x1, z1 = room
+    return x0 < origin[0] < x1 and z0 < origin[2] < z1 and 0.0 <= origin[1] < ARENA_WALL_HEIGHT
+
+
+def _hit_room(room: tuple[float, float, float, float], rays: _Rays | _RayList, full: Window,
+              origin: list[float]) -> np.ndarray:
+    """First hit on the arena walls from inside (inf: none): the inner face a ray leaves the room by, if
+    below the walls' top; a ray leaving above it may come down on a wall's top face."""
+    x0, z0, x1, z1 = room
+    _, fx = _slab_inv(origin[0], rays.inverse(0, *full), x0, x1)
+    _, fz = _slab_inv(origin[2], rays.inverse(2, *full), z0, z1)
+    t = np.minimum(fx, fz)
+    dy = rays.along(0.0, 1.0, 0.0, *full)
+    y = origin[1] + t * dy
+    over = y > ARENA_WALL_HEIGHT
+    t[over] = np.inf
+    down = over & (dy < 0)
+    if down.any():  # the tops, ARENA_WALL_THICKNESS wide around the room
+        tt = (ARENA_WALL_HEIGHT - origin[1]) * rays.inverse(1, *full)
+        hx = origin[0] + tt * rays.along(1.0, 0.0, 0.0, *full)
+        hz = origin[2] + tt * rays.along(0.0, 0.0, 1.0, *full)
+        w = ARENA_WALL_THICKNESS
+        top = down & (hx >= x0 - w) & (hx <= x1 + w) & (hz >= z0 - w) & (hz <= z1 + w)
+        t[top] = tt[top]
+    return t
 
 
 def _floor(scene: Scene, rays: _Rays | _RayList, origin: list[float], full: Window,
