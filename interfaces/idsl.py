@@ -102,6 +102,16 @@ LASER_RGBD_DIAGNOSTICS = Interface(
     streams=(("pushOverlay", m.TImage),),
 )
 
+JOINT_MOTOR = Interface(
+    "JointMotor",
+    methods=(
+        Method("getAllMotorState", m.Empty, m.TMotorStateMap),
+        Method("setPosition", m.TMotorGoalPosition, m.Empty),
+    ),
+    # every Period: the positions laserrgbd's UpdateJoint moves the InnerModel's joints to
+    streams=(("pushMotorStates", m.TMotorStateMap),),
+)
+
 SIMULATOR = Interface(
     "Simulator",
     methods=(Method("getGroundTruth", m.Empty, m.TGroundTruth),),
@@ -126,5 +136,5 @@ COMMON_BEHAVIOR = Interface(
 #: every interface, by name.
 INTERFACES: dict[str, Interface] = {
     i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
-                        LASER_RGBD_DIAGNOSTICS, SIMULATOR, COMMON_BEHAVIOR)
+                        LASER_RGBD_DIAGNOSTICS, JOINT_MOTOR, SIMULATOR, COMMON_BEHAVIOR)
 }

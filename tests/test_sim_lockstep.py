@@ -179,3 +179,51 @@ def test_the_simulator_writes_the_picture_of_the_run_at_exit(tmp_path):
     img = cv2.imread(str(tmp_path / "run.png"))
     assert img is not None and img.shape[0] > 300 and img.shape[1] > 300
     assert np.all(img == np.array(PATH_COLOUR, np.uint8), axis=2).sum() > 20  # the path the wander drove
+
+
+def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
+    """laserrgbd follows a JointMotor (jointmotor-sim): the same frame, the camera panned by 0.5 rad,
+    puts the box 0.5 rad to the right."""
+    import cv2
+
+    from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay
+    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.runtime.local import LocalProxy
+    from rclaser.components.simulator.jointmotor import JointMotorSim
+    from rclaser.components.simulator.lockstep import Lockstep
+    from rclaser.interfaces.idsl import JOINT_MOTOR
+    from synthetic_scenes import Box, Scene, camera_pose, render_depth
+
+    (tmp_path / "robot.xml").write_text(
+        '<innerModel><transform id="world"><differentialrobot id="robot">'
+        '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
+        '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
+        '</differentialrobot></transform></innerModel>')
+    depth = render_depth(Scene(boxes=[Box(-300, 300, 0, 1500, 1900, 2100)]), T_base_cam=camera_pose(ty=900.0),
+                         width=160, height=120, fx=130.0, fy=130.0, cx=80.0, cy=60.0)
+    cv2.imwrite(str(tmp_path / "box.png"), depth)
+    ls = Lockstep(folder=tmp_path)
+    motors = ls.add(JointMotorSim, {"InnerModelPath": "robot.xml", "MaxSpeed": 1.0})
+    ls.add(CameraRGBDReplay, {"Frames": "box.png", "Focal": 130, "CameraID": "cam", "Period": 100}, name="camera")
+    fused = ls.add(LaserRGBD, {"InnerModelPath": "robot.xml", "LaserBaseID": "robot", "LaserSize": 360,
+                               "MinRange": 300, "MaxRange": 4000, "RGBDNumber": 1, "RGBDProxy1": "camera",
+                               "RGBDID1": "cam", "UpdateJoint": "true", "JointMotorProxy": "jointmotor-sim",
+                               "MaxFrameAge": 1000})
+    ls.start()
+
+    def nearest_bearing() -> tuple[float, float]:
+        s = fused.worker.scan
+        hit = np.asarray(s.state) == m.BeamState.HIT
+        i = np.flatnonzero(hit)[np.argmin(np.asarray(s.dist)[hit])]
+        return float(s.angle[i]), float(s.dist[i])
+
+    ls.run(0.5)
+    a0, d0 = nearest_bearing()
+    assert abs(a0) < 0.01 and d0 == pytest.approx(1900, abs=10)
+    LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.5, maxSpeed=0.0)
+    ls.run(1.5)  # 0.5 rad at 1 rad/s, then the next frames
+    assert motors.worker.getAllMotorState().pos[0] == pytest.approx(0.5)
+    a1, d1 = nearest_bearing()
+    assert a1 == pytest.approx(0.5, abs=0.01) and d1 == pytest.approx(1900, abs=10)
+    assert fused.stats.get("joints/updates") > 10
+    ls.close()

@@ -17,6 +17,7 @@ from ...interfaces import messages as m
 from ...interfaces.idsl import (
     CAMERA_RGBD_SIMPLE,
     GENERIC_BASE,
+    JOINT_MOTOR,
     LASER,
     LASER_RGBD_DIAGNOSTICS,
     POINT_CLOUD,
@@ -89,8 +90,13 @@ class LaserRGBD(Worker):
         elif self.cfg["MotionCompensation"] or self.cfg["MemoryTime"]:
             self.log.warning("MotionCompensation/MemoryTime without DifferentialRobotProxy: the robot is "
                              "taken as standing still")
-        if self.cfg["UpdateJoint"]:
-            self.log.warning("UpdateJoint: no JointMotor interface on this bus; joints keep their InnerModel values")
+        self.joint_names = {n.id: n.type for n in self.im.nodes_of_type("joint")}
+        self.joint_names.update({n.id: n.type for n in self.im.nodes_of_type("prismaticjoint")})
+        if self.cfg["UpdateJoint"] and self.cfg["JointMotorProxy"]:
+            self.rt.subscribe(self.cfg["JointMotorProxy"], JOINT_MOTOR, "pushMotorStates", self._on_motors)
+            self.log.info("joints %s follow %s", sorted(self.joint_names) or "(none)", self.cfg["JointMotorProxy"])
+        elif self.cfg["UpdateJoint"]:
+            self.log.warning("UpdateJoint without JointMotorProxy: joints keep their InnerModel values")
         self.rt.watch(CAMERA_RGBD_SIMPLE, on_join=self._on_camera_join, on_leave=self._on_camera_leave)
         self.log.info("%d beams over %.1f deg, %d cameras configured%s, %d other inputs", self.spec.laser_size,
                       np.degrees(self.spec.fov), len(self.cameras),
@@ -110,6 +116,20 @@ class LaserRGBD(Worker):
         self.rt.subscribe(component, CAMERA_RGBD_SIMPLE, "pushDepth",
                           lambda msg, arrival, src=src: self._on_depth(src, msg, arrival), with_arrival=True)
         return src
+
+    def _on_motors(self, msg: m.TMotorStateMap) -> None:
+        """Move the InnerModel's joints; a camera's next frame is projected from its new pose."""
+        for name, pos in zip(msg.names, msg.pos, strict=True):
+            kind = self.joint_names.get(name)
+            if kind is None:
+                self.rt.drop("motor-not-a-joint", f"motor {name!r} is not a joint of {self.cfg['InnerModelPath']}")
+            elif not np.isfinite(pos):
+                self.rt.drop("motor-position", f"motor {name!r} reported {pos}")
+            elif kind == "joint":
+                self.im.update_joint(name, float(pos))
+            else:
+                self.im.update_prismatic(name, float(pos))
+        self.rt.stats.count("joints/updates")
 
     def _on_camera_join(self, peer: keys.Peer) -> None:
         if peer.component in self.cameras:
