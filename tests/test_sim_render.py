@@ -151,3 +151,21 @@ def test_the_arena_walls_cast_as_a_room_equal_the_wall_boxes(height, pitch, yaw)
     assert (ids_a == 5).sum() > 100  # walls seen
     agree = np.abs(a - b) <= 0.05 + 2e-6 * b
     assert (~agree).sum() <= 2, np.argwhere(~agree)[:10]
+
+
+@pytest.mark.parametrize("world_name", ["arena5x5", "office", "people"])
+def test_the_compiled_caster_equals_the_numpy_path(world_name):
+    from rclaser.components.simulator.world import load_world
+
+    w = load_world(world_name)
+    scene = Scene(w)
+    caster = DepthCaster(DepthCameraModel(width=120, height=90, fx=98.0, fy=98.0, cx=60.0, cy=45.0))
+    people = np.array(w.people_starts()) if w.people else None
+    for yaw, pitch, height in ((0.0, 0.15, 900.0), (2.1, 0.4, 1200.0), (-2.1, 0.0, 300.0)):
+        T = pose_matrix(w.robot.x, w.robot.z, w.robot.alpha) @ camera_pose(ty=height, yaw=yaw, pitch=pitch)
+        a, ids_a = caster.cast(scene, T, people=people)
+        b, ids_b = caster.cast_numpy(scene, T, people=people)
+        # the numpy path is float32: on faces the rays graze it is off by up to ~5e-5 of the depth
+        close = np.abs(a - b) <= 0.05 + 1e-4 * b
+        assert (~close).sum() <= 3, (world_name, yaw, np.argwhere(~close)[:5])
+        assert (ids_a != ids_b).sum() <= 3

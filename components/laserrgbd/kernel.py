@@ -59,6 +59,10 @@ def _jit(fn: Callable | None = None, *, signature: object = None, **options: obj
     return wrap if fn is None else wrap(fn)
 
 
+#: the same decorator for other compiled cores (the simulator's caster)
+jit_cached = _jit
+
+
 @_jit(inline="always")
 def _atan2_f32(x: np.float32, z: np.float32) -> np.float32:
     ax, az = abs(x), abs(z)

@@ -7,6 +7,8 @@ IS its z-depth. Every shape is a prism (an oriented box between two heights) or 
 cylinder; a pit is the floor removed over its rectangle, a ray falling in it ending on the
 pit's walls or bottom. Each shape is cast only over the pixels of its projected bounding
 box (culled when behind the camera or beyond ``max_depth``), so cost follows coverage.
+``DepthCaster.cast`` runs the compiled loops of ``cast_kernel.py`` (float64); the vectorised
+numpy path here (float32) casts ray lists (``cast_rays``: simulated lasers) and checks them.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..laserrgbd.fusion import CameraModel
+from . import cast_kernel as ck
 from .world import Box, Circle, World, rect_corners
 
 #: Arena walls (when ``arena.walls``): boxes this thick and tall just outside the floor rectangle, mm.
@@ -125,6 +128,41 @@ class Scene:
                 self.walls.append(_prism(box.x, box.z, 0.0, box.width, box.depth, 0.0, box.height, WALL))
 
 
+        self._rows()
+
+    def _rows(self) -> None:
+        """The shapes as the compiled caster's rows (see cast_kernel.py) and their corners."""
+        def prism_rows(ps: list[_Prism]) -> np.ndarray:
+            return np.array([[p.x, p.z, *p.ux, *p.uz, p.hw, p.hd, p.y0, p.y1, p.kind] for p in ps],
+                            dtype=np.float64).reshape(-1, 11)
+
+        self.pit_rows = prism_rows(self.pits)
+        self.prism_rows = prism_rows(self.prisms)
+        self.wall_rows = prism_rows(self.walls)
+        self.prism_corners = np.array([p.corners() for p in self.prisms]).reshape(-1, 8, 3)
+        self.wall_corners = np.array([p.corners() for p in self.walls]).reshape(-1, 8, 3)
+        self.cylinder_rows = _cylinder_rows(self.cylinders)
+        self.room_row = np.array(self.room if self.room is not None else (0.0, 0.0, 0.0, 0.0), dtype=np.float64)
+
+
+def _cylinder_rows(cs: list[_Cyl]) -> np.ndarray:
+    return np.array([[c.x, c.z, c.r, c.y0, c.y1, c.kind] for c in cs], dtype=np.float64).reshape(-1, 6)
+
+
+def _cylinder_corners(rows: np.ndarray) -> np.ndarray:
+    """(C, 8, 3) bounding-box corners of cylinder rows."""
+    out = np.empty((len(rows), 8, 3))
+    k = 0
+    for sx in (-1, 1):
+        for sz in (-1, 1):
+            for top in (False, True):
+                out[:, k, 0] = rows[:, 0] + sx * rows[:, 2]
+                out[:, k, 1] = rows[:, 4] if top else rows[:, 3]
+                out[:, k, 2] = rows[:, 1] + sz * rows[:, 2]
+                k += 1
+    return out
+
+
 def pose_matrix(x: float, z: float, alpha: float, *, y: float = 0.0) -> np.ndarray:
     """4x4 world_from_robot of a ground-plane pose (rotation alpha about Y, as InnerModel's ry)."""
     c, s = math.cos(alpha), math.sin(alpha)
@@ -169,6 +207,8 @@ class DepthCaster:
         # float32: at 8 m its rounding is 0.5 um, and the SIMD work halves
         self._un = ((np.arange(camera.width) - camera.cx) / camera.fx).astype(np.float32)
         self._vn = (-(np.arange(camera.height) - camera.cy) / camera.fy).astype(np.float32)
+        self._un64 = (np.arange(camera.width) - camera.cx) / camera.fx  # the compiled loops work in float64
+        self._vn64 = -(np.arange(camera.height) - camera.cy) / camera.fy
 
     def cast(self, scene: Scene, world_from_camera: np.ndarray, *,
              people: np.ndarray | None = None, person_radius: float = 250.0,
@@ -180,19 +220,70 @@ class DepthCaster:
         A return nearer than min_depth or beyond max_depth is no return.
         """
         cam = self.camera
-        rot = world_from_camera[:3, :3]
-        origin = [float(v) for v in world_from_camera[:3, 3]]  # python floats keep the arrays float32
-        rays = _Rays(rot, self._un, self._vn)
-        ids = np.zeros((cam.height, cam.width), dtype=np.uint8) if with_ids else None
-        camera_from_world = np.linalg.inv(world_from_camera)
-        tbuf = _cast(scene, rays, origin, (0, cam.height, 0, cam.width),
-                     lambda corners: self._window(corners, camera_from_world), ids,
-                     _people(people, person_radius, person_height))
+        w2c = np.ascontiguousarray(world_from_camera, dtype=np.float64)
+        rot, origin = np.ascontiguousarray(w2c[:3, :3]), np.ascontiguousarray(w2c[:3, 3])
+        camera_from_world = np.linalg.inv(w2c)
+        tbuf = np.empty((cam.height, cam.width))
+        ids = np.empty((cam.height, cam.width), dtype=np.uint8)
+        use_room = scene.room is not None and _inside_room(scene.room, [float(v) for v in origin])
+        ck.background(tbuf, ids, rot, self._un64, self._vn64, origin, scene.pit_rows, scene.room_row,
+                      ARENA_WALL_HEIGHT, ARENA_WALL_THICKNESS, use_room, FLOOR, PIT, WALL)
+        rows, corners = scene.prism_rows, scene.prism_corners
+        if not use_room and len(scene.wall_rows):
+            rows, corners = np.concatenate([scene.wall_rows, rows]), np.concatenate([scene.wall_corners, corners])
+        ck.prisms(tbuf, ids, rot, self._un64, self._vn64, origin, rows, self._windows(corners, camera_from_world))
+        cyl = scene.cylinder_rows
+        if people is not None and len(people):
+            cyl = np.concatenate([cyl, _cylinder_rows(_people(people, person_radius, person_height))])
+        ck.cylinders(tbuf, ids, rot, self._un64, self._vn64, origin, cyl,
+                     self._windows(_cylinder_corners(cyl), camera_from_world))
+        tbuf = tbuf.astype(np.float32)
+        ids = ids if with_ids else None
         valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
         if ids is not None:
             ids[~valid] = 0
         tbuf[~valid] = 0.0
         return tbuf, ids
+
+    def cast_numpy(self, scene: Scene, world_from_camera: np.ndarray, *, people: np.ndarray | None = None,
+                   person_radius: float = 250.0, person_height: float = 1700.0) -> tuple[np.ndarray, np.ndarray]:
+        """``cast`` by the vectorised numpy path (the one lasers use): the compiled loops are checked
+        against it."""
+        cam = self.camera
+        origin = [float(v) for v in world_from_camera[:3, 3]]  # python floats keep the arrays float32
+        rays = _Rays(world_from_camera[:3, :3], self._un, self._vn)
+        ids = np.zeros((cam.height, cam.width), dtype=np.uint8)
+        camera_from_world = np.linalg.inv(world_from_camera)
+        tbuf = _cast(scene, rays, origin, (0, cam.height, 0, cam.width),
+                     lambda corners: self._window(corners, camera_from_world), ids,
+                     _people(people, person_radius, person_height))
+        valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
+        ids[~valid] = 0
+        tbuf[~valid] = 0.0
+        return tbuf, ids
+
+    def _windows(self, corners: np.ndarray, camera_from_world: np.ndarray) -> np.ndarray:
+        """(K, 4) int64 pixel windows v0, v1, u0, u1 of K shapes' (K, 8, 3) corners (empty: not seen);
+        the whole image for a shape partly behind the camera (``_window`` for one shape)."""
+        cam = self.camera
+        out = np.zeros((len(corners), 4), dtype=np.int64)
+        if not len(corners):
+            return out
+        pc = corners @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
+        z = pc[..., 2]
+        front = z > 1e-6
+        seen = front.any(axis=1) & (z.min(axis=1) <= cam.max_depth)
+        zs = np.where(front, z, 1.0)
+        u = pc[..., 0] / zs * cam.fx + cam.cx
+        v = -pc[..., 1] / zs * cam.fy + cam.cy
+        out[:, 0] = np.clip(np.floor(v.min(axis=1)), 0, cam.height)
+        out[:, 1] = np.clip(np.ceil(v.max(axis=1)) + 1, 0, cam.height)
+        out[:, 2] = np.clip(np.floor(u.min(axis=1)), 0, cam.width)
+        out[:, 3] = np.clip(np.ceil(u.max(axis=1)) + 1, 0, cam.width)
+        partly = seen & ~front.all(axis=1)
+        out[partly] = (0, cam.height, 0, cam.width)
+        out[~seen] = 0
+        return out
 
     def _window(self, corners: np.ndarray, camera_from_world: np.ndarray) -> tuple[int, int, int, int] | None:
         """Pixel rows/columns [v0, v1) x [u0, u1) the shape can cover; None if it cannot be seen."""
