@@ -77,6 +77,7 @@ class CameraRGBDSim(Worker):
         im, robot_id = robot_of(cfg)
         self.robot_from_camera = im.transformation_matrix(robot_id, cfg["CameraID"])
         self.caster = DepthCaster(self.model)
+        self.caster.cast(self.scene, np.eye(4), with_ids=False)  # compile (or load) the loops now, not on frame 1
         self.noise = DepthNoise(sigma_per_m2=cfg["NoiseSigma"], edge_dropout=cfg["EdgeDropout"],
                                 dropout=cfg["Dropout"]) if cfg["Noise"] else None
         self.rng = np.random.default_rng(cfg["Seed"])
