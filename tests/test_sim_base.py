@@ -58,7 +58,7 @@ def test_straight_line_and_heading_convention():
 
 def test_full_circle_returns_to_the_start():
     x, z, a = arc((100, 200, 0.3), 400, 0.5, 2 * math.pi / 0.5)
-    assert (x, z) == pytest.approx((100, 200), abs=1e-6) and a == pytest.approx(0.3 + 2 * math.pi)
+    assert (x, z) == pytest.approx((100, 200), abs=1e-6) and a == pytest.approx(0.3)  # wrapped to [-pi, pi)
     # positive rotation turns clockwise seen from above: moving forward (+z) it drifts to +x
     x, z, _ = arc((0, 0, 0), 400, 0.5, 0.5)
     assert x > 0 and z > 0
@@ -90,3 +90,21 @@ def test_odometer_calls_and_base_state():
     assert (st.correctedX, st.correctedZ, st.correctedAlpha) == pytest.approx((5, 6, 0.1))
     base.reset_odometer()
     assert base.base_state(stamp_ns=9).x == 0
+
+
+def test_a_correction_moves_with_the_odometry_and_bad_poses_are_refused():
+    base = DifferentialBase(limits=BaseLimits(max_acc=1e9))
+    base.correct_odometer(0.0, 0.0, 0.0)  # a correction to zero is a correction too
+    run(base, 1.0, command=(500, 0))
+    st = base.base_state(stamp_ns=1)
+    assert st.correctedZ == pytest.approx(st.z) and st.correctedZ > 400
+    base.correct_odometer(1000.0, 1000.0, math.pi / 2)  # facing +X from (1000, 1000)
+    run(base, 1.0, command=(500, 0))
+    st = base.base_state(stamp_ns=2)
+    assert st.correctedX == pytest.approx(1500.0, abs=1.0) and st.correctedZ == pytest.approx(1000.0, abs=1e-6)
+    for bad in ((math.nan, 0, 0), (0, math.inf, 0), (0, 0, math.nan)):
+        with pytest.raises(ValueError):
+            base.set_odometer(*bad)
+        with pytest.raises(ValueError):
+            base.correct_odometer(*bad)
+    assert all(math.isfinite(v) for v in base.odometry)

@@ -34,6 +34,29 @@ def test_driving_into_a_wall_is_one_collision_and_the_robot_stops_at_it():
     assert sim.counters.collisions == 1
     assert 900 - 250 - 20 < sim.base.pose[1] + 250 <= 900  # stopped at the face (z = 900), not through it
     assert not sim.base.is_moving
+    assert sim.base.odometry[1] == pytest.approx(sim.base.pose[1], abs=1e-6)  # the bumped steps are not odometry
+
+
+def test_passing_close_by_is_not_a_collision():
+    # the robot (500 wide) drives along a box whose side is 10 mm from its flank
+    sim = Simulation(open_world([{"type": "box", "x": 510, "z": 1000, "width": 20, "depth": 1500, "height": 800}]))
+    events = []
+    for k in range(400):
+        if k % 10 == 0:
+            sim.command(500.0, 0.0)
+        events += sim.step(0.01)
+    assert events == [] and sim.counters.collisions == 0 and sim.base.pose[1] > 1500
+
+
+def test_a_long_step_cannot_jump_over_a_thin_pole():
+    sim = Simulation(open_world([{"type": "cylinder", "x": 0, "z": 500, "radius": 10, "height": 1000}]),
+                     limits=BaseLimits(max_adv=3000.0, max_acc=1e9))
+    sim.command(3000.0, 0.0)
+    events = sim.step(0.1)  # 300 mm in one call: cut into 20 mm sub-steps
+    for _ in range(5):
+        sim.command(3000.0, 0.0)
+        events += sim.step(0.1)
+    assert [e.kind for e in events] == ["obstacle"] and sim.base.pose[1] < 500
 
 
 def test_a_person_walking_into_the_stopped_robot_is_recorded_apart():
@@ -80,10 +103,13 @@ def test_a_lockstep_run_is_bit_identical_when_repeated(tmp_path):
     assert np.hypot(*(a[0][-1, :2] - a[0][0, :2])) > 300  # the wander moved it
     c = run_robot(tmp_path / "c", seed=4)
     assert not np.array_equal(a[1], c[1])  # another seed: the people walk elsewhere
-    # through the wire codec, as live: the same run
+    # through the wire codec, as live: bit-identical when repeated too, and the same run but for the
+    # commands' float32 rounding on the wire
     d = run_robot(tmp_path / "d", seed=3, use_codec=True)
-    for x, y in zip(a, d, strict=True):
+    e = run_robot(tmp_path / "e", seed=3, use_codec=True)
+    for x, y in zip(d, e, strict=True):
         assert np.array_equal(x, y)
+    assert np.abs(a[0] - d[0]).max() < 1.0
 
 
 def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
@@ -121,12 +147,30 @@ def test_the_base_stops_when_commands_stop_coming(tmp_path):
     ls.close()
 
 
-def test_the_local_bus_counts_what_it_carries():
+def test_the_local_bus_keeps_each_keys_order_when_a_callback_publishes():
     bus = LocalBus(use_codec=True)
-    got = []
-    bus.subscribers["k"] = [got.append]
-    bus.publish("k", m.TSpeedBase(adv=1.0, rot=2.0))
-    assert got == [m.TSpeedBase(adv=1.0, rot=2.0)] and got[0] is not None
+    got: list[tuple[str, float]] = []
+
+    def first(msg: m.TSpeedBase) -> None:
+        got.append(("s1", msg.adv))
+        if msg.adv == 1.0:
+            bus.publish("k", m.TSpeedBase(adv=2.0))  # published during the delivery of message 1
+
+    bus.subscribers["k"] = [first, lambda msg: got.append(("s2", msg.adv))]
+    bus.publish("k", m.TSpeedBase(adv=1.0))
+    assert got == [("s1", 1.0), ("s2", 1.0), ("s1", 2.0), ("s2", 2.0)]
+
+
+def test_a_closed_local_component_receives_and_computes_nothing(tmp_path):
+    ls = simulated_robot(folder=tmp_path, wander=False)
+    ls.start()
+    ls.run(0.5)
+    laser = ls.runtime("laserrgbd")
+    laser.close()
+    before = laser.stats.get("received/simulator/GenericBase/pushBaseState")
+    ls.run(0.5)
+    assert laser.stats.get("received/simulator/GenericBase/pushBaseState") == before
+    assert not laser.compute_due(ls.clock.t_ns + 10**9)
 
 
 def test_base_limits_clamp_in_the_simulation():
@@ -227,3 +271,69 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
     assert a1 == pytest.approx(0.5, abs=0.01) and d1 == pytest.approx(1900, abs=10)
     assert fused.stats.get("joints/updates") > 10
     ls.close()
+
+
+def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_box_in_place(tmp_path):
+    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.runtime.local import LocalProxy
+    from rclaser.components.simulator.camera import CameraRGBDSim
+    from rclaser.components.simulator.jointmotor import JointMotorSim
+    from rclaser.components.simulator.lockstep import Lockstep
+    from rclaser.components.simulator.worker import SimulatorWorker
+    from rclaser.interfaces.idsl import JOINT_MOTOR
+
+    world = {"name": "box", "arena": {"width": 8000, "depth": 8000, "walls": False}, "robot": {"x": 0, "z": 0},
+             "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 600, "depth": 200, "height": 1500}]}
+    (tmp_path / "w.yaml").write_text(yaml.safe_dump(world))
+    (tmp_path / "robot.xml").write_text(
+        '<innerModel><transform id="world"><differentialrobot id="robot">'
+        '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
+        '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
+        '</differentialrobot></transform></innerModel>')
+    common = {"World": "w.yaml", "InnerModelPath": "robot.xml"}
+    ls = Lockstep(folder=tmp_path)
+    ls.add(SimulatorWorker, common)
+    ls.add(JointMotorSim, {"InnerModelPath": "robot.xml"})
+    ls.add(CameraRGBDSim, {**common, "CameraID": "cam", "Period": 100, "JointMotorProxy": "jointmotor-sim"})
+    fused = ls.add(LaserRGBD, {"InnerModelPath": "robot.xml", "LaserBaseID": "robot", "LaserSize": 360,
+                               "MinRange": 300, "MaxRange": 4000, "RGBDNumber": 1, "RGBDProxy1": "camerargbd-sim",
+                               "RGBDID1": "cam", "UpdateJoint": "true", "JointMotorProxy": "jointmotor-sim"})
+    ls.start()
+
+    def nearest() -> tuple[float, float]:
+        s = fused.worker.scan
+        hit = np.asarray(s.state) == m.BeamState.HIT
+        i = np.flatnonzero(hit)[np.argmin(np.asarray(s.dist)[hit])]
+        return float(s.angle[i]), float(s.dist[i])
+
+    ls.run(0.5)
+    a, d = nearest()
+    assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
+    LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.2, maxSpeed=0.0)
+    ls.run(1.0)
+    a, d = nearest()  # the camera turned, the box did not: it is still straight ahead
+    assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
+    ls.close()
+
+
+def test_the_wander_never_drives_on_bad_or_unknown_beams():
+    from rclaser.components.simulator.wander import clearance, wander_command
+
+    angles = np.linspace(-math.pi, math.pi, 360, endpoint=False).astype(np.float32) + math.pi / 360
+    kw = dict(turning=0, safe=700.0, front=0.45, max_adv=400.0, max_rot=0.6)
+    walls = np.full(360, 300.0, np.float32)
+    for bad in (np.nan, np.inf, -5.0):
+        dist = walls.copy()
+        dist[np.abs(angles) < 0.5] = bad
+        scan = m.TLaserData(angle=angles, dist=dist, state=np.zeros(360, np.uint8))
+        adv, _, _ = wander_command(angles, clearance(scan, unknown_clearance=400.0), **kw)
+        assert adv == 0.0, bad
+    unknown = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
+                           state=np.full(360, m.BeamState.UNKNOWN, np.uint8))
+    assert wander_command(angles, clearance(unknown, unknown_clearance=400.0), **kw)[0] == 0.0
+    free = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
+                        state=np.full(360, m.BeamState.FREE, np.uint8))
+    adv, rot, _ = wander_command(angles, clearance(free, unknown_clearance=400.0), **kw)
+    assert adv > 0 and abs(rot) < 0.01  # all open: straight ahead, not circling
+    with pytest.raises(ValueError):
+        clearance(m.TLaserData(angle=angles, dist=walls[:10], state=np.zeros(360, np.uint8)), unknown_clearance=400.0)

@@ -169,3 +169,17 @@ def test_the_compiled_caster_equals_the_numpy_path(world_name):
         close = np.abs(a - b) <= 0.05 + 1e-4 * b
         assert (~close).sum() <= 3, (world_name, yaw, np.argwhere(~close)[:5])
         assert (ids_a != ids_b).sum() <= 3
+
+
+def test_a_horizontal_ray_at_a_shapes_top_or_base_height_still_hits_it():
+    from rclaser.components.simulator.render import cast_rays
+
+    w = world([{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 300},
+               {"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 700, "y": 300},
+               {"type": "cylinder", "x": 1500, "z": 0, "radius": 100, "height": 300}])
+    dirs = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    for y in (299.999, 300.0, 300.001):  # on the seam between the two boxes and at the pole's top
+        t = cast_rays(Scene(w), np.array([0.0, y, 0.0]), dirs)
+        assert t[0] == pytest.approx(1900.0, abs=1e-3), y
+        if y <= 300.0:
+            assert t[1] == pytest.approx(1400.0, abs=1e-3), y

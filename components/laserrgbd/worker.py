@@ -17,13 +17,13 @@ from ...interfaces import messages as m
 from ...interfaces.idsl import (
     CAMERA_RGBD_SIMPLE,
     GENERIC_BASE,
-    JOINT_MOTOR,
     LASER,
     LASER_RGBD_DIAGNOSTICS,
     POINT_CLOUD,
     Interface,
 )
 from ..runtime import Config, Param, Worker, run_component
+from ..runtime.joints import follow_joints
 from . import kernel
 from .fusion import beam_angles, combine
 from .memory import LaserMemory
@@ -90,11 +90,9 @@ class LaserRGBD(Worker):
         elif self.cfg["MotionCompensation"] or self.cfg["MemoryTime"]:
             self.log.warning("MotionCompensation/MemoryTime without DifferentialRobotProxy: the robot is "
                              "taken as standing still")
-        self.joint_names = {n.id: n.type for n in self.im.nodes_of_type("joint")}
-        self.joint_names.update({n.id: n.type for n in self.im.nodes_of_type("prismaticjoint")})
         if self.cfg["UpdateJoint"] and self.cfg["JointMotorProxy"]:
-            self.rt.subscribe(self.cfg["JointMotorProxy"], JOINT_MOTOR, "pushMotorStates", self._on_motors)
-            self.log.info("joints %s follow %s", sorted(self.joint_names) or "(none)", self.cfg["JointMotorProxy"])
+            follow_joints(self, self.im, self.cfg["JointMotorProxy"])  # cameras are re-projected from new poses
+            self.log.info("joints follow %s", self.cfg["JointMotorProxy"])
         elif self.cfg["UpdateJoint"]:
             self.log.warning("UpdateJoint without JointMotorProxy: joints keep their InnerModel values")
         self.rt.watch(CAMERA_RGBD_SIMPLE, on_join=self._on_camera_join, on_leave=self._on_camera_leave)
@@ -116,20 +114,6 @@ class LaserRGBD(Worker):
         self.rt.subscribe(component, CAMERA_RGBD_SIMPLE, "pushDepth",
                           lambda msg, arrival, src=src: self._on_depth(src, msg, arrival), with_arrival=True)
         return src
-
-    def _on_motors(self, msg: m.TMotorStateMap) -> None:
-        """Move the InnerModel's joints; a camera's next frame is projected from its new pose."""
-        for name, pos in zip(msg.names, msg.pos, strict=True):
-            kind = self.joint_names.get(name)
-            if kind is None:
-                self.rt.drop("motor-not-a-joint", f"motor {name!r} is not a joint of {self.cfg['InnerModelPath']}")
-            elif not np.isfinite(pos):
-                self.rt.drop("motor-position", f"motor {name!r} reported {pos}")
-            elif kind == "joint":
-                self.im.update_joint(name, float(pos))
-            else:
-                self.im.update_prismatic(name, float(pos))
-        self.rt.stats.count("joints/updates")
 
     def _on_camera_join(self, peer: keys.Peer) -> None:
         if peer.component in self.cameras:

@@ -3,8 +3,13 @@
 A ``LocalBus`` stands in for Zenoh inside one process: streams are delivered to their
 subscribers synchronously, in subscription order, as soon as they are published; proxy
 calls go straight to the servant; liveliness tokens drive the same ``watch`` callbacks.
-Messages still pass through the wire codec (encode, then decode for the receiver), so a
-worker sees exactly the types it would see live. ``LocalRuntime`` gives a worker the
+With ``use_codec`` every message -- streams, proxy requests and replies -- passes through the
+wire codec (encode, then decode for each receiver: float32 fields rounded, ``validate()``
+run), as it would live; without it (the default: faster) the published object itself is
+handed over (nothing crosses a process; a publisher never changes a message after
+publishing it). A message published during a delivery is delivered after it, so each key's
+messages arrive in order; unlike live, a component's callbacks run inside the publisher's
+call (there is one thread). ``LocalRuntime`` gives a worker the
 ``Runtime`` API over such a bus; a scheduler (the simulator's lockstep) calls
 ``compute_due`` in a fixed order, so a run depends only on its inputs.
 """
@@ -14,6 +19,7 @@ from __future__ import annotations
 import fnmatch
 import logging
 import threading
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -56,9 +62,25 @@ class LocalBus:
         self.servants: dict[tuple[str, str], object] = {}
         self.tokens: list[keys.Peer] = []
         self.watchers: list[tuple[str, str, Callable[[keys.Peer], None], Callable[[keys.Peer], None]]] = []
+        self._queue: deque[tuple[str, object]] = deque()
+        self._delivering = False
 
     def publish(self, key: str, msg: object) -> None:
-        """Deliver ``msg`` to every subscriber of ``key`` now (each gets its own decoded copy)."""
+        """Deliver ``msg`` to every subscriber of ``key`` now (with the codec each gets its own decoded
+        copy). A message published while one is being delivered waits until that delivery ends, so
+        every subscriber sees each key's messages in publication order (as over Zenoh)."""
+        self._queue.append((key, msg))
+        if self._delivering:
+            return
+        self._delivering = True
+        try:
+            while self._queue:
+                self._deliver(*self._queue.popleft())
+        finally:
+            self._delivering = False
+            self._queue.clear()
+
+    def _deliver(self, key: str, msg: object) -> None:
         subs = self.subscribers.get(key)
         if not subs:
             return
@@ -95,16 +117,28 @@ class LocalProxy(MethodsByName):
     def call(self, method_name: str, request: object | None = None, **fields: Any) -> Any:
         """Call a method by name; returns the response message (None for Empty)."""
         method = self.interface.method(method_name)
+        if request is not None and fields:
+            raise TypeError(f"{method_name}: give a request message or its fields, not both")
+        if request is None:
+            request = method.request(**fields)
+        if not isinstance(request, method.request):
+            raise TypeError(f"{method_name} takes {method.request.__name__}, not {type(request).__name__}")
         servant = self.bus.servants.get((self.component, self.interface.name))
         if servant is None:
             raise ProxyUnavailable(f"{self.component} does not serve {self.interface.name}")
-        if request is None and method.request is not m.Empty:
-            request = method.request(**fields)
+        if self.bus.use_codec:  # as on the wire: float32 fields rounded, validate() run
+            request = codec.decode(*codec.encode(request), method.request)
         try:
             result = getattr(servant, method_name)() if method.request is m.Empty else \
                 getattr(servant, method_name)(request)
+            if result is None:
+                result = m.Empty()
+            if not isinstance(result, method.response):
+                raise TypeError(f"returned {type(result).__name__}, not {method.response.__name__}")
         except Exception as exc:
-            raise RemoteError(f"{self.component}.{method_name}: {exc}") from exc
+            raise RemoteError(f"{self.component}.{method_name}: {type(exc).__name__}: {exc}") from exc
+        if self.bus.use_codec:
+            result = codec.decode(*codec.encode(result), method.response)
         return None if isinstance(result, m.Empty) else result
 
 
@@ -140,6 +174,8 @@ class LocalRuntime(Runtime):
         self.started_at = clock.monotonic()
         self._declared = []
         self._peers: list[keys.Peer] = []
+        self._subscriptions: list[tuple[str, Callable[[Any], None]]] = []
+        self._watchers: list[tuple] = []
         self.next_due_ns: int | None = None
         self.worker = worker_cls(self)
 
@@ -177,11 +213,14 @@ class LocalRuntime(Runtime):
                 self.log.exception("callback for %s failed", counter)
 
         self.bus.subscribers.setdefault(key, []).append(deliver)
+        self._subscriptions.append((key, deliver))
 
     def watch(self, interface: Interface, *, on_join: Callable[[keys.Peer], None],  # type: ignore[override]
               on_leave: Callable[[keys.Peer], None], component: str = "*") -> None:
         """``on_join`` for every component serving ``interface`` now and later, ``on_leave`` when it stops."""
-        self.bus.watchers.append((interface.name, component, on_join, on_leave))
+        watcher = (interface.name, component, on_join, on_leave)
+        self.bus.watchers.append(watcher)
+        self._watchers.append(watcher)
         for peer in list(self.bus.tokens):
             if peer.interface == interface.name and fnmatch.fnmatchcase(peer.component, component):
                 on_join(peer)
@@ -197,7 +236,7 @@ class LocalRuntime(Runtime):
     def compute_due(self, now_ns: int) -> bool:
         """Call compute() if its period has come at simulated ``now_ns``; True if it ran."""
         period_ns = int(self.cfg["Period"]) * 1_000_000
-        if period_ns <= 0:
+        if period_ns <= 0 or self.state != "Running":
             return False
         if self.next_due_ns is None:
             self.next_due_ns = now_ns
@@ -221,6 +260,12 @@ class LocalRuntime(Runtime):
             self.worker.stop()
         except Exception:
             self.log.exception("stop() failed")
+        for key, deliver in self._subscriptions:  # as the Zenoh runtime undeclares its subscribers
+            self.bus.subscribers[key].remove(deliver)
+        for watcher in self._watchers:
+            self.bus.watchers.remove(watcher)
+        self._subscriptions.clear()
+        self._watchers.clear()
         for peer in self._peers:
             self.bus.withdraw_token(peer)
         for (component, _iface) in [k for k in self.bus.servants if k[0] == self.name]:

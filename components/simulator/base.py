@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...interfaces import messages as m
+from ..laserrgbd.odometry import compose, inverse
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -35,14 +36,26 @@ def _towards(value: float, target: float, step: float) -> float:
     return min(value + step, target) if target > value else max(value - step, target)
 
 
+def wrap(a: float) -> float:
+    """An angle in [-pi, pi), rad."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
 def arc(pose: tuple[float, float, float], adv: float, rot: float, dt: float) -> tuple[float, float, float]:
-    """The pose after moving at adv mm/s and rot rad/s for dt s (exact circular arc)."""
+    """The pose after moving at adv mm/s and rot rad/s for dt s (exact circular arc; heading wrapped)."""
     x, z, a = pose
     if abs(rot) < 1e-9:
         return (x + adv * dt * math.sin(a), z + adv * dt * math.cos(a), a)
     r = adv / rot
     a1 = a + rot * dt
-    return (x + r * (math.cos(a) - math.cos(a1)), z + r * (math.sin(a1) - math.sin(a)), a1)
+    return (x + r * (math.cos(a) - math.cos(a1)), z + r * (math.sin(a1) - math.sin(a)), wrap(a1))
+
+
+def _finite_pose(x: float, z: float, alpha: float) -> tuple[float, float, float]:
+    pose = (float(x), float(z), float(alpha))
+    if not all(math.isfinite(v) for v in pose):
+        raise ValueError(f"pose must be finite, got x={x}, z={z}, alpha={alpha}")
+    return pose
 
 
 class DifferentialBase:
@@ -53,7 +66,7 @@ class DifferentialBase:
         self.limits = limits
         self.pose = pose  # ground truth
         self.odometry = (0.0, 0.0, 0.0)  # what the wheels report, from the start pose
-        self.correction = (0.0, 0.0, 0.0)  # the last correctOdometer pose
+        self.correction: tuple[float, float, float] | None = None  # corrected = correction * odometry
         self.adv = self.rot = 0.0
         self.target_adv = self.target_rot = 0.0
         self.last_command_s = -math.inf
@@ -96,21 +109,30 @@ class DifferentialBase:
         return self.adv != 0.0 or self.rot != 0.0
 
     def set_odometer(self, x: float, z: float, alpha: float) -> None:
-        """setOdometerPose: the odometry now reads (x, z, alpha)."""
-        self.odometry = (float(x), float(z), float(alpha))
+        """setOdometerPose: the odometry now reads (x, z, alpha); ValueError if not finite."""
+        self.odometry = _finite_pose(x, z, alpha)
 
     def reset_odometer(self) -> None:
         """resetOdometer: the odometry reads zero."""
         self.set_odometer(0.0, 0.0, 0.0)
 
     def correct_odometer(self, x: float, z: float, alpha: float) -> None:
-        """correctOdometer: an external correction, reported in the corrected* fields."""
-        self.correction = (float(x), float(z), float(alpha))
+        """correctOdometer: the corrected pose is (x, z, alpha) now and then moves with the odometry
+        (reported in the corrected* fields); ValueError if not finite."""
+        self.correction = compose(_finite_pose(x, z, alpha), inverse(self.odometry))
+
+    @property
+    def corrected(self) -> tuple[float, float, float]:
+        """The corrected pose: the odometry moved by the last correction (the odometry if none)."""
+        if self.correction is None:
+            return self.odometry
+        x, z, a = compose(self.correction, self.odometry)
+        return (x, z, wrap(a))
 
     def base_state(self, *, stamp_ns: int, node_id: str = "") -> m.TBaseState:
         """The odometry as RoboComp's TBaseState (advVz forward, advVx 0 for a differential base)."""
         x, z, a = self.odometry
-        cx, cz, ca = self.correction if self.correction != (0.0, 0.0, 0.0) else self.odometry
+        cx, cz, ca = self.corrected
         return m.TBaseState(header=m.THeader(stampNs=stamp_ns, nodeId=node_id), x=x, z=z, alpha=a,
                             correctedX=cx, correctedZ=cz, correctedAlpha=ca, advVx=0.0, advVz=self.adv,
                             rotV=self.rot, isMoving=self.is_moving)

@@ -19,6 +19,7 @@ from ...interfaces import messages as m
 from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, SIMULATOR, Interface
 from ..camerargbd_replay.recording import Intrinsics, back_project
 from ..runtime import Config, Param, Worker, run_component
+from ..runtime.joints import JOINT_PARAMS, follow_joints
 from .render import DepthCameraModel, DepthCaster, DepthNoise, Scene, colour_image, pose_matrix, to_depth16
 from .worker import WORLD_PARAMS, robot_of, world_of
 
@@ -57,6 +58,7 @@ class CameraRGBDSim(Worker):
         Param("Seed", "int", 0, "noise seed"),
         Param("PublishImage", "bool", True, "publish a simple colour image with each depth frame"),
         Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
+        *JOINT_PARAMS,
     )
 
     @classmethod
@@ -74,8 +76,8 @@ class CameraRGBDSim(Worker):
         cfg = self.cfg
         self.scene = Scene(world_of(cfg))
         self.model = camera_of(cfg)
-        im, robot_id = robot_of(cfg)
-        self.robot_from_camera = im.transformation_matrix(robot_id, cfg["CameraID"])
+        self.im, self.robot_id = robot_of(cfg)
+        follow_joints(self, self.im, cfg["JointMotorProxy"])
         self.caster = DepthCaster(self.model)
         self.caster.cast(self.scene, np.eye(4), with_ids=False)  # compile (or load) the loops now, not on frame 1
         self.noise = DepthNoise(sigma_per_m2=cfg["NoiseSigma"], edge_dropout=cfg["EdgeDropout"],
@@ -107,7 +109,8 @@ class CameraRGBDSim(Worker):
             self.rt.drop("stale-ground-truth", f"no ground truth from {self.cfg['SimulatorProxy']} for "
                          f"{self.cfg['MaxTruthAge']} ms: not publishing")
             return
-        world_from_camera = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ self.robot_from_camera
+        robot_from_camera = self.im.transformation_matrix(self.robot_id, self.cfg["CameraID"])  # joints may move
+        world_from_camera = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_camera
         people = np.stack([truth.peopleX, truth.peopleZ], axis=1) if len(truth.peopleX) else None
         depth, ids = self.caster.cast(self.scene, world_from_camera, people=people,
                                       person_radius=truth.peopleRadius or 250.0,

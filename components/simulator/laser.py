@@ -19,6 +19,7 @@ import numpy as np
 from ...interfaces import messages as m
 from ...interfaces.idsl import LASER, SIMULATOR, Interface
 from ..runtime import Config, Param, Worker, run_component
+from ..runtime.joints import JOINT_PARAMS, follow_joints
 from .render import Scene, cast_rays, pose_matrix
 from .worker import WORLD_PARAMS, robot_of, world_of
 
@@ -58,6 +59,7 @@ class LaserSim(Worker):
         Param("NoiseSigma", "float", 0.0, "std of the range noise, mm", min=0),
         Param("Seed", "int", 0, "noise seed"),
         Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
+        *JOINT_PARAMS,
     )
 
     @classmethod
@@ -75,8 +77,8 @@ class LaserSim(Worker):
         cfg = self.cfg
         self.scene = Scene(world_of(cfg))
         node = laser_node(cfg)
-        im, robot_id = robot_of(cfg)
-        self.robot_from_laser = im.transformation_matrix(robot_id, cfg["LaserID"])
+        self.im, self.robot_id = robot_of(cfg)
+        follow_joints(self, self.im, cfg["JointMotorProxy"])
         self.min_range = float(node.values.get("min", 0.0))
         self.max_range = node.max
         self.angles = beam_angles(node.measures, node.angle)
@@ -96,7 +98,8 @@ class LaserSim(Worker):
 
     def scan_at(self, truth: m.TGroundTruth) -> m.TLaserData:
         """The scan the laser sees with the world as ``truth`` says."""
-        world_from_laser = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ self.robot_from_laser
+        robot_from_laser = self.im.transformation_matrix(self.robot_id, self.cfg["LaserID"])  # joints may move
+        world_from_laser = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_laser
         dirs = self.local_dirs @ world_from_laser[:3, :3].T
         people = np.stack([truth.peopleX, truth.peopleZ], axis=1) if len(truth.peopleX) else None
         rng = cast_rays(self.scene, world_from_laser[:3, 3], dirs, people=people,
@@ -104,10 +107,11 @@ class LaserSim(Worker):
         if self.cfg["NoiseSigma"]:
             rng = rng + self.rng.standard_normal(rng.shape) * self.cfg["NoiseSigma"]
         state = np.full(rng.shape, m.BeamState.HIT, np.uint8)
-        far = ~(rng <= self.max_range)
+        far = rng > self.max_range  # nothing within range (inf): a no-return, free up to max
         state[far] = m.BeamState.FREE
-        state[rng < self.min_range] = m.BeamState.UNKNOWN
-        dist = np.where(far, self.max_range, np.maximum(rng, 0.0)).astype(np.float32)
+        unknown = (rng < self.min_range) | np.isnan(rng)  # blinded, or not computable: never free
+        state[unknown] = m.BeamState.UNKNOWN
+        dist = np.where(far | unknown, self.max_range, rng).astype(np.float32)  # RoboComp: an empty beam at max
         return m.TLaserData(header=m.THeader(stampNs=truth.header.stampNs, nodeId=self.cfg["LaserID"]),
                             angle=self.angles, dist=dist, state=state)
 

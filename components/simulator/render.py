@@ -441,7 +441,11 @@ def _slab(o: float, dd: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, n
 def _slab_inv(o: float, inv: np.ndarray, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
     """``_slab`` given 1 / dd."""
     t0, t1 = (lo - o) * inv, (hi - o) * inv
-    return np.minimum(t0, t1), np.maximum(t0, t1)
+    near, far = np.minimum(t0, t1), np.maximum(t0, t1)
+    if o in (lo, hi):  # a parallel ray on the slab's face: 0 * inf is NaN; it is inside (as the kernel says)
+        parallel = np.isinf(inv)
+        near[parallel], far[parallel] = -np.inf, np.inf
+    return near, far
 
 
 def _hit_prism(p: _Prism, rays: _Rays, window: tuple[int, int, int, int], origin: list[float]) -> np.ndarray:

@@ -4,7 +4,9 @@ Pure: ``step(dt)`` advances simulated time; nothing here reads a clock or touche
 Frames and units of ``world.py`` (mm, rad; ground plane X right / Z forward).
 
 Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that
-would is undone and the base stops (a bumper). A contact is an event once, when it starts:
+would is undone and the base stops (a bumper; its odometry does not count the step either).
+A contact is an event once, when it starts (a bumped obstacle or a touching person; it ends
+when they are CONTACT_MARGIN apart again):
 ``obstacle`` and ``person`` (the robot was moving: they count against the navigator) or
 ``person-into-stopped-robot`` (a person walked into it standing: recorded apart).
 Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the
@@ -24,6 +26,8 @@ from .world import DEFAULT_FOOTPRINT, World
 
 #: The trajectory keeps one pose per this many seconds of simulated time.
 TRAJECTORY_EVERY_S = 0.1
+#: The most a physics sub-step moves the base at its top speed, mm (thinner than any pole).
+MAX_TRAVEL = 20.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -94,14 +98,23 @@ class Simulation:
         return ""
 
     def step(self, dt: float) -> list[Collision]:
-        """Advance dt s: base (watchdog, limits, motion), people, collisions, goals; the new contacts."""
+        """Advance dt s: base (watchdog, limits, motion), people, collisions, goals; the new contacts.
+        A long step is cut into sub-steps of at most MAX_TRAVEL mm at the base's top speed, so the
+        footprint cannot jump over a thin obstacle."""
+        n = max(1, math.ceil(self.base.limits.max_adv * dt / MAX_TRAVEL))
+        events: list[Collision] = []
+        for _ in range(n):
+            events += self._step(dt / n)
+        return events
+
+    def _step(self, dt: float) -> list[Collision]:
         self.time_s += dt
-        before = self.base.pose
+        before, odometry_before = self.base.pose, self.base.odometry
         moving = self.base.is_moving or self.base.target_adv != 0.0 or self.base.target_rot != 0.0
         self.base.step(dt, now_s=self.time_s)
         blocked = self._blocked_by(self.base.pose)
-        if blocked:  # the bumper: undo the step and stop
-            self.base.pose = before
+        if blocked:  # the bumper: undo the step (the wheels did not turn either) and stop
+            self.base.pose, self.base.odometry = before, odometry_before
             self.base.adv = self.base.rot = 0.0
             self.base.target_adv = self.base.target_rot = 0.0
             self.counters.blocked_steps += 1
@@ -115,7 +128,8 @@ class Simulation:
 
     def _contacts(self, blocked: str, moving: bool) -> list[Collision]:
         now: set[str] = set()
-        if blocked == "obstacle" or self._near_obstacle:  # the pose kept is within one step of the tested one
+        # an obstacle contact starts when the bumper stops a step, and lasts while within CONTACT_MARGIN
+        if blocked == "obstacle" or ("obstacle" in self._in_contact and self._near_obstacle):
             now.add("obstacle")
         for i in self.people.touching(self.base.pose):
             now.add(f"person {i}")

@@ -24,10 +24,15 @@ from ..runtime import Param, ProxyUnavailable, RemoteError, Worker, run_componen
 
 def clearance(scan: m.TLaserData, *, unknown_clearance: float) -> np.ndarray:
     """(N,) mm of free way per beam: hits and remembered at their distance, free up to the observed
-    extent, unknown at ``unknown_clearance``."""
+    extent, unknown at ``unknown_clearance``; a distance that is not finite or >= 0, or a state that
+    is none of these, counts as blocked (0). ValueError if angle, dist and state differ in length."""
     dist = np.asarray(scan.dist, dtype=np.float64)
     state = np.asarray(scan.state)
-    return np.where(state == m.BeamState.UNKNOWN, np.minimum(dist, unknown_clearance), dist)
+    if not len(scan.angle) == len(dist) == len(state):
+        raise ValueError(f"scan of {len(scan.angle)} angles, {len(dist)} dists, {len(state)} states")
+    known = np.isin(state, [m.BeamState.HIT, m.BeamState.FREE, m.BeamState.REMEMBERED])
+    clear = np.where(known & np.isfinite(dist) & (dist >= 0), dist, 0.0)
+    return np.where(state == m.BeamState.UNKNOWN, np.minimum(np.nan_to_num(dist, nan=0.0), unknown_clearance), clear)
 
 
 def wander_command(angles: np.ndarray, clear: np.ndarray, *, turning: int, safe: float, front: float,
@@ -44,8 +49,12 @@ def wander_command(angles: np.ndarray, clear: np.ndarray, *, turning: int, safe:
             left = clear[(angles < 0) & (angles > -math.pi / 2)]
             turning = 1 if (right.mean() if right.size else 0.0) >= (left.mean() if left.size else 0.0) else -1
         return 0.0, turning * max_rot, turning
-    wide = np.abs(angles) <= 2 * front
-    best = float(angles[wide][np.argmax(clear[wide])]) if wide.any() else 0.0
+    wide = np.flatnonzero(np.abs(angles) <= 2 * front)
+    if wide.size:  # the most open direction; among equals the one nearest ahead
+        most = wide[clear[wide] >= clear[wide].max()]
+        best = float(angles[most[np.argmin(np.abs(angles[most]))]])
+    else:
+        best = 0.0
     adv = max_adv * min(1.0, (front_clear - safe) / 1000.0 + 0.3)
     return adv, float(np.clip(0.8 * best, -max_rot, max_rot)), 0
 
@@ -76,6 +85,13 @@ class Wander(Worker):
         self.stopped = True
         self.rt.subscribe(self.cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan, with_arrival=True)
 
+    def stop(self) -> None:
+        """Leave the base stopped (best effort: the base's watchdog stops it anyway)."""
+        try:
+            self.base.stopBase()
+        except (ProxyUnavailable, RemoteError) as exc:
+            self.log.info("could not stop the base on exit: %s", exc)
+
     def _on_scan(self, scan: m.TLaserData, arrival_s: float) -> None:
         self.scan, self.scan_s = scan, arrival_s
 
@@ -89,7 +105,13 @@ class Wander(Worker):
                     self.base.stopBase()
                     self.stopped = True
                 return
-            clear = clearance(self.scan, unknown_clearance=cfg["UnknownClearance"])
+            try:
+                clear = clearance(self.scan, unknown_clearance=cfg["UnknownClearance"])
+            except ValueError as exc:  # a malformed scan: stop, never drive on it
+                self.rt.drop("scan", exc)
+                self.base.stopBase()
+                self.stopped = True
+                return
             adv, rot, self.turning = wander_command(
                 np.asarray(self.scan.angle, dtype=np.float64), clear, turning=self.turning, safe=cfg["SafeDistance"],
                 front=cfg["FrontAngle"], max_adv=cfg["MaxAdvance"], max_rot=cfg["MaxRotation"])
