@@ -17,6 +17,19 @@ from rclaser.components.simulator.world import parse_world
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT
 
+#: a robot with a camera "cam" 900 mm high on a pan joint "pan" (axis Y)
+PAN_ROBOT = ('<innerModel><transform id="world"><differentialrobot id="robot">'
+             '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
+             '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
+             '</differentialrobot></transform></innerModel>')
+
+
+def nearest_hit(scan: m.TLaserData) -> tuple[float, float]:
+    """(angle rad, dist mm) of the nearest hit beam."""
+    hit = np.asarray(scan.state) == m.BeamState.HIT
+    i = np.flatnonzero(hit)[np.argmin(np.asarray(scan.dist)[hit])]
+    return float(scan.angle[i]), float(scan.dist[i])
+
 
 def open_world(shapes: list[dict], **extra: object):
     return parse_world({"arena": {"width": 6000, "depth": 6000}, "robot": {"x": 0, "z": 0}, "shapes": shapes,
@@ -238,11 +251,7 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
     from rclaser.interfaces.idsl import JOINT_MOTOR
     from synthetic_scenes import Box, Scene, camera_pose, render_depth
 
-    (tmp_path / "robot.xml").write_text(
-        '<innerModel><transform id="world"><differentialrobot id="robot">'
-        '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
-        '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
-        '</differentialrobot></transform></innerModel>')
+    (tmp_path / "robot.xml").write_text(PAN_ROBOT)
     depth = render_depth(Scene(boxes=[Box(-300, 300, 0, 1500, 1900, 2100)]), T_base_cam=camera_pose(ty=900.0),
                          width=160, height=120, fx=130.0, fy=130.0, cx=80.0, cy=60.0)
     cv2.imwrite(str(tmp_path / "box.png"), depth)
@@ -255,19 +264,13 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
                                "MaxFrameAge": 1000})
     ls.start()
 
-    def nearest_bearing() -> tuple[float, float]:
-        s = fused.worker.scan
-        hit = np.asarray(s.state) == m.BeamState.HIT
-        i = np.flatnonzero(hit)[np.argmin(np.asarray(s.dist)[hit])]
-        return float(s.angle[i]), float(s.dist[i])
-
     ls.run(0.5)
-    a0, d0 = nearest_bearing()
+    a0, d0 = nearest_hit(fused.worker.scan)
     assert abs(a0) < 0.01 and d0 == pytest.approx(1900, abs=10)
     LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.5, maxSpeed=0.0)
     ls.run(1.5)  # 0.5 rad at 1 rad/s, then the next frames
     assert motors.worker.getAllMotorState().pos[0] == pytest.approx(0.5)
-    a1, d1 = nearest_bearing()
+    a1, d1 = nearest_hit(fused.worker.scan)
     assert a1 == pytest.approx(0.5, abs=0.01) and d1 == pytest.approx(1900, abs=10)
     assert fused.stats.get("joints/updates") > 10
     ls.close()
@@ -285,11 +288,7 @@ def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_bo
     world = {"name": "box", "arena": {"width": 8000, "depth": 8000, "walls": False}, "robot": {"x": 0, "z": 0},
              "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 600, "depth": 200, "height": 1500}]}
     (tmp_path / "w.yaml").write_text(yaml.safe_dump(world))
-    (tmp_path / "robot.xml").write_text(
-        '<innerModel><transform id="world"><differentialrobot id="robot">'
-        '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
-        '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
-        '</differentialrobot></transform></innerModel>')
+    (tmp_path / "robot.xml").write_text(PAN_ROBOT)
     common = {"World": "w.yaml", "InnerModelPath": "robot.xml"}
     ls = Lockstep(folder=tmp_path)
     ls.add(SimulatorWorker, common)
@@ -300,18 +299,12 @@ def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_bo
                                "RGBDID1": "cam", "UpdateJoint": "true", "JointMotorProxy": "jointmotor-sim"})
     ls.start()
 
-    def nearest() -> tuple[float, float]:
-        s = fused.worker.scan
-        hit = np.asarray(s.state) == m.BeamState.HIT
-        i = np.flatnonzero(hit)[np.argmin(np.asarray(s.dist)[hit])]
-        return float(s.angle[i]), float(s.dist[i])
-
     ls.run(0.5)
-    a, d = nearest()
+    a, d = nearest_hit(fused.worker.scan)
     assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
     LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.2, maxSpeed=0.0)
     ls.run(1.0)
-    a, d = nearest()  # the camera turned, the box did not: it is still straight ahead
+    a, d = nearest_hit(fused.worker.scan)  # the camera turned, the box did not: it is still straight ahead
     assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
     ls.close()
 

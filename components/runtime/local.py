@@ -25,7 +25,7 @@ from typing import Any
 
 from ...interfaces import codec, keys
 from ...interfaces import messages as m
-from ...interfaces.idsl import Interface
+from ...interfaces.idsl import Interface, Method
 from .clock import Clock
 from .component import Runtime, StreamPublisher, Worker
 from .conf import Config
@@ -114,15 +114,9 @@ class LocalProxy(MethodsByName):
     def __init__(self, bus: LocalBus, interface: Interface, component: str) -> None:
         self.bus, self.interface, self.component = bus, interface, keys.check_name(component)
 
-    def call(self, method_name: str, request: object | None = None, **fields: Any) -> Any:
-        """Call a method by name; returns the response message (None for Empty)."""
-        method = self.interface.method(method_name)
-        if request is not None and fields:
-            raise TypeError(f"{method_name}: give a request message or its fields, not both")
-        if request is None:
-            request = method.request(**fields)
-        if not isinstance(request, method.request):
-            raise TypeError(f"{method_name} takes {method.request.__name__}, not {type(request).__name__}")
+    def invoke(self, method: Method, request: object) -> Any:
+        """Call the servant directly (through the codec with the bus's use_codec)."""
+        method_name = method.name
         servant = self.bus.servants.get((self.component, self.interface.name))
         if servant is None:
             raise ProxyUnavailable(f"{self.component} does not serve {self.interface.name}")

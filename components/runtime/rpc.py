@@ -7,6 +7,7 @@ or a Zenoh error reply with a UTF-8 message when the servant raised.
 
 from __future__ import annotations
 
+import abc
 import logging
 import threading
 from collections.abc import Callable
@@ -75,13 +76,26 @@ def serve_method(
     return session.declare_queryable(key, on_query)
 
 
-class MethodsByName:
-    """``proxy.getLaserData(...)`` for ``proxy.call("getLaserData", ...)``: needs ``interface`` and ``call``."""
+class MethodsByName(abc.ABC):
+    """A proxy's front: ``proxy.getLaserData(...)`` for ``proxy.call("getLaserData", ...)``; ``call``
+    builds and checks the request, a subclass's ``invoke`` carries it (over Zenoh, or in process)."""
 
     interface: Interface
 
     def call(self, method_name: str, request: object | None = None, **fields: Any) -> Any:
-        raise NotImplementedError
+        """Call a method by name with a request message or its fields; returns the response (None for Empty)."""
+        method = self.interface.method(method_name)
+        if request is None:
+            request = method.request(**fields)
+        elif fields:
+            raise TypeError("pass a request message or keywords, not both")
+        if not isinstance(request, method.request):
+            raise TypeError(f"{method_name} takes {method.request.__name__}, got {type(request).__name__}")
+        return self.invoke(method, request)
+
+    @abc.abstractmethod
+    def invoke(self, method: Method, request: object) -> Any:
+        """Carry a checked request to the servant; the response message (None for Empty)."""
 
     def __getattr__(self, name: str) -> Callable[..., Any]:
         if name.startswith("_"):
@@ -107,15 +121,9 @@ class Proxy(MethodsByName):
         self.session, self.interface, self.component = session, interface, keys.check_name(component)
         self.timeout_s = timeout_s
 
-    def call(self, method_name: str, request: object | None = None, **fields: Any) -> Any:
-        """Call a method by name; returns the response message (None for Empty)."""
-        method = self.interface.method(method_name)
-        if request is None:
-            request = method.request(**fields)
-        elif fields:
-            raise TypeError("pass a request message or keywords, not both")
-        if not isinstance(request, method.request):
-            raise TypeError(f"{method_name} takes {method.request.__name__}, got {type(request).__name__}")
+    def invoke(self, method: Method, request: object) -> Any:
+        """A Zenoh query to the servant's queryable (ProxyUnavailable after timeout_s)."""
+        method_name = method.name
         payload, attachment = codec.encode(request)
         key = keys.member_key(self.component, self.interface.name, method.name)
         replies = self.session.get(key, payload=payload, attachment=attachment, timeout=self.timeout_s)

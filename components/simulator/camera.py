@@ -16,11 +16,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from ...interfaces import messages as m
-from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, SIMULATOR, Interface
+from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, Interface
 from ..camerargbd_replay.recording import Intrinsics, back_project
 from ..runtime import Config, Param, Worker, run_component
 from ..runtime.joints import JOINT_PARAMS, follow_joints
-from .render import DepthCameraModel, DepthCaster, DepthNoise, Scene, colour_image, pose_matrix, to_depth16
+from .render import DepthCameraModel, DepthCaster, DepthNoise, Scene, colour_image, to_depth16
+from .truth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
 from .worker import WORLD_PARAMS, robot_of, world_of
 
 
@@ -48,7 +49,6 @@ class CameraRGBDSim(Worker):
     PARAMS = (
         *WORLD_PARAMS,
         Param("CameraID", "str", required=True, help="the rgbd node of the InnerModel this camera is"),
-        Param("SimulatorProxy", "str", "simulator", "the simulator component whose ground truth it follows"),
         Param("MinDepth", "float", 300.0, "nearest return, mm (nearer: no data, as a Kinect)", min=0),
         Param("MaxDepth", "float", 8000.0, "farthest return, mm (farther: no data)", min=1),
         Param("Noise", "bool", False, "Kinect-like noise: std growing with depth^2, dropout at edges"),
@@ -57,7 +57,7 @@ class CameraRGBDSim(Worker):
         Param("Dropout", "float", 0.0, "probability any pixel goes missing", min=0, max=1),
         Param("Seed", "int", 0, "noise seed"),
         Param("PublishImage", "bool", True, "publish a simple colour image with each depth frame"),
-        Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
+        *TRUTH_PARAMS,
         *JOINT_PARAMS,
     )
 
@@ -83,38 +83,24 @@ class CameraRGBDSim(Worker):
         self.noise = DepthNoise(sigma_per_m2=cfg["NoiseSigma"], edge_dropout=cfg["EdgeDropout"],
                                 dropout=cfg["Dropout"]) if cfg["Noise"] else None
         self.rng = np.random.default_rng(cfg["Seed"])
-        self.truth: m.TGroundTruth | None = None
-        self.truth_s = -np.inf
+        self.truth = GroundTruthFollower(self)
         self.depth: m.TDepth | None = None
         self.image: m.TImage | None = None
         self.depth16: np.ndarray | None = None
         self.depth_pub = self.rt.publisher(CAMERA_RGBD_SIMPLE, "pushDepth")
         self.image_pub = self.rt.publisher(CAMERA_RGBD_SIMPLE, "pushImage")
-        self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth, with_arrival=True)
         mdl = self.model
         self.log.info("camera %s %dx%d focal %.1f px, depth %g-%g mm, every %d ms, following %s", cfg["CameraID"],
                       mdl.width, mdl.height, mdl.fx, mdl.min_depth, mdl.max_depth, cfg["Period"],
                       cfg["SimulatorProxy"])
 
-    def _on_truth(self, msg: m.TGroundTruth, arrival_s: float) -> None:
-        self.truth, self.truth_s = msg, arrival_s
-
     def compute(self) -> None:
         """Render and publish one frame from the newest ground truth (nothing if it is stale)."""
-        truth = self.truth
+        truth = self.truth.fresh()
         if truth is None:
-            self.rt.stats.count("waiting/ground-truth")
-            return
-        if (self.rt.clock.monotonic() - self.truth_s) * 1000 > self.cfg["MaxTruthAge"]:
-            self.rt.drop("stale-ground-truth", f"no ground truth from {self.cfg['SimulatorProxy']} for "
-                         f"{self.cfg['MaxTruthAge']} ms: not publishing")
             return
         robot_from_camera = self.im.transformation_matrix(self.robot_id, self.cfg["CameraID"])  # joints may move
-        world_from_camera = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_camera
-        people = np.stack([truth.peopleX, truth.peopleZ], axis=1) if len(truth.peopleX) else None
-        depth, ids = self.caster.cast(self.scene, world_from_camera, people=people,
-                                      person_radius=truth.peopleRadius or 250.0,
-                                      person_height=truth.peopleHeight or 1700.0,
+        depth, ids = self.caster.cast(self.scene, world_from_sensor(truth, robot_from_camera), **people_of(truth),
                                       with_ids=self.cfg["PublishImage"])
         if self.noise is not None:
             depth = self.noise.apply(depth, self.rng)

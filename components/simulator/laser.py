@@ -17,10 +17,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from ...interfaces import messages as m
-from ...interfaces.idsl import LASER, SIMULATOR, Interface
+from ...interfaces.idsl import LASER, Interface
 from ..runtime import Config, Param, Worker, run_component
 from ..runtime.joints import JOINT_PARAMS, follow_joints
-from .render import Scene, cast_rays, pose_matrix
+from .render import Scene, cast_rays
+from .truth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
 from .worker import WORLD_PARAMS, robot_of, world_of
 
 
@@ -55,10 +56,9 @@ class LaserSim(Worker):
     PARAMS = (
         *WORLD_PARAMS,
         Param("LaserID", "str", "laser", "the laser node of the InnerModel"),
-        Param("SimulatorProxy", "str", "simulator", "the simulator whose ground truth it follows"),
         Param("NoiseSigma", "float", 0.0, "std of the range noise, mm", min=0),
         Param("Seed", "int", 0, "noise seed"),
-        Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
+        *TRUTH_PARAMS,
         *JOINT_PARAMS,
     )
 
@@ -85,25 +85,18 @@ class LaserSim(Worker):
         a = self.angles.astype(np.float64)
         self.local_dirs = np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=1)  # x = sin a, z = cos a
         self.rng = np.random.default_rng(cfg["Seed"])
-        self.truth: m.TGroundTruth | None = None
-        self.truth_s = -np.inf
+        self.truth = GroundTruthFollower(self)
         self.current: m.TLaserData | None = None
         self.pub = self.rt.publisher(LASER, "pushLaserData")
-        self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth, with_arrival=True)
         self.log.info("laser %s: %d beams over %.1f deg, %g-%g mm", cfg["LaserID"], len(a), np.degrees(node.angle),
                       self.min_range, self.max_range)
-
-    def _on_truth(self, msg: m.TGroundTruth, arrival_s: float) -> None:
-        self.truth, self.truth_s = msg, arrival_s
 
     def scan_at(self, truth: m.TGroundTruth) -> m.TLaserData:
         """The scan the laser sees with the world as ``truth`` says."""
         robot_from_laser = self.im.transformation_matrix(self.robot_id, self.cfg["LaserID"])  # joints may move
-        world_from_laser = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_laser
+        world_from_laser = world_from_sensor(truth, robot_from_laser)
         dirs = self.local_dirs @ world_from_laser[:3, :3].T
-        people = np.stack([truth.peopleX, truth.peopleZ], axis=1) if len(truth.peopleX) else None
-        rng = cast_rays(self.scene, world_from_laser[:3, 3], dirs, people=people,
-                        person_radius=truth.peopleRadius or 250.0, person_height=truth.peopleHeight or 1700.0)
+        rng = cast_rays(self.scene, world_from_laser[:3, 3], dirs, **people_of(truth))
         if self.cfg["NoiseSigma"]:
             rng = rng + self.rng.standard_normal(rng.shape) * self.cfg["NoiseSigma"]
         state = np.full(rng.shape, m.BeamState.HIT, np.uint8)
@@ -117,13 +110,10 @@ class LaserSim(Worker):
 
     def compute(self) -> None:
         """Publish one scan from the newest ground truth (nothing if it is stale)."""
-        if self.truth is None:
-            self.rt.stats.count("waiting/ground-truth")
+        truth = self.truth.fresh()
+        if truth is None:
             return
-        if (self.rt.clock.monotonic() - self.truth_s) * 1000 > self.cfg["MaxTruthAge"]:
-            self.rt.drop("stale-ground-truth", "no fresh ground truth: not publishing")
-            return
-        self.current = self.scan_at(self.truth)
+        self.current = self.scan_at(truth)
         self.pub.put(self.current)
 
     # ----------------------------------------------------------------- Laser

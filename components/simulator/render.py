@@ -90,8 +90,7 @@ class _Cyl:
 
     def corners(self) -> np.ndarray:
         """(8, 3) corners of the bounding box."""
-        return np.array([(self.x + sx * self.r, y, self.z + sz * self.r)
-                         for sx in (-1, 1) for sz in (-1, 1) for y in (self.y0, self.y1)])
+        return _cylinder_corners(_cylinder_rows([self]))[0]
 
 
 class Scene:
@@ -286,22 +285,9 @@ class DepthCaster:
         return out
 
     def _window(self, corners: np.ndarray, camera_from_world: np.ndarray) -> tuple[int, int, int, int] | None:
-        """Pixel rows/columns [v0, v1) x [u0, u1) the shape can cover; None if it cannot be seen."""
-        cam = self.camera
-        pc = corners @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
-        front = pc[:, 2] > 1e-6
-        if not front.any() or pc[:, 2].min() > cam.max_depth:  # convex: its nearest z is at a corner
-            return None
-        if not front.all():
-            return 0, cam.height, 0, cam.width
-        u = pc[:, 0] / pc[:, 2] * cam.fx + cam.cx
-        v = -pc[:, 1] / pc[:, 2] * cam.fy + cam.cy
-        u0, u1 = max(0, math.floor(u.min())), min(cam.width, math.ceil(u.max()) + 1)
-        v0, v1 = max(0, math.floor(v.min())), min(cam.height, math.ceil(v.max()) + 1)
-        if u0 >= u1 or v0 >= v1:
-            return None
-        return v0, v1, u0, u1
-
+        """Pixel rows/columns [v0, v1) x [u0, u1) one shape's (8, 3) corners can cover; None if not seen."""
+        v0, v1, u0, u1 = (int(c) for c in self._windows(corners[None], camera_from_world)[0])
+        return (v0, v1, u0, u1) if v0 < v1 and u0 < u1 else None
 
 
 class _RayList:

@@ -23,7 +23,7 @@ from ...interfaces import keys
 from ...interfaces import messages as m
 from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, SIMULATOR
 from ..runtime import Config, Param, Worker, run_component
-from .render import pose_matrix
+from .render import Scene, pose_matrix
 from .worker import robot_of, world_of
 from .world import Circle, Polygon
 
@@ -131,13 +131,10 @@ class SimViewer(Worker):
                 pos = to_viser(np.array([c[0], (fp.y0 + fp.y1) / 2, c[1]]))
                 self.scene.add_box(f"/world/shape{k}", color=colour, dimensions=(depth / 1000, width / 1000, height),
                                    wxyz=yaw_quat(alpha), position=tuple(pos))
-        if world.arena.walls:
-            for k, (ax, az, w, d) in enumerate((((x0 + x1) / 2, z0 - 50, x1 - x0 + 200, 100),
-                                                ((x0 + x1) / 2, z1 + 50, x1 - x0 + 200, 100),
-                                                (x0 - 50, (z0 + z1) / 2, 100, z1 - z0),
-                                                (x1 + 50, (z0 + z1) / 2, 100, z1 - z0))):
-                self.scene.add_box(f"/world/wall{k}", color=(190, 190, 200), dimensions=(d / 1000, w / 1000, 1.0),
-                                   position=tuple(to_viser(np.array([ax, 500.0, az]))), opacity=0.5)
+        for k, wall in enumerate(Scene(world).walls):  # the arena walls exactly as the cameras see them
+            pos = to_viser(np.array([wall.x, (wall.y0 + wall.y1) / 2, wall.z]))
+            self.scene.add_box(f"/world/wall{k}", color=(190, 190, 200), opacity=0.5, position=tuple(pos),
+                               dimensions=(2 * wall.hd / 1000, 2 * wall.hw / 1000, (wall.y1 - wall.y0) / 1000))
 
     def compute(self) -> None:
         """Redraw what moved."""
