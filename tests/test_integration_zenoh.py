@@ -169,12 +169,13 @@ def test_truncated_and_foreign_messages_on_the_bus_are_dropped_and_counted(serve
 
 def test_discovery_watch_sees_join_and_leave(tmp_path):
     port = free_port()
+    conf = write_conf(tmp_path, port, name="late")  # skips without ../shared: before any session is open
     session = client_session(port)  # connects; the server below listens on the port when it starts
     joined, left = [], []
     cfg = resolve(parse_conf_text("Period = 0\n", path="w.conf"), Listener.all_params())
     rt = Runtime(Listener, cfg, session)
     rt.watch(LASER, on_join=joined.append, on_leave=left.append)
-    proc = start_component(MODULE, write_conf(tmp_path, port, name="late"), log=tmp_path / "late.log")
+    proc = start_component(MODULE, conf, log=tmp_path / "late.log")
     try:
         assert wait_for(lambda: joined, timeout=20), (tmp_path / "late.log").read_text()
         assert joined[0].component == "late" and joined[0].node_id == "laser_sick"
