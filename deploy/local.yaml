@@ -1,12 +1,16 @@
 # The main job on one machine (`bash deploy/main`): the simulated robot end to end, no hardware.
 # The simulator (arena5x5, two people), its three cameras as their own processes, laserrgbd
 # fusing them, the scripted wander driving the base, and the live browser scene of sim-viewer
-# (http://127.0.0.1:8080). Drive by hand instead: remove the wander entry and run
-# `rc-teleop --connect tcp/127.0.0.1:7447`. The launcher runs a Zenoh router on loopback.
-# The replayed real recordings are deploy/replay.yaml.
+# (http://127.0.0.1:8080). rc-launch runs a Zenoh router on loopback and every component
+# connects to it. Drive by hand instead: remove the wander entry and run
+# `rc-teleop --connect tcp/127.0.0.1:7447`. The same file is the robot of lockstep runs
+# (`Lockstep.from_deployment`, rc-sim-bench); the replayed real recordings are deploy/replay.yaml.
 router: tcp/127.0.0.1:7447
 status_every_s: 10
-components:
+settings:                                 # stated once, for every component that declares the key
+  World: arena5x5                         # the paper's 5x5 m arena with its U of boxes, two people
+  InnerModelPath: innermodel/sim_robot.xml
+components:                               # in start order; stopped in reverse order
   - command: simulator
     conf: conf/sim-simulator.conf
   - command: camerargbd-sim
@@ -21,3 +25,4 @@ components:
     conf: conf/sim-wander.conf
   - command: sim-viewer
     conf: conf/sim-viewer.conf
+    lockstep: false                       # a web server: not part of lockstep runs

@@ -221,6 +221,21 @@ class InnerModel:
         self._invalidate(node_id)
         return value
 
+    def update_sensor(self, node_id: str, **values: float) -> None:
+        """Set numeric attributes of a sensor node -- an rgbd or camera's width, height, focal (px), a
+        laser's measures, angle, min, max -- to finite numbers; ``save`` writes them."""
+        node = self.node(node_id)
+        if node.type in TRANSFORM_TYPES or node.type in ("joint", "prismaticjoint"):
+            raise InnerModelError(f"node {node_id!r} is a <{node.type}>: move it with update_transform/update_joint")
+        for name, value in values.items():
+            if name not in node.values or name == "id" or not isinstance(node.values[name], int | float):
+                raise InnerModelError(f"<{node.type}> node {node_id!r} has no numeric attribute {name!r}")
+            if not math.isfinite(float(value)):
+                raise InnerModelError(f"{name} must be finite, got {value!r}")
+        for name, value in values.items():
+            node.values[name] = type(node.values[name])(value)
+            node.modified[name] = None
+
     # ------------------------------------------------------------------ saving
     def save(self, path: str | Path) -> None:
         """Write the tree with current values to ``path`` (see ``innermodel.writer``)."""

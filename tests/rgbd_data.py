@@ -15,7 +15,7 @@ from typing import NamedTuple
 import cv2
 import numpy as np
 
-from conftest import shared
+from helpers import shared
 
 
 class RealFrame(NamedTuple):

@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import json
-import logging
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import cv2
@@ -14,15 +12,17 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import client_session, free_port, shared, start_component, wait_for
-from rclaser.components.camerargbd_replay.recording import Intrinsics, back_project, load_recording
+from helpers import client_session, free_port, shared, start_component, wait_for
+from rclaser.components.camerargbd_replay.recording import load_recording
 from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay, recording_of
-from rclaser.components.runtime import ConfigError, RemoteError
-from rclaser.components.runtime.main import load_config
-from rclaser.components.runtime.rpc import Proxy
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.runtime import CameraRGBDSimplePrx, CommonBehaviorPrx, ConfigError, Prx, RemoteError
+from rclaser.components.runtime.component_conf import load_config
+from rclaser.components.runtime.conf import load_conf
+from rclaser.components.runtime.lockstep import Lockstep
+from rclaser.components.runtime.zenoh_runtime import remote
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, COMMON_BEHAVIOR
 
 MODULE = "rclaser.components.camerargbd_replay"
 
@@ -61,16 +61,16 @@ def running(tmp_path):
             p.wait(5)
 
 
-def camera(session: zenoh.Session, name: str) -> Proxy:
-    return Proxy(session, CAMERA_RGBD_SIMPLE, name, timeout_s=3.0)
+def camera(session: zenoh.Session, name: str) -> CameraRGBDSimplePrx:
+    return remote(session, CameraRGBDSimplePrx, name, timeout_s=3.0)
 
 
-def first_answer(proxy: Proxy, method: str, **fields):
+def first_answer(proxy: Prx, method: str):
     """Call until the component has published its first frame."""
 
     def attempt():
         try:
-            return proxy.call(method, **fields)
+            return proxy.call(method)
         except Exception:
             return None
 
@@ -133,10 +133,12 @@ def test_single_frame_with_colour_no_loop(running):
     assert image is not None, log.read_text()
     assert (image.width, image.height, image.depth) == (640, 480, 3) and image.header.nodeId == "rgbd"
     assert np.array_equal(image.array(), rgb_png) and (image.cx, image.cy) == (319.5, 239.5)
-    wait_for(lambda: False, timeout=0.3)  # ~15 periods: a looping replay would have moved on
+    behavior = remote(session, CommonBehaviorPrx, "cam2", timeout_s=3.0)
+    # 15 periods of 20 ms after the first frame: a looping replay would have published more
+    assert wait_for(lambda: behavior.timeAwake().seconds >= 1, timeout=5)
     depth = cam.getDepth()
     assert depth.header.seq == 1 and np.array_equal(depth.array(), depth_png)
-    state = Proxy(session, COMMON_BEHAVIOR, "cam2", timeout_s=3.0).getState().counters()
+    state = remote(session, CommonBehaviorPrx, "cam2", timeout_s=3.0).getState().counters()
     assert state["published/CameraRGBDSimple/pushDepth"][0] == 1
     assert state["published/CameraRGBDSimple/pushImage"][0] == 1
 
@@ -199,8 +201,8 @@ def test_shipped_confs_load_with_paths_relative_to_the_conf(name, frames, colour
     conf = Path(__file__).resolve().parents[1] / "deploy" / "conf" / f"camerargbd-replay-{name}.conf"
     cfg = load_config(CameraRGBDReplay, str(conf))
     rec = recording_of(cfg)
-    assert len(rec.depth) == frames and bool(rec.color) == colour and rec.intrinsics.cx == 319.5
-    assert cfg["Zenoh.Connect"] == ["tcp/127.0.0.1:7447"] and cfg["Zenoh.Scouting"] is False and cfg["Loop"]
+    assert len(rec.depth) == frames and bool(rec.color) == colour and rec.camera.cx == 319.5
+    assert cfg["Loop"]
     if name == "office":
         assert [Path(p).name for p in rec.paths] == [f"capture000{i}.png" for i in range(1, 6)]
 
@@ -209,10 +211,11 @@ def test_focal_fallback_and_units_override():
     tum = rgbd("tum_fr2_desk_slambook")
     frames = (str(tum / "depth" / "1.png"), str(tum / "depth" / "2.png"))
     rec = load_recording(frames, (), "", 500.0, None)
-    assert rec.intrinsics == Intrinsics(500.0, 500.0, 320.0, 240.0, 1000.0)
+    assert rec.camera == PinholeCamera(width=640, height=480, fx=500.0, fy=500.0, cx=320.0, cy=240.0)
+    assert rec.depth_factor == 1.0
     rec = load_recording(frames, (), str(tum / "intrinsics.json"), 500.0, None)
-    assert rec.intrinsics.depth_factor == pytest.approx(0.2) and rec.intrinsics.cx == pytest.approx(325.1)
-    assert load_recording(frames, (), str(tum / "intrinsics.json"), 500.0, 1000.0).intrinsics.depth_factor == 1.0
+    assert rec.depth_factor == pytest.approx(0.2) and rec.camera.cx == pytest.approx(325.1)
+    assert load_recording(frames, (), str(tum / "intrinsics.json"), 500.0, 1000.0).depth_factor == 1.0
     assert load_recording(frames, (), "", 500.0, None) is load_recording(frames, (), "", 500.0, None)  # loaded once
 
 
@@ -220,7 +223,8 @@ def test_back_project_by_hand():
     depth = np.zeros((3, 4), np.uint16)
     depth[0, 3] = 2000
     depth[2, 1] = 1000
-    pts = back_project(depth, Intrinsics(fx=100.0, fy=200.0, cx=1.5, cy=1.0, units_per_meter=5000.0)).reshape(-1, 3)
+    camera = PinholeCamera(width=4, height=3, fx=100.0, fy=200.0, cx=1.5, cy=1.0)
+    pts = camera.back_project(depth, depth_factor=1000.0 / 5000.0)
     # units of 0.2 mm: 2000 -> 400 mm at (u=3, v=0); 1000 -> 200 mm at (u=1, v=2)
     assert pts.dtype == np.float32
     np.testing.assert_allclose(pts, [[1.5 * 400 / 100, 1.0 * 400 / 200, 400], [-0.5 * 200 / 100, -200 / 200, 200]],
@@ -228,20 +232,22 @@ def test_back_project_by_hand():
 
 
 def test_servant_before_the_first_frame_and_wrong_camera(tmp_path):
+    """The shared camera servant, on the in-process runtime: nothing before the first frame, another
+    camera's name refused, the latest frame answered."""
     frame = rgbd("pcl_pairwise_office_seq", "depth", "capture0002.png")
-    cfg = load_config(CameraRGBDReplay, str(write_conf(tmp_path / "c.conf", f"Frames = {frame}\nCameraID = rgbd2\n")))
-    published: list = []
-    clock = types.SimpleNamespace(now_ns=lambda: 5_000_000_000)
-    rt = types.SimpleNamespace(cfg=cfg, log=logging.getLogger("test"), clock=clock,
-                               publisher=lambda *a: types.SimpleNamespace(put=published.append))
-    w = CameraRGBDReplay(rt)
-    w.start()
+    conf = load_conf(write_conf(tmp_path / "c.conf", f"Frames = {frame}\nCameraID = rgbd2\nName = cam\n"))
+    ls = Lockstep(folder=tmp_path)
+    rt = ls.add_conf(CameraRGBDReplay, conf)
+    published: list[m.TDepth] = []
+    ls.bus.subscribers.setdefault(keys.member_key("cam", "CameraRGBDSimple", "pushDepth"), []).append(published.append)
+    rt.worker.start()
+    cam = rt.worker.camera
     with pytest.raises(RuntimeError, match="no frame yet"):
-        w.getDepth(m.TCameraRequest())
+        cam.getDepth(m.TCameraRequest())
     with pytest.raises(ValueError, match="'rgbd1'"):
-        w.getPoints(m.TCameraRequest(camera="rgbd1"))
-    w.compute()
-    w.compute()  # Loop: the only frame again
-    assert len(published) == 2 and published[0].header.nodeId == "rgbd2" and published[0].alivetime == 5000
-    assert w.getDepth(m.TCameraRequest(camera="rgbd2")) is published[1]
-    assert (w.getDepth(m.TCameraRequest()).focalx, w.depth.cx) == (525.0, 320.0)  # Focal default, W/2
+        cam.getPoints(m.TCameraRequest(camera="rgbd1"))
+    rt.worker.compute()
+    rt.worker.compute()  # Loop: the only frame again
+    assert len(published) == 2 and published[0].header.nodeId == "rgbd2" and published[0].alivetime > 0
+    assert cam.getDepth(m.TCameraRequest(camera="rgbd2")) is published[1]
+    assert (cam.getDepth(m.TCameraRequest()).focalx, cam.depth.cx) == (525.0, 320.0)  # Focal default, W/2

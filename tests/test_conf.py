@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from conftest import shared
+from helpers import shared
 from rclaser.components.runtime.conf import ConfigError, Param, load_conf, parse_conf_text, resolve
 
 PARAMS = (

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from fusion_reference import FREE, HIT, UNKNOWN, RefScan, assert_scans_match, beam_centres, reference_scan
+from rclaser.components.lib.camera import PinholeCamera
 from rgbd_data import iter_real_frames, real_frame
 from synthetic_scenes import (
     Box,
@@ -63,7 +64,7 @@ def implementation_scan(fusion, frames: list[dict], *, laser_size: int, fov: flo
     parts = []
     for f in frames:
         h, w = f["depth"].shape
-        cam = fusion.CameraModel(width=w, height=h, fx=f["fx"], fy=f["fy"], cx=f["cx"], cy=f["cy"])
+        cam = PinholeCamera(width=w, height=h, fx=f["fx"], fy=f["fy"], cx=f["cx"], cy=f["cy"])
         proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=f["T_base_cam"], decimation=decimation)
         part = proj.project(f["depth"], depth_factor=f["depth_factor"])
         assert part.hit.shape == (laser_size,) and part.extent.shape == (laser_size,)
@@ -80,7 +81,7 @@ def compare(fusion, frames: list[dict], *, laser_size: int = 360, fov: float = 2
     kw = dict(laser_size=laser_size, fov=fov, decimation=decimation, points=points, **limits)
     ref = reference_scan(frames, **kw)
     got = implementation_scan(fusion, frames, **kw)
-    angles = fusion.beam_angles(fusion.ScanSpec(laser_size=laser_size, fov=fov, **limits))
+    angles = (fusion.ScanSpec(laser_size=laser_size, fov=fov, **limits)).angles()
     assert_scans_match(ref, (angles, *got))
     return ref
 
@@ -164,9 +165,12 @@ def test_real_frames_match_reference(fusion, fov, laser_size, decimation):
 
 def test_real_frame_single_camera_forward(fusion):
     """A single forward camera per real frame (its own partial), full circle, every pixel."""
+    n = 0
     for f in iter_real_frames():
         compare(fusion, [frame(f.depth, REAL_POSES[0], depth_factor=f.depth_factor, fx=f.fx, fy=f.fy, cx=f.cx,
                                cy=f.cy)])
+        n += 1
+    assert n >= 20, f"only {n} real frames were fused"
 
 
 def test_five_people_hand_checked(fusion):
@@ -360,7 +364,7 @@ def test_laser_points(fusion):
 
 @pytest.mark.parametrize(("fov", "n"), [(2 * np.pi, 360), (2 * np.pi, 100), (math.radians(240), 360), (1.0, 7)])
 def test_beam_angles_are_centres(fusion, fov, n):
-    angles = fusion.beam_angles(fusion.ScanSpec(laser_size=n, fov=fov, **LIMITS))
+    angles = (fusion.ScanSpec(laser_size=n, fov=fov, **LIMITS)).angles()
     assert angles.dtype == np.float32 and angles.shape == (n,)
     assert np.all(np.diff(angles) > 0)
     assert abs(angles[0] - (-fov / 2 + fov / (2 * n))) < 1e-6

@@ -13,6 +13,7 @@ import pytest
 
 from fusion_reference import assert_scans_match, reference_scan
 from rclaser.components.laserrgbd import fusion, kernel
+from rclaser.components.lib.camera import PinholeCamera
 from rgbd_data import iter_real_frames
 from synthetic_scenes import Box, Scene, camera_pose, person, pole, render_depth
 
@@ -35,11 +36,11 @@ def compare(frames: list[dict], *, laser_size: int, fov: float, decimation: int 
     spec = fusion.ScanSpec(laser_size=laser_size, fov=fov, **LIMITS)
     parts = []
     for f in frames:
-        cam = fusion.CameraModel(width=W, height=H, fx=f["fx"], fy=f["fy"], cx=f["cx"], cy=f["cy"])
+        cam = PinholeCamera(width=W, height=H, fx=f["fx"], fy=f["fy"], cx=f["cx"], cy=f["cy"])
         proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=f["T_base_cam"], decimation=decimation)
         parts.append(proj.project(f["depth"], depth_factor=f["depth_factor"]))
     ref = reference_scan(frames, laser_size=laser_size, fov=fov, decimation=decimation, **LIMITS)
-    assert_scans_match(ref, (fusion.beam_angles(spec), *fusion.combine(parts, spec=spec)))
+    assert_scans_match(ref, (spec.angles(), *fusion.combine(parts, spec=spec)))
 
 
 def _scene() -> Scene:
@@ -85,7 +86,7 @@ def test_motion_folded_into_the_rays_equals_the_moved_pose(fov, laser_size, deci
     spec = fusion.ScanSpec(laser_size=laser_size, fov=fov, **LIMITS)
     T = camera_pose(120, 900, -60, yaw=math.radians(150), pitch=math.radians(10))
     depth = render_depth(_scene(), T_base_cam=T, width=W, height=H, **K)
-    proj = fusion.CameraProjector(spec=spec, camera=fusion.CameraModel(width=W, height=H, **K), base_from_camera=T,
+    proj = fusion.CameraProjector(spec=spec, camera=PinholeCamera(width=W, height=H, **K), base_from_camera=T,
                                   decimation=decimation)
     for motion in ((0.0, 0.0, 0.0), (35.0, -120.0, 0.0), (-80.0, 260.0, 0.4), (10.0, 5.0, -1.3)):
         got = fusion.combine([proj.project(depth, motion=motion)], spec=spec)
@@ -98,7 +99,7 @@ def test_input_layouts_give_the_same_partial():
     """A read-only frame (as decoded from a message), non-contiguous and unaligned views, and a depth factor."""
     f = next(iter_real_frames())
     spec = fusion.ScanSpec(**LIMITS)
-    cam = fusion.CameraModel(width=f.depth.shape[1], height=f.depth.shape[0], fx=f.fx, fy=f.fy, cx=f.cx, cy=f.cy)
+    cam = PinholeCamera(width=f.depth.shape[1], height=f.depth.shape[0], fx=f.fx, fy=f.fy, cx=f.cx, cy=f.cy)
     proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=camera_pose(0, 1000, 0))
     base = proj.project(f.depth, depth_factor=f.depth_factor)
     ro = f.depth.copy()
@@ -118,8 +119,10 @@ def test_input_layouts_give_the_same_partial():
 
 
 def test_no_writable_cache_folder_falls_back_to_no_disk_cache(monkeypatch):
-    """numba raises at decoration when cache=True finds no writable folder; _jit then compiles without it."""
-    real = kernel.numba.njit
+    """numba raises at decoration when cache=True finds no writable folder; jit_cached then compiles without it."""
+    from rclaser.components.lib import jit
+
+    real = jit.numba.njit
     seen = []
 
     def njit(*args, cache=False, **options):
@@ -128,18 +131,18 @@ def test_no_writable_cache_folder_falls_back_to_no_disk_cache(monkeypatch):
             raise RuntimeError("cannot cache function: no locator available")
         return real(*args, cache=cache, **options)
 
-    monkeypatch.setattr(kernel.numba, "njit", njit)
+    monkeypatch.setattr(jit.numba, "njit", njit)
 
     def add(a, b):
         return a + b
 
-    assert kernel._jit(add)(2, 3) == 5 and seen == [True, False]
+    assert jit.jit_cached(add)(2, 3) == 5 and seen == [True, False]
 
 
 def test_unusable_geometry_is_refused_before_the_kernel():
     """The kernel turns angles into indices: a pose, depth factor or motion giving inf or nan points is an error."""
     spec = fusion.ScanSpec(**LIMITS)
-    cam = fusion.CameraModel(width=8, height=6, **K)
+    cam = PinholeCamera(width=8, height=6, **K)
     bad = camera_pose()
     bad[0, 3] = np.nan
     with pytest.raises(ValueError, match="finite"):
@@ -158,7 +161,7 @@ def test_decimation_2_reads_pixel_pairs_or_single_pixels(width):
     T = camera_pose(0, 800, 0, yaw=0.3)
     depth = np.ascontiguousarray(render_depth(_scene(), T_base_cam=T, width=W, height=H, **K)[:, :width])
     spec = fusion.ScanSpec(**LIMITS)
-    cam = fusion.CameraModel(width=width, height=H, **K)
+    cam = PinholeCamera(width=width, height=H, **K)
     proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=T, decimation=2)
     ref = reference_scan([frame(depth, T)], laser_size=360, fov=2 * np.pi, decimation=2, **LIMITS)
     assert_scans_match(ref, fusion.combine([proj.project(depth)], spec=spec))

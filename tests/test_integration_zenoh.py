@@ -13,13 +13,14 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import client_session, free_port, shared, start_component, wait_for
-from rclaser.components.runtime import ProxyUnavailable, RemoteError, Runtime, Worker
+from helpers import client_session, free_port, shared, start_component, wait_for
+from rclaser.components.runtime import ProxyUnavailable, RemoteError, Worker
 from rclaser.components.runtime.conf import parse_conf_text, resolve
-from rclaser.components.runtime.rpc import Proxy
+from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx
+from rclaser.components.runtime.zenoh_runtime import ZenohRuntime, remote
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import COMMON_BEHAVIOR, LASER
+from rclaser.interfaces.idsl import LASER
 
 MODULE = "rclaser.components.laser_replay"
 
@@ -78,7 +79,7 @@ def test_client_calls_methods_and_receives_the_stream(server):
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
     assert all(r.header.nodeId == "laser_sick" and r.header.stampNs > 0 for r in received)
 
-    laser = Proxy(session, LASER, "laser1", timeout_s=2.0)
+    laser = remote(session, LaserPrx, "laser1", timeout_s=2.0)
     scan = laser.getLaserData()
     assert len(scan.dist) == 361 and scan.angle[0] == pytest.approx(-np.pi / 2, abs=1e-6)
     assert np.all(np.diff(scan.angle) > 0)
@@ -90,14 +91,14 @@ def test_client_calls_methods_and_receives_the_stream(server):
     assert len(both.laserData.dist) == 361 and both.bState.isMoving is False
     sub.undeclare()
 
-    behavior = Proxy(session, COMMON_BEHAVIOR, "laser1", timeout_s=2.0)
+    behavior = remote(session, CommonBehaviorPrx, "laser1", timeout_s=2.0)
     assert behavior.getPeriod().period == 50
     behavior.setPeriod(period=100)
     assert behavior.getPeriod().period == 100
     params = behavior.getParameterList().as_dict()
     assert params["LaserID"] == "laser_sick" and params["Period"] == "100"
     with pytest.raises(RemoteError, match="not editable"):
-        behavior.setParameterList(names=["LaserID"], values=["x"], types=["str"], editable=np.array([True]))
+        behavior.setParameterList({"LaserID": "x"})
 
     # a truncated request is refused with a named error, and counted
     payload, attachment = codec.encode(m.Empty())
@@ -120,7 +121,7 @@ def test_liveliness_leave_within_1s_after_sigkill(server):
     assert wait_for(lambda: alive.first("leave"), timeout=3), "no liveliness DELETE after SIGKILL"
     assert alive.first("leave")[0] - killed_at < 1.0
     with pytest.raises(ProxyUnavailable, match="no component 'laser1' answered Laser.getLaserData"):
-        Proxy(session, LASER, "laser1", timeout_s=0.5).getLaserData()
+        remote(session, LaserPrx, "laser1", timeout_s=0.5).getLaserData()
 
 
 @pytest.mark.parametrize("how", ["SIGTERM", "SIGINT", "killYourSelf"])
@@ -129,7 +130,7 @@ def test_clean_shutdown_withdraws_tokens_and_exits_0(server, how):
     alive = LivelinessLog(session, keys.alive_pattern("CommonBehavior", "laser1"))
     assert wait_for(lambda: alive.first("join"), timeout=15), log.read_text()
     if how == "killYourSelf":
-        Proxy(session, COMMON_BEHAVIOR, "laser1", timeout_s=2.0).killYourSelf()
+        remote(session, CommonBehaviorPrx, "laser1", timeout_s=2.0).killYourSelf()
     else:
         proc.send_signal(getattr(signal, how))
     assert proc.wait(timeout=10) == 0
@@ -152,7 +153,7 @@ class Listener(Worker):
 def test_truncated_and_foreign_messages_on_the_bus_are_dropped_and_counted(server):
     proc, session, log = server
     cfg = resolve(parse_conf_text("Period = 0\n", path="listener.conf"), Listener.all_params())
-    rt = Runtime(Listener, cfg, session)
+    rt = ZenohRuntime(Listener, cfg, session)
     rt.worker.start()
     assert wait_for(lambda: len(rt.worker.scans) >= 2, timeout=15), log.read_text()
     key = keys.member_key("laser1", "Laser", "pushLaserData")
@@ -173,7 +174,7 @@ def test_discovery_watch_sees_join_and_leave(tmp_path):
     session = client_session(port)  # connects; the server below listens on the port when it starts
     joined, left = [], []
     cfg = resolve(parse_conf_text("Period = 0\n", path="w.conf"), Listener.all_params())
-    rt = Runtime(Listener, cfg, session)
+    rt = ZenohRuntime(Listener, cfg, session)
     rt.watch(LASER, on_join=joined.append, on_leave=left.append)
     proc = start_component(MODULE, conf, log=tmp_path / "late.log")
     try:

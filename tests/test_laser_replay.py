@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import shared
+from helpers import shared
 from rclaser.components.laser_replay.log import LaserLogError, read_laser_log, scan_from_record
 from rclaser.interfaces.messages import BeamState
 

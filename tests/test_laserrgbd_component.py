@@ -16,13 +16,14 @@ import numpy as np
 import pytest
 import zenoh
 
-from conftest import client_session, free_port, start_component, stop_processes, wait_for
 from fusion_reference import assert_scans_match, reference_scan
+from helpers import client_session, free_port, start_component, stop_processes, wait_for
 from innermodel import InnerModel
-from rclaser.components.runtime.rpc import Proxy, ProxyUnavailable
+from rclaser.components.runtime import ProxyUnavailable
+from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx
+from rclaser.components.runtime.zenoh_runtime import remote
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import COMMON_BEHAVIOR, LASER
 from synthetic_scenes import Box, Scene, person, render_depth
 
 W, H, F = 160, 120, 130.0
@@ -104,7 +105,7 @@ class Bus:
         return self.scans[-1][1] if self.scans else None
 
     def state(self, name: str = "vlaser") -> m.TComponentState:
-        return Proxy(self.session, COMMON_BEHAVIOR, name, timeout_s=3).getState()
+        return remote(self.session, CommonBehaviorPrx, name, timeout_s=3).getState()
 
     def counter(self, counter: str, name: str = "vlaser") -> int:
         """A counter of getState, 0 while the component is not up yet."""
@@ -160,7 +161,7 @@ def test_static_and_discovered_cameras_are_fused_exactly(bus, world):
     # the box straight ahead is a hit at its near face, about 1500 mm
     ahead = np.argmin(np.abs(scan.angle))
     assert scan.state[ahead] == m.BeamState.HIT and 1490 < scan.dist[ahead] < 1560
-    laser = Proxy(bus.session, LASER, "vlaser", timeout_s=3)
+    laser = remote(bus.session, LaserPrx, "vlaser", timeout_s=3)
     conf = laser.getLaserConfData()
     assert conf.maxMeasures == 180 and conf.maxDegrees == 360 and conf.maxRange == 4000 and conf.minRange == 300
     assert conf.angleRes == pytest.approx(2 * math.pi / 180) and conf.angleIni == pytest.approx(scan.angle[0])
@@ -313,7 +314,7 @@ def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):
     bus.camera("cam_front", "rgbd_front")
     assert wait_for(lambda: bus.latest() is not None, timeout=30), bus.log("vlaser")
     pub = bus.session.declare_publisher(keys.member_key("base", "GenericBase", "pushBaseState"))
-    laser = Proxy(bus.session, LASER, "vlaser", timeout_s=3)
+    laser = remote(bus.session, LaserPrx, "vlaser", timeout_s=3)
 
     def state_seen() -> bool:
         st = m.TBaseState(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), x=120.0, z=-40.0, alpha=0.25,

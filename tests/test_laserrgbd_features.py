@@ -18,21 +18,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import shared
 from fusion_reference import assert_scans_match, reference_scan
+from helpers import shared
 from innermodel import InnerModel
 from rclaser.components.laserrgbd.fusion import (
     BeamPartial,
-    CameraModel,
     CameraProjector,
     ScanSpec,
-    beam_angles,
     combine,
     points_partial,
 )
 from rclaser.components.laserrgbd.memory import LaserMemory
-from rclaser.components.laserrgbd.odometry import OdometryBuffer, compose, inverse, relative
 from rclaser.components.laserrgbd.sources import CameraSource, LaserSource, PointsSource
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.odometry import OdometryBuffer
+from rclaser.components.lib.pose import compose, inverse, relative
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.messages import BeamState
 from synthetic_scenes import Box, Scene, camera_pose, person, render_depth
@@ -124,7 +124,7 @@ def test_real_sick_scans_fused_with_a_camera_match_the_reference(im, fov, laser_
     scene = Scene(boxes=[Box(-400, 600, 0, 1000, 1500, 1900)], cylinders=[person(-900, 2400)])
     depth = render_depth(scene, T_base_cam=T, width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2)
     frame = dict(depth=depth, depth_factor=1.0, fx=F, fy=F, cx=W / 2, cy=H / 2, T_base_cam=T)
-    cam = CameraProjector(spec=spec, camera=CameraModel(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
+    cam = CameraProjector(spec=spec, camera=PinholeCamera(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
                           base_from_camera=T).project(depth)
     scans = sick_scans()
     assert len(scans) >= 10
@@ -148,9 +148,9 @@ def test_real_sick_scans_fused_with_a_camera_match_the_reference(im, fov, laser_
         try:
             # the laser alone, then beside the camera
             ref = reference_scan([], points=[pts], **ref_kw(spec))
-            assert_scans_match(ref, (beam_angles(spec), *combine([src.partial], spec=spec)))
+            assert_scans_match(ref, (spec.angles(), *combine([src.partial], spec=spec)))
             ref = reference_scan([frame], points=[pts], **ref_kw(spec))
-            assert_scans_match(ref, (beam_angles(spec), *combine([cam, src.partial], spec=spec)))
+            assert_scans_match(ref, (spec.angles(), *combine([cam, src.partial], spec=spec)))
         except AssertionError as e:
             raise AssertionError(f"scan {name}: {e}") from None
         assert (ref.state == HIT).sum() > 10, name
@@ -228,7 +228,7 @@ def mem_step(mem: LaserMemory, t_ms: int, pose_: tuple, partials: list) -> tuple
     now = t_ms * 1_000_000
     remembered = mem.remembered(now_ns=now, pose=pose_)
     dist, state = combine(partials, spec=MEM_SPEC, remembered=remembered)
-    mem.update(now_ns=now, pose=pose_, angle=beam_angles(MEM_SPEC).astype(np.float64), dist=dist, state=state)
+    mem.update(now_ns=now, pose=pose_, angle=MEM_SPEC.angles().astype(np.float64), dist=dist, state=state)
     return dist, state
 
 
@@ -247,7 +247,7 @@ def test_laser_memory_remembers_clears_and_expires():
     empty = [BeamPartial.empty(n)]
     turned = (0.0, 0.0, math.pi / 2)  # turned 90 deg to the right in place
     ahead, left, right = beam_of(0.0, MEM_SPEC), beam_of(-math.pi / 2, MEM_SPEC), beam_of(math.pi / 2, MEM_SPEC)
-    angles = beam_angles(MEM_SPEC)
+    angles = MEM_SPEC.angles()
 
     mem = LaserMemory(spec=MEM_SPEC, memory_ms=1000)
     dist, state = mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
@@ -334,7 +334,7 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
     moved = src.recompute(motion)
     assert moved is not None
     d_moved, s_moved = combine([moved], spec=spec)
-    direct = CameraProjector(spec=spec, camera=CameraModel(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
+    direct = CameraProjector(spec=spec, camera=PinholeCamera(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
                              base_from_camera=T).project(frame_at(pose1))
     d_direct, s_direct = combine([direct], spec=spec)
     d_old, s_old = combine([src.partial], spec=spec)
@@ -349,18 +349,18 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
     np.testing.assert_allclose(d_moved[inner], d_direct[inner], atol=30)
     # the centre of the hits moved by -dalpha (seen from the base) and the range changed by the translation
     x1, z1 = to_base(pose1, X, Z)
-    centre = beam_angles(spec)[h_moved].mean()
+    centre = spec.angles()[h_moved].mean()
     assert abs(centre - math.atan2(x1, z1)) < math.radians(2), (centre, math.atan2(x1, z1))
     assert abs(d_moved[common].min() - (math.hypot(x1, z1) - 250)) < 30
     # without compensation the person stays at its old angle
     x0_, z0_ = to_base(pose0, X, Z)
-    assert abs(beam_angles(spec)[h_old].mean() - math.atan2(x0_, z0_)) < math.radians(2)
+    assert abs(spec.angles()[h_old].mean() - math.atan2(x0_, z0_)) < math.radians(2)
     assert len(np.intersect1d(h_old, h_direct)) < len(h_direct) - 4
 
 
 def test_odometry_interpolation_compose_inverse_relative():
     odo = OdometryBuffer()
-    assert odo.pose_at(5) is None and odo.latest is None
+    assert odo.pose_at(5) is None
     odo.add(1000, (0.0, 0.0, 0.0))
     odo.add(2000, (100.0, 200.0, 1.0))
     assert odo.pose_at(1500) == pytest.approx((50.0, 100.0, 0.5))
@@ -395,7 +395,7 @@ def test_odometry_interpolation_compose_inverse_relative():
 def test_shelly_conf_loads(tmp_path):
     from rclaser.components.laserrgbd.params import load_settings
     from rclaser.components.laserrgbd.worker import LaserRGBD
-    from rclaser.components.runtime.main import load_config
+    from rclaser.components.runtime.component_conf import load_config
 
     original = shared("data", "innermodel", "shelly_laserrgbd.conf")
     xml = shared("data", "innermodel", "shelly.xml").resolve()

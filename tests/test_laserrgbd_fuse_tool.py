@@ -18,8 +18,8 @@ import cv2
 import numpy as np
 import pytest
 
-from conftest import shared
 from fusion_reference import FREE, HIT, UNKNOWN, assert_scans_match, reference_scan
+from helpers import shared
 from synthetic_scenes import Box, Scene, camera_pose, person, render_depth
 
 STATES = {"hit": HIT, "free": FREE, "unknown": UNKNOWN}
@@ -67,8 +67,9 @@ def write_robot(folder: Path, *, conf_name: str = "fuse.conf", xml_path: str | N
     return conf
 
 
-def run_tool(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rclaser.tools.laserrgbd_fuse", *map(str, args)],
+def run_tool(*args: str, cwd: Path | None = None, json_out: bool = True) -> subprocess.CompletedProcess:
+    extra = ["--json"] if json_out and "--json" not in args else []
+    return subprocess.run([sys.executable, "-m", "rclaser.tools.laserrgbd_fuse", *map(str, args), *extra],
                           capture_output=True, text=True, timeout=120, cwd=cwd,
                           env=dict(os.environ, PYTHONUNBUFFERED="1"))
 

@@ -17,7 +17,7 @@ import uuid
 
 import pytest
 
-from conftest import shared, wait_for
+from helpers import shared, wait_for
 
 HOST_A, HOST_B = "10.231.0.1", "10.231.0.2"  # the test's own addresses, inside its namespaces
 
@@ -53,13 +53,9 @@ def two_hosts():
 
 
 WATCHER = r"""
-import json, sys, time, zenoh
-zc = zenoh.Config()
-zc.insert_json5("mode", '"peer"')
-zc.insert_json5("scouting/multicast/enabled", "false")
-zc.insert_json5("transport/shared_memory/enabled", "false")
-zc.insert_json5("transport/link/tx/lease", "1000")
-zc.insert_json5("connect/endpoints", json.dumps([sys.argv[1]]))
+import sys, time, zenoh
+from rclaser.components.runtime.session import client_config
+zc = client_config(connect=[sys.argv[1]], scouting=False, shared_memory=False, lease_ms=1000)
 with zenoh.open(zc) as s:
     def on(sample):
         print(("join" if sample.kind == zenoh.SampleKind.PUT else "leave"), time.monotonic(), str(sample.key_expr),

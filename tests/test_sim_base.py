@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from rclaser.components.simulator.base import BaseLimits, DifferentialBase, arc
+from rclaser.components.lib.pose import arc
+from rclaser.components.simulator.base import BaseLimits, DifferentialBase
 
 DT = 0.01
 

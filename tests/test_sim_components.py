@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 import yaml
 
-from conftest import client_session, free_port, shared, start_component, stop_processes, wait_for
-from rclaser.components.runtime.rpc import Proxy, ProxyUnavailable
-from rclaser.components.simulator.lockstep import robot_innermodel
+from helpers import client_session, free_port, shared, sim_robot_xml, start_component, stop_processes, wait_for
+from rclaser.components.runtime import ProxyUnavailable
+from rclaser.components.runtime.proxies import DifferentialRobotPrx, SimulatorPrx
+from rclaser.components.runtime.zenoh_runtime import remote
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, SIMULATOR
 
 WORLD = {"name": "box-ahead", "arena": {"width": 8000, "depth": 8000}, "robot": {"x": 0, "z": 0, "alpha": 0},
          "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 800}]}
@@ -61,7 +61,7 @@ class SimBus:
     def __init__(self, tmp_path) -> None:
         self.tmp, self.port = tmp_path, free_port()
         (tmp_path / "world.yaml").write_text(yaml.safe_dump(WORLD))
-        (tmp_path / "robot.xml").write_text(robot_innermodel(width=160, height=120))
+        sim_robot_xml(tmp_path / "robot.xml", width=160, height=120)
         self.procs: dict[str, subprocess.Popen] = {}
         self.session = None
 
@@ -80,7 +80,7 @@ class SimBus:
         self.session = client_session(self.port)
 
     def camera(self, node: str) -> None:
-        self.start(f"camera-{node}", "rclaser.components.simulator.camera",
+        self.start(f"camera-{node}", "rclaser.components.camerargbd_sim",
                    f"World = world.yaml\nInnerModelPath = robot.xml\nCameraID = {node}\nPeriod = 100\n")
 
     def log(self, name: str) -> str:
@@ -101,18 +101,18 @@ def bus(tmp_path):
 
 def test_the_base_obeys_clamps_and_its_watchdog_stops_it(bus):
     bus.simulator()
-    base = Proxy(bus.session, DIFFERENTIAL_ROBOT, "simulator", timeout_s=2)
+    base = remote(bus.session, DifferentialRobotPrx, "simulator", timeout_s=2)
     assert wait_for(lambda: _answers(base), timeout=20), bus.log("simulator")
     base.setSpeedBase(adv=5000.0, rot=0.0)  # above MaxAdvance 600: clamped
     assert wait_for(lambda: base.getBaseState().advVz > 100, timeout=3)
     assert base.getBaseState().advVz <= 600.0 + 1e-3
     # no more commands: the 300 ms watchdog stops it (with the 800 mm/s^2 deceleration)
     assert wait_for(lambda: not base.getBaseState().isMoving, timeout=3)
-    truth = Proxy(bus.session, SIMULATOR, "simulator", timeout_s=2).getGroundTruth()
+    truth = remote(bus.session, SimulatorPrx, "simulator", timeout_s=2).getGroundTruth()
     assert 10 < truth.robotZ < 800 and truth.robotX == pytest.approx(0.0, abs=1e-3)
 
 
-def _answers(proxy: Proxy) -> bool:
+def _answers(proxy: DifferentialRobotPrx) -> bool:
     try:
         proxy.getBaseState()
         return True
@@ -168,7 +168,7 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
 def test_the_viewer_serves_its_page(bus):
     bus.simulator()
     port = free_port()
-    bus.start("sim-viewer", "rclaser.components.simulator.viewer",
+    bus.start("sim-viewer", "rclaser.components.sim_viewer",
               f"World = world.yaml\nInnerModelPath = robot.xml\nPort = {port}\n")
 
     def page() -> str:

@@ -9,19 +9,25 @@ import numpy as np
 import pytest
 import yaml
 
-from rclaser.components.runtime.local import LocalBus, LocalProxy
+from helpers import sim_robot
+from rclaser.components.lib.world import parse_world
+from rclaser.components.runtime.local import LocalBus
+from rclaser.components.runtime.proxies import DifferentialRobotPrx, JointMotorPrx
 from rclaser.components.simulator.base import BaseLimits
-from rclaser.components.simulator.lockstep import simulated_robot
 from rclaser.components.simulator.sim import Simulation
-from rclaser.components.simulator.world import parse_world
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT
 
 #: a robot with a camera "cam" 900 mm high on a pan joint "pan" (axis Y)
 PAN_ROBOT = ('<innerModel><transform id="world"><differentialrobot id="robot">'
              '<joint id="pan" axis="y" min="-1.5" max="1.5" home="0"><transform id="cam_pose" ty="900">'
              '<rgbd id="cam" width="160" height="120" focal="130" /></transform></joint>'
              '</differentialrobot></transform></innerModel>')
+
+
+#: a robot with a 180 degree, 361-beam laser "laser" 300 mm high, 200 mm ahead of its centre
+LASER_ROBOT = ('<innerModel><transform id="world"><differentialrobot id="robot">'
+               '<transform id="laser_pose" ty="300" tz="200"><laser id="laser" min="100" max="30000" measures="361" '
+               'angle="3.14159265" /></transform></differentialrobot></transform></innerModel>')
 
 
 def nearest_hit(scan: m.TLaserData) -> tuple[float, float]:
@@ -97,11 +103,11 @@ def test_goals_are_reached_in_turn():
 
 
 def run_robot(tmp_path, *, seed: int, seconds: float = 8.0, **kw: object):
-    ls = simulated_robot(folder=tmp_path, world="arena5x5", seed=seed, **kw)
+    ls = sim_robot(tmp_path, world="arena5x5", seed=seed, **kw)
     ls.start()
     ls.run(seconds)
     sim = ls.runtime("simulator").worker.sim
-    scan = ls.runtime("laserrgbd").worker.scan
+    scan = ls.runtime("laserrgbd").worker.laser.scan
     result = (np.array(sim.trajectory), sim.people_xz().copy(), np.asarray(scan.dist).copy(),
               np.asarray(scan.state).copy())
     ls.close()
@@ -131,10 +137,10 @@ def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
                         {"type": "cylinder", "x": -1732, "z": -1000, "radius": 100, "height": 1500}]}
     path = tmp_path / "box.yaml"
     path.write_text(yaml.safe_dump(world))
-    ls = simulated_robot(folder=tmp_path, world=str(path), wander=False)
+    ls = sim_robot(tmp_path, world=str(path), wander=False)
     ls.start()
     ls.run(1.0)
-    scan = ls.runtime("laserrgbd").worker.scan
+    scan = ls.runtime("laserrgbd").worker.laser.scan
     angles, dist, state = np.asarray(scan.angle), np.asarray(scan.dist), np.asarray(scan.state)
     ahead = np.argmin(np.abs(angles))
     assert state[ahead] == m.BeamState.HIT and dist[ahead] == pytest.approx(1900.0, abs=15.0)
@@ -148,9 +154,9 @@ def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
 
 
 def test_the_base_stops_when_commands_stop_coming(tmp_path):
-    ls = simulated_robot(folder=tmp_path, wander=False, simulator={"WatchdogMs": 300})
+    ls = sim_robot(tmp_path, wander=False, simulator={"WatchdogMs": 300})
     ls.start()
-    base = LocalProxy(ls.bus, DIFFERENTIAL_ROBOT, "simulator")
+    base = ls.bus.proxy(DifferentialRobotPrx, "simulator")
     base.setSpeedBase(adv=300.0, rot=0.0)
     ls.run(0.25)
     assert base.getBaseState().isMoving
@@ -175,7 +181,7 @@ def test_the_local_bus_keeps_each_keys_order_when_a_callback_publishes():
 
 
 def test_a_closed_local_component_receives_and_computes_nothing(tmp_path):
-    ls = simulated_robot(folder=tmp_path, wander=False)
+    ls = sim_robot(tmp_path, wander=False)
     ls.start()
     ls.run(0.5)
     laser = ls.runtime("laserrgbd")
@@ -192,15 +198,15 @@ def test_base_limits_clamp_in_the_simulation():
 
 
 def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
+    from rclaser.components.laser_sim.worker import LaserSim
     from rclaser.components.laserrgbd.worker import LaserRGBD
-    from rclaser.components.simulator.laser import LaserSim
-    from rclaser.components.simulator.lockstep import Lockstep, robot_innermodel
+    from rclaser.components.runtime.lockstep import Lockstep
     from rclaser.components.simulator.worker import SimulatorWorker
 
     world = {"name": "box", "arena": {"width": 8000, "depth": 8000, "walls": False}, "robot": {"x": 0, "z": 0},
              "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 800}]}
     (tmp_path / "w.yaml").write_text(yaml.safe_dump(world))
-    (tmp_path / "robot.xml").write_text(robot_innermodel(cameras=(), laser=True))
+    (tmp_path / "robot.xml").write_text(LASER_ROBOT)
     ls = Lockstep(folder=tmp_path)
     ls.add(SimulatorWorker, {"World": "w.yaml", "InnerModelPath": "robot.xml"})
     laser = ls.add(LaserSim, {"World": "w.yaml", "InnerModelPath": "robot.xml"})
@@ -209,7 +215,7 @@ def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
                                "LaserID1": "laser"})
     ls.start()
     ls.run(0.5)
-    scan = laser.worker.current
+    scan = laser.worker.laser.scan
     angle, dist, state = np.asarray(scan.angle), np.asarray(scan.dist), np.asarray(scan.state)
     assert len(angle) == 361 and angle[0] == pytest.approx(-math.pi / 2) and angle[-1] == pytest.approx(math.pi / 2)
     ahead = 180
@@ -218,7 +224,7 @@ def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
     right = 200  # 361 beams over 180 degrees: 0.5 degree apart
     assert dist[right] == pytest.approx(1700 / math.cos(math.radians(10)), abs=0.05)
     assert state[0] == m.BeamState.FREE and dist[0] == 30000  # open floor, no walls: a no-return at max
-    out = fused.worker.scan
+    out = fused.worker.laser.scan
     i = int(np.argmin(np.abs(np.asarray(out.angle))))
     assert out.state[i] == m.BeamState.HIT and float(out.dist[i]) == pytest.approx(1900, abs=10)
     ls.close()
@@ -227,11 +233,11 @@ def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
 def test_the_simulator_writes_the_picture_of_the_run_at_exit(tmp_path):
     import cv2
 
-    ls = simulated_robot(folder=tmp_path, seed=1, simulator={"PicturePath": "run.png"})
+    ls = sim_robot(tmp_path, seed=1, simulator={"PicturePath": "run.png"})
     ls.start()
     ls.run(3.0)
     ls.close()
-    from rclaser.components.simulator.picture import PATH_COLOUR
+    from rclaser.components.lib.world.picture import PATH_COLOUR
 
     img = cv2.imread(str(tmp_path / "run.png"))
     assert img is not None and img.shape[0] > 300 and img.shape[1] > 300
@@ -244,11 +250,9 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
     import cv2
 
     from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay
+    from rclaser.components.jointmotor_sim.worker import JointMotorSim
     from rclaser.components.laserrgbd.worker import LaserRGBD
-    from rclaser.components.runtime.local import LocalProxy
-    from rclaser.components.simulator.jointmotor import JointMotorSim
-    from rclaser.components.simulator.lockstep import Lockstep
-    from rclaser.interfaces.idsl import JOINT_MOTOR
+    from rclaser.components.runtime.lockstep import Lockstep
     from synthetic_scenes import Box, Scene, camera_pose, render_depth
 
     (tmp_path / "robot.xml").write_text(PAN_ROBOT)
@@ -265,25 +269,23 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
     ls.start()
 
     ls.run(0.5)
-    a0, d0 = nearest_hit(fused.worker.scan)
+    a0, d0 = nearest_hit(fused.worker.laser.scan)
     assert abs(a0) < 0.01 and d0 == pytest.approx(1900, abs=10)
-    LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.5, maxSpeed=0.0)
+    ls.bus.proxy(JointMotorPrx, "jointmotor-sim").setPosition(name="pan", position=0.5, maxSpeed=0.0)
     ls.run(1.5)  # 0.5 rad at 1 rad/s, then the next frames
     assert motors.worker.getAllMotorState().pos[0] == pytest.approx(0.5)
-    a1, d1 = nearest_hit(fused.worker.scan)
+    a1, d1 = nearest_hit(fused.worker.laser.scan)
     assert a1 == pytest.approx(0.5, abs=0.01) and d1 == pytest.approx(1900, abs=10)
     assert fused.stats.get("joints/updates") > 10
     ls.close()
 
 
 def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_box_in_place(tmp_path):
+    from rclaser.components.camerargbd_sim.worker import CameraRGBDSim
+    from rclaser.components.jointmotor_sim.worker import JointMotorSim
     from rclaser.components.laserrgbd.worker import LaserRGBD
-    from rclaser.components.runtime.local import LocalProxy
-    from rclaser.components.simulator.camera import CameraRGBDSim
-    from rclaser.components.simulator.jointmotor import JointMotorSim
-    from rclaser.components.simulator.lockstep import Lockstep
+    from rclaser.components.runtime.lockstep import Lockstep
     from rclaser.components.simulator.worker import SimulatorWorker
-    from rclaser.interfaces.idsl import JOINT_MOTOR
 
     world = {"name": "box", "arena": {"width": 8000, "depth": 8000, "walls": False}, "robot": {"x": 0, "z": 0},
              "shapes": [{"type": "box", "x": 0, "z": 2000, "width": 600, "depth": 200, "height": 1500}]}
@@ -300,17 +302,17 @@ def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_bo
     ls.start()
 
     ls.run(0.5)
-    a, d = nearest_hit(fused.worker.scan)
+    a, d = nearest_hit(fused.worker.laser.scan)
     assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
-    LocalProxy(ls.bus, JOINT_MOTOR, "jointmotor-sim").setPosition(name="pan", position=0.2, maxSpeed=0.0)
+    ls.bus.proxy(JointMotorPrx, "jointmotor-sim").setPosition(name="pan", position=0.2, maxSpeed=0.0)
     ls.run(1.0)
-    a, d = nearest_hit(fused.worker.scan)  # the camera turned, the box did not: it is still straight ahead
+    a, d = nearest_hit(fused.worker.laser.scan)  # the camera turned, the box did not: it is still straight ahead
     assert abs(a) < 0.01 and d == pytest.approx(1900.0, abs=10.0)
     ls.close()
 
 
 def test_the_wander_never_drives_on_bad_or_unknown_beams():
-    from rclaser.components.simulator.wander import clearance, wander_command
+    from rclaser.components.wander.core import clearance, wander_command
 
     angles = np.linspace(-math.pi, math.pi, 360, endpoint=False).astype(np.float32) + math.pi / 360
     kw = dict(turning=0, safe=700.0, front=0.45, max_adv=400.0, max_rot=0.6)

@@ -8,23 +8,24 @@ import math
 import numpy as np
 import pytest
 
-from rclaser.components.simulator.render import (
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.pose import base_pose_matrix
+from rclaser.components.lib.world import parse_world
+from rclaser.components.lib.world.caster import (
     FLOOR,
     OBSTACLE,
     PERSON,
     PIT,
-    DepthCameraModel,
     DepthCaster,
     DepthNoise,
     Scene,
-    pose_matrix,
     to_depth16,
 )
-from rclaser.components.simulator.world import parse_world
 from synthetic_scenes import Box, Cylinder, Pit, camera_pose, render_depth_float
 from synthetic_scenes import Scene as RefScene
 
-CAM = DepthCameraModel(width=80, height=60, fx=65.0, fy=65.0, cx=40.0, cy=30.0, min_depth=1.0, max_depth=20000.0)
+CAM = PinholeCamera(width=80, height=60, fx=65.0, fy=65.0, cx=40.0, cy=30.0)
+RANGE = dict(min_depth=1.0, max_depth=20000.0)
 
 
 def world(shapes: list[dict], *, walls: bool = False, size: float = 20000.0, people: dict | None = None):
@@ -36,7 +37,7 @@ def world(shapes: list[dict], *, walls: bool = False, size: float = 20000.0, peo
 
 def test_a_box_face_gives_its_exact_depth_and_the_floor_its_analytic_depth():
     w = world([{"type": "box", "x": 0, "z": 3000, "width": 2000, "depth": 200, "height": 2000}])
-    depth, ids = DepthCaster(CAM).cast(Scene(w), pose_matrix(0, 0, 0, y=500))
+    depth, ids = DepthCaster(CAM, **RANGE).cast(Scene(w), base_pose_matrix(0, 0, 0, y=500))
     assert depth[30, 40] == pytest.approx(2900.0, abs=1e-3)  # the near face at z = 2900
     assert ids[30, 40] == OBSTACLE
     # the bottom row looks down (59 - 30)/65 per unit of depth: it meets the floor at 500 / (29/65)
@@ -51,7 +52,7 @@ def test_a_box_face_gives_its_exact_depth_and_the_floor_its_analytic_depth():
 
 def test_a_cylinder_front_is_at_centre_minus_radius():
     w = world([{"type": "cylinder", "x": 0, "z": 2000, "radius": 300, "height": 1500}])
-    depth, _ = DepthCaster(CAM).cast(Scene(w), pose_matrix(0, 0, 0, y=500))
+    depth, _ = DepthCaster(CAM, **RANGE).cast(Scene(w), base_pose_matrix(0, 0, 0, y=500))
     assert depth[30, 40] == pytest.approx(1700.0, abs=1e-3)
 
 
@@ -59,14 +60,15 @@ def test_a_rotated_box_corner_points_at_the_camera():
     # a 1000 mm cube turned 45 degrees: its nearest edge is 1000/sqrt(2) in front of the centre
     w = world([{"type": "box", "x": 0, "z": 3000, "alpha": math.pi / 4, "width": 1000, "depth": 1000,
                 "height": 2000}])
-    depth, _ = DepthCaster(CAM).cast(Scene(w), pose_matrix(0, 0, 0, y=500))
+    depth, _ = DepthCaster(CAM, **RANGE).cast(Scene(w), base_pose_matrix(0, 0, 0, y=500))
     assert depth[30, 40] == pytest.approx(3000 - 1000 / math.sqrt(2), abs=1e-2)
 
 
 def test_people_are_drawn_where_asked():
     w = world([])
-    depth, ids = DepthCaster(CAM).cast(Scene(w), pose_matrix(0, 0, 0, y=900), people=np.array([[0.0, 2500.0]]),
-                                       person_radius=250.0, person_height=1700.0)
+    depth, ids = DepthCaster(CAM, **RANGE).cast(Scene(w), base_pose_matrix(0, 0, 0, y=900),
+                                                people=np.array([[0.0, 2500.0]]), person_radius=250.0,
+                                                person_height=1700.0)
     assert depth[30, 40] == pytest.approx(2250.0, abs=1e-3)
     assert ids[30, 40] == PERSON
 
@@ -95,8 +97,8 @@ def test_against_the_independent_caster(yaw, pitch, tx, tz):
     T = camera_pose(tx=tx, ty=900.0, tz=tz, yaw=yaw, pitch=pitch)
     truth = render_depth_float(ref, T_base_cam=T, width=CAM.width, height=CAM.height, fx=CAM.fx, fy=CAM.fy,
                                cx=CAM.cx, cy=CAM.cy)
-    truth = np.where(np.isfinite(truth) & (truth <= CAM.max_depth), truth, 0.0)
-    depth, _ = DepthCaster(CAM).cast(Scene(w), T, people=np.array([[300.0, 900.0]]))
+    truth = np.where(np.isfinite(truth) & (truth <= RANGE["max_depth"]), truth, 0.0)
+    depth, _ = DepthCaster(CAM, **RANGE).cast(Scene(w), T, people=np.array([[300.0, 900.0]]))
     agree = np.abs(depth - truth) <= 0.05 + 2e-6 * truth
     # a ray grazing an edge may fall either side of it in float32 rounding: a handful of pixels at most
     assert (~agree).sum() <= 3, np.argwhere(~agree)[:10]
@@ -107,7 +109,7 @@ def test_a_pit_is_seen_below_the_floor():
     down = np.eye(4)
     c, s = math.cos(0.6), math.sin(0.6)
     down[1:3, 1:3] = [[c, -s], [s, c]]
-    depth, ids = DepthCaster(CAM).cast(Scene(w), pose_matrix(0, 0, 0, y=900) @ down)
+    depth, ids = DepthCaster(CAM, **RANGE).cast(Scene(w), base_pose_matrix(0, 0, 0, y=900) @ down)
     assert (ids == PIT).sum() > 50
     # a pixel in the pit: its point is below the floor
     v, u = np.argwhere(ids == PIT)[0]
@@ -117,9 +119,9 @@ def test_a_pit_is_seen_below_the_floor():
 
 
 def test_range_limits_and_the_uint16_image():
-    cam = DepthCameraModel(width=80, height=60, fx=65.0, fy=65.0, cx=40.0, cy=30.0, min_depth=300.0, max_depth=2500)
+    cam = PinholeCamera(width=80, height=60, fx=65.0, fy=65.0, cx=40.0, cy=30.0)
     w = world([{"type": "box", "x": 0, "z": 3000, "width": 2000, "depth": 200, "height": 2000}])
-    depth, ids = DepthCaster(cam).cast(Scene(w), pose_matrix(0, 0, 0, y=500))
+    depth, ids = DepthCaster(cam, min_depth=300.0, max_depth=2500).cast(Scene(w), base_pose_matrix(0, 0, 0, y=500))
     assert depth[30, 40] == 0 and ids[30, 40] == 0  # beyond MaxDepth: no data
     assert np.all((depth == 0) | ((depth >= 300) & (depth <= 2500)))
     img = to_depth16(depth)
@@ -146,8 +148,8 @@ def test_the_arena_walls_cast_as_a_room_equal_the_wall_boxes(height, pitch, yaw)
     room = Scene(w)
     boxes = Scene(w)
     boxes.room = None  # the four wall prisms, cast one by one
-    a, ids_a = DepthCaster(CAM).cast(room, T)
-    b, ids_b = DepthCaster(CAM).cast(boxes, T)
+    a, ids_a = DepthCaster(CAM, **RANGE).cast(room, T)
+    b, ids_b = DepthCaster(CAM, **RANGE).cast(boxes, T)
     assert (ids_a == 5).sum() > 100  # walls seen
     agree = np.abs(a - b) <= 0.05 + 2e-6 * b
     assert (~agree).sum() <= 2, np.argwhere(~agree)[:10]
@@ -155,14 +157,14 @@ def test_the_arena_walls_cast_as_a_room_equal_the_wall_boxes(height, pitch, yaw)
 
 @pytest.mark.parametrize("world_name", ["arena5x5", "office", "people"])
 def test_the_compiled_caster_equals_the_numpy_path(world_name):
-    from rclaser.components.simulator.world import load_world
+    from rclaser.components.lib.world import load_world
 
     w = load_world(world_name)
     scene = Scene(w)
-    caster = DepthCaster(DepthCameraModel(width=120, height=90, fx=98.0, fy=98.0, cx=60.0, cy=45.0))
+    caster = DepthCaster(PinholeCamera(width=120, height=90, fx=98.0, fy=98.0, cx=60.0, cy=45.0))
     people = np.array(w.people_starts()) if w.people else None
     for yaw, pitch, height in ((0.0, 0.15, 900.0), (2.1, 0.4, 1200.0), (-2.1, 0.0, 300.0)):
-        T = pose_matrix(w.robot.x, w.robot.z, w.robot.alpha) @ camera_pose(ty=height, yaw=yaw, pitch=pitch)
+        T = base_pose_matrix(w.robot.x, w.robot.z, w.robot.alpha) @ camera_pose(ty=height, yaw=yaw, pitch=pitch)
         a, ids_a = caster.cast(scene, T, people=people)
         b, ids_b = caster.cast_numpy(scene, T, people=people)
         # the numpy path is float32: on faces the rays graze it is off by up to ~5e-5 of the depth
@@ -172,7 +174,7 @@ def test_the_compiled_caster_equals_the_numpy_path(world_name):
 
 
 def test_a_horizontal_ray_at_a_shapes_top_or_base_height_still_hits_it():
-    from rclaser.components.simulator.render import cast_rays
+    from rclaser.components.lib.world.caster import cast_rays
 
     w = world([{"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 300},
                {"type": "box", "x": 0, "z": 2000, "width": 1000, "depth": 200, "height": 700, "y": 300},

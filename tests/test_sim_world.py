@@ -8,21 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from conftest import shared
-from rclaser.components.simulator import barn as barn_mod
-from rclaser.components.simulator import world as world_mod
-from rclaser.components.simulator.barn import load_barn
-from rclaser.components.simulator.picture import (
-    GOAL_FAILED_COLOUR,
-    GOAL_REACHED_COLOUR,
-    OBSTACLE_COLOUR,
-    PIT_COLOUR,
-    PIT_HATCH_COLOUR,
-    picture_size,
-    top_down_png,
-    world_to_pixel,
-)
-from rclaser.components.simulator.world import (
+from helpers import shared
+from rclaser.components.lib.world import (
     Arena,
     Box,
     Circle,
@@ -40,6 +27,19 @@ from rclaser.components.simulator.world import (
     parse_world,
     shipped_worlds,
 )
+from rclaser.components.lib.world import barn as barn_mod
+from rclaser.components.lib.world import loader as world_mod
+from rclaser.components.lib.world.barn import load_barn
+from rclaser.components.lib.world.picture import (
+    GOAL_FAILED_COLOUR,
+    GOAL_REACHED_COLOUR,
+    OBSTACLE_COLOUR,
+    PIT_COLOUR,
+    PIT_HATCH_COLOUR,
+    picture_size,
+    top_down_png,
+    world_to_pixel,
+)
 
 
 def barn_file():
@@ -54,9 +54,14 @@ def world_with(*shapes, walls=True, robot=(0.0, -3000.0, 0.0)):
 # ----------------------------------------------------------------------------- shipped worlds
 
 
-def test_default_barn_path_points_at_the_shared_folder():
-    assert world_mod.DEFAULT_BARN.parts[-4:] == ("shared", "data", "barn", "barn_worlds.json")
-    assert barn_mod.DEFAULT_BARN == world_mod.DEFAULT_BARN
+def test_the_barn_file_is_the_shared_folders_unless_the_environment_names_one(monkeypatch, tmp_path):
+    monkeypatch.delenv(barn_mod.BARN_ENV, raising=False)
+    shared("data", "barn", "barn_worlds.json")
+    assert barn_mod.barn_file().parts[-4:] == ("shared", "data", "barn", "barn_worlds.json")
+    monkeypatch.setenv(barn_mod.BARN_ENV, str(tmp_path / "mine.json"))
+    assert barn_mod.barn_file() == tmp_path / "mine.json"
+    with pytest.raises(WorldError, match="cannot read the BARN worlds file"):
+        world_mod.load_world("barn:3")
 
 
 @pytest.mark.parametrize("name", ["arena5x5", "people", "office"])
@@ -116,7 +121,7 @@ def test_barn_index_out_of_range_names_the_index(index):
         load_world(f"barn:{index}")
     assert f"worlds[{index}]" in str(err.value) and "barn_worlds.json" in str(err.value)
     with pytest.raises(WorldError, match=rf"worlds\[{index}\]"):
-        load_barn(index)
+        load_barn(index, path=barn_file())
 
 
 def test_barn_bad_spec_and_missing_file(tmp_path):
@@ -327,7 +332,7 @@ def test_check_world_flags_problems():
     bad_goal = World(name="g", arena=Arena(width=8000, depth=8000), robot=Pose(x=0, z=-3000),
                      shapes=(Box(x=0, z=1000, width=1000, depth=1000, height=500),), goals=((0.0, 1000.0),))
     assert any("goal 0" in p for p in check_world(bad_goal))
-    from rclaser.components.simulator.world import People
+    from rclaser.components.lib.world import People
 
     crowd = World(name="p", arena=Arena(width=4000, depth=4000), robot=Pose(x=0, z=0),
                   people=People(count=2, region=(-3000, -1000, 1000, 1000)))

@@ -16,9 +16,10 @@ import time
 
 import pytest
 
-from conftest import client_session, free_port, wait_for
-from rclaser.components.runtime.rpc import Proxy, ProxyUnavailable
-from rclaser.interfaces.idsl import COMMON_BEHAVIOR, DIFFERENTIAL_ROBOT
+from helpers import client_session, free_port, wait_for
+from rclaser.components.runtime import ProxyUnavailable
+from rclaser.components.runtime.proxies import CommonBehaviorPrx, DifferentialRobotPrx
+from rclaser.components.runtime.zenoh_runtime import remote
 from rclaser.tools.teleop import TeleopState, action_of, line_keys, main, split_keys
 
 SIMULATOR = "import sys; from rclaser.components.simulator.worker import main; sys.exit(main())"
@@ -165,8 +166,8 @@ def sim(tmp_path_factory):
         proc = subprocess.Popen([sys.executable, "-c", SIMULATOR, str(conf)], stdout=fh, stderr=subprocess.STDOUT,
                                 env=dict(os.environ, PYTHONUNBUFFERED="1"))
     session = client_session(port)
-    base = Proxy(session, DIFFERENTIAL_ROBOT, "simulator", timeout_s=1.0)
-    behavior = Proxy(session, COMMON_BEHAVIOR, "simulator", timeout_s=1.0)
+    base = remote(session, DifferentialRobotPrx, "simulator", timeout_s=1.0)
+    behavior = remote(session, CommonBehaviorPrx, "simulator", timeout_s=1.0)
 
     def answers():
         try:

@@ -28,10 +28,10 @@ from collections.abc import Sequence
 import numpy as np
 import zenoh
 
-from ..interfaces import codec, keys
-from ..interfaces import messages as m
-from ..interfaces.idsl import CAMERA_RGBD_SIMPLE
-from .status import session_config
+from rclaser.components.runtime.session import client_config
+from rclaser.interfaces import codec, keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE
 
 
 def _depth_frame(width: int, height: int, seed: int = 0) -> m.TDepth:
@@ -63,9 +63,8 @@ def bench_codec(*, width: int = 640, height: int = 480, repeat: int = 2000) -> d
 
 
 def _latency_config(endpoint: str, *, listen: bool, shm: bool) -> zenoh.Config:
-    zc = session_config(connect=[] if listen else [endpoint], listen=[endpoint] if listen else [], scouting=False)
-    zc.insert_json5("transport/shared_memory/enabled", json.dumps(shm))
-    return zc
+    return client_config(connect=[] if listen else [endpoint], listen=[endpoint] if listen else [], scouting=False,
+                         shared_memory=shm)
 
 
 def run_publisher(endpoint: str, *, rate: float, seconds: float, shm: bool, width: int, height: int) -> None:

@@ -12,7 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..components.laserrgbd.fusion import CameraModel, CameraProjector, ScanSpec, combine
+from rclaser.components.laserrgbd.fusion import CameraProjector, ScanSpec, combine
+from rclaser.components.lib.camera import PinholeCamera
+
 from .indoor_scene import camera_pose, render_room
 
 CFUSE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "cfuse.c"
@@ -34,7 +36,7 @@ def bench_fuse(*, cameras: int = 3, width: int = 640, height: int = 480, repeat:
     spec = ScanSpec(laser_size=360, fov=2 * math.pi, min_range=100.0, max_range=4000.0, min_height=100.0,
                     max_height=1800.0, min_height_neg=-100.0)
     focal = 525.0
-    cam = CameraModel(width=width, height=height, fx=focal, fy=focal, cx=(width - 1) / 2, cy=(height - 1) / 2)
+    cam = PinholeCamera(width=width, height=height, fx=focal, fy=focal, cx=(width - 1) / 2, cy=(height - 1) / 2)
     frames = _frames(cameras, width, height, seed)
     valid = float(np.mean([(d > 0).mean() for _, d in frames]))
     out: dict = {"cameras": cameras, "frame": f"{width}x{height}", "laser_size": spec.laser_size,

@@ -23,10 +23,11 @@ import cv2
 import numpy as np
 import zenoh
 
-from ..components.runtime.rpc import Proxy, ProxyUnavailable
-from ..interfaces.idsl import COMMON_BEHAVIOR
+from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable
+from rclaser.components.runtime.session import client_config
+
+from .bus import remote
 from .indoor_scene import render_room
-from .status import session_config
 
 CAMS = {"rgbd_front": 0.0, "rgbd_right": 2.0943951, "rgbd_left": -2.0943951}
 
@@ -53,7 +54,7 @@ def _proc_rss_mb(pid: int) -> float:
 def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0, width: int = 640,
                height: int = 480, port: int = 17471, warmup_s: float = 5.0) -> dict:
     """Run laserrgbd + three camerargbd-replay processes; return the figures."""
-    from ..components.laserrgbd.params import PARAMS  # noqa: F401 - fail early if not installed
+    from rclaser.components.laserrgbd.params import PARAMS  # noqa: F401 - fail early if not installed
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -91,8 +92,8 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
             start("rclaser.components.camerargbd_replay", f"cam{k}",
                   f"CameraID = {cam}\nFrames = {root / (cam + '.png')}\nFocal = 525\nPeriod = {round(1000 / rate)}\n")
         try:
-            with zenoh.open(session_config(connect=[endpoint], listen=[], scouting=False)) as session:
-                behavior = Proxy(session, COMMON_BEHAVIOR, "vlaser", timeout_s=2.0)
+            with zenoh.open(client_config(connect=[endpoint], scouting=False)) as session:
+                behavior = remote(session, CommonBehaviorPrx, "vlaser", timeout_s=2.0)
                 time.sleep(warmup_s)
                 t0, cpu0 = time.monotonic(), _proc_cpu_s(lrgbd.pid)
                 rss = [(0.0, _proc_rss_mb(lrgbd.pid))]
@@ -132,7 +133,7 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
             "targets": {"cpu_percent": 35 if decimation <= 1 else 15, "latency_ms_p99": 10}}
 
 
-def _frames(behavior: Proxy) -> int:
+def _frames(behavior: CommonBehaviorPrx) -> int:
     try:
         counters = behavior.getState().counters()
     except ProxyUnavailable:

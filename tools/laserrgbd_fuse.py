@@ -1,4 +1,4 @@
-"""laserrgbd-fuse: fuse depth images offline with a laserRGBD .conf, print the scan as JSON.
+"""laserrgbd-fuse: fuse depth images offline with a laserRGBD .conf, exactly as laserrgbd does.
 
     laserrgbd-fuse CONF --frame ID=DEPTH.png[:INTRINSICS.json[#KEY]] [--frame ...] [--repeat N] [--json]
 
@@ -6,7 +6,8 @@ CONF is a laserRGBD .conf (its InnerModelPath relative to the .conf's folder); I
 node of its InnerModel; DEPTH a 16-bit PNG; INTRINSICS a JSON with fx, fy, cx, cy and
 depth_units_per_meter (``#KEY`` picks one entry of a file holding several). Without it:
 fx = fy = the node's focal, cx = width/2, cy = height/2, 1000 units per metre.
-Prints ``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"]}`` on stdout.
+Prints a summary of the beams; with ``--json`` one object on stdout,
+``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"]}``.
 Bad input exits 2 with a message naming the frame, and prints nothing on stdout.
 """
 
@@ -22,13 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..components.camerargbd_replay.recording import RecordingError, read_depth_png, read_intrinsics
-from ..components.laserrgbd.fusion import CameraModel, CameraProjector, beam_angles, combine
-from ..components.laserrgbd.params import load_settings
-from ..components.laserrgbd.worker import LaserRGBD
-from ..components.runtime.conf import ConfigError
-from ..components.runtime.main import load_config
-from ..interfaces.messages import BeamState
+from rclaser.components.laserrgbd.fusion import CameraProjector, combine
+from rclaser.components.laserrgbd.params import load_settings
+from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.depthfiles import DepthFileError, read_depth_png, read_intrinsics
+from rclaser.components.runtime.component_conf import load_config
+from rclaser.components.runtime.conf import ConfigError
+from rclaser.interfaces.messages import BeamState
 
 
 class FrameError(ValueError):
@@ -42,7 +44,7 @@ class Frame:
     node_id: str
     depth: np.ndarray
     depth_factor: float
-    camera: CameraModel
+    camera: PinholeCamera
 
 
 def _split(arg: str) -> tuple[str, str, str | None]:
@@ -69,7 +71,7 @@ def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
     try:
         depth = read_depth_png(path)
         k = read_intrinsics(intr) if intr else None
-    except RecordingError as exc:
+    except DepthFileError as exc:
         raise FrameError(f"{where}: {exc}") from None
     h, w = depth.shape
     if (w, h) != (int(node.width), int(node.height)):
@@ -78,14 +80,30 @@ def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
         if ("width" in k and k["width"] != w) or ("height" in k and k["height"] != h):
             raise FrameError(f"{where}: {w}x{h} image, the intrinsics are {k.get('width')}x{k.get('height')}")
         units = float(k.get("depth_units_per_meter", 1000))
-        cam = CameraModel(width=w, height=h, fx=float(k["fx"]), fy=float(k["fy"]), cx=float(k["cx"]),
-                          cy=float(k["cy"]))
+        cam = PinholeCamera(width=w, height=h, fx=float(k["fx"]), fy=float(k["fy"]), cx=float(k["cx"]),
+                            cy=float(k["cy"]))
     else:
         units = 1000.0
-        cam = CameraModel(width=w, height=h, fx=node.focal, fy=node.focal, cx=w / 2, cy=h / 2)
+        cam = PinholeCamera.from_focal(width=w, height=h, focal=node.focal)
     if units <= 0:
         raise FrameError(f"{where}: depth_units_per_meter must be > 0")
     return Frame(node_id, depth, 1000.0 / units, cam)
+
+
+def summary(angles: np.ndarray, dist: np.ndarray, state: np.ndarray) -> str:
+    """A few lines for people: beams per state, the nearest hit, the free extent."""
+    counts = ", ".join(f"{int((state == s).sum())} {s.name.lower()}" for s in BeamState)
+    lines = [f"{len(state)} beams: {counts}"]
+    hit = np.flatnonzero(state == BeamState.HIT)
+    if len(hit):
+        i = hit[np.argmin(dist[hit])]
+        lines.append(f"nearest obstacle {dist[i]:.0f} mm at {np.degrees(angles[i]):+.1f} deg "
+                     "(0 ahead, + towards +X)")
+    free = state == BeamState.FREE
+    if free.any():
+        lines.append(f"free beams observed to {np.median(dist[free]):.0f} mm (median)")
+    lines.append("(--json prints every beam)")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -96,7 +114,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--frame", action="append", default=[], required=True,
                         help="ID=DEPTH.png[:INTRINSICS.json[#KEY]] (repeatable)")
     parser.add_argument("--repeat", type=int, default=1, help="fuse the same frames N times (timing)")
-    parser.add_argument("--json", action="store_true", help="print the scan as JSON (the default output)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the scan as one JSON object (default: a summary of the beams)")
     args = parser.parse_args(argv)
     if args.repeat < 1:
         print("laserrgbd-fuse: --repeat must be >= 1", file=sys.stderr)
@@ -118,9 +137,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                                for p, f in zip(projectors, frames, strict=True)], spec=spec)
     elapsed = time.perf_counter() - t0
     names = {int(s): s.name.lower() for s in BeamState}
-    sys.stdout.write(json.dumps({"angle": beam_angles(spec).astype(float).tolist(),
-                                 "dist": dist.astype(float).tolist(),
-                                 "state": [names[int(s)] for s in state]}) + "\n")
+    angles = spec.angles()
+    if args.json:
+        sys.stdout.write(json.dumps({"angle": angles.astype(float).tolist(), "dist": dist.astype(float).tolist(),
+                                     "state": [names[int(s)] for s in state]}) + "\n")
+    else:
+        print(summary(angles, dist, state))
     print(f"laserrgbd-fuse: {len(frames)} frame(s), {spec.laser_size} beams, "
           f"{(elapsed / args.repeat) * 1e3:.2f} ms per fusion", file=sys.stderr)
     return 0

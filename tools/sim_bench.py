@@ -1,11 +1,15 @@
 """rc-sim-bench: how much faster than real time the lockstep simulation runs.
 
-The whole robot in one process on the simulated clock: the simulator (20 ms physics steps),
-three simulated cameras (the paper's layout) at WIDTH x HEIGHT and RATE Hz, laserrgbd fusing
-them into 360 beams, and the scripted wander driving the base at 10 Hz. Prints one JSON
-object: ``realtime_factor`` (simulated seconds per wall second), the settings it used, and
-the wall time per simulated second spent in each component (what it published is delivered
-inside its compute, so a camera's figure includes the fusion of its frames).
+The simulated robot of the deployment file (default ``deploy/local.yaml``, the one
+``bash deploy/main`` starts as processes) in one process on the simulated clock: the
+simulator (20 ms physics steps), its three cameras at WIDTH x HEIGHT and RATE Hz, laserrgbd
+fusing them into 360 beams, and the scripted wander driving the base at 10 Hz -- with the
+benchmark's own settings over the file's (no camera noise or colour images, no motion
+compensation or laser memory), so figures stay comparable across versions. Prints a summary,
+or one JSON object with ``--json``: ``realtime_factor`` (simulated seconds per wall second),
+the settings it used, and the wall time per simulated second spent in each component (what it
+published is delivered inside its compute, so a camera's figure includes the fusion of its
+frames).
 """
 
 from __future__ import annotations
@@ -17,18 +21,38 @@ import sys
 import tempfile
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-from ..components.simulator.lockstep import simulated_robot
-from ..components.simulator.world import WorldError
+from rclaser.components.lib.world import WorldError
+from rclaser.components.runtime import ConfigError
+from rclaser.components.runtime.deployment import DeploymentError
+from rclaser.components.runtime.lockstep import Lockstep
+
+#: the simulated robot: the deployment ``bash deploy/main`` starts
+DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "local.yaml"
+
+
+def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYMENT, width: int = 160,
+                height: int = 120, rate: float = 10.0, world: str = "arena5x5", seed: int = 0) -> Lockstep:
+    """The deployment's robot in lockstep with the benchmark's settings (see the module docstring)."""
+    period = max(1, int(round(1000 / rate)))
+    return Lockstep.from_deployment(
+        deployment, folder=folder, settings={"World": world}, camera_size=(width, height),
+        components={"simulator": {"Seed": seed, "Period": 20},
+                    "camera-*": {"Period": period, "Noise": False, "PublishImage": False},
+                    "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period)},
+                    "wander": {"Period": 100}})
 
 
 def bench_sim(*, width: int = 160, height: int = 120, rate: float = 10.0, seconds: float = 60.0,
-              world: str = "arena5x5", seed: int = 0, warmup: float = 2.0) -> dict:
+              world: str = "arena5x5", seed: int = 0, warmup: float = 2.0,
+              deployment: str | Path = DEFAULT_DEPLOYMENT) -> dict:
     """Run the lockstep robot for ``seconds`` simulated s after ``warmup`` s; the figures as a dict."""
     with tempfile.TemporaryDirectory(prefix="rc-sim-bench-") as folder:
-        ls = simulated_robot(folder=folder, world=world, width=width, height=height, rate_hz=rate, seed=seed)
+        ls = bench_robot(folder=folder, deployment=deployment, width=width, height=height, rate=rate, world=world,
+                         seed=seed)
         ls.start()
         ls.run(warmup)
         ls.spent_s.clear()
@@ -42,9 +66,10 @@ def bench_sim(*, width: int = 160, height: int = 120, rate: float = 10.0, second
         scans = ls.runtime("laserrgbd").stats.get("published/Laser/pushLaserData")
         result = {
             "realtime_factor": round(seconds / wall, 2),
-            "settings": {"width": width, "height": height, "rate_hz": rate, "cameras": 3, "world": world,
-                         "seed": seed, "sim_seconds": seconds, "physics_step_ms": 20, "wander_hz": 10,
-                         "laser_beams": 360},
+            "settings": {"deployment": str(deployment), "width": width, "height": height, "rate_hz": rate,
+                         "cameras": 3, "world": world, "seed": seed, "sim_seconds": seconds, "physics_step_ms": 20,
+                         "wander_hz": 10, "laser_beams": 360, "camera_noise": False, "motion_compensation": False,
+                         "laser_memory": False},
             "wall_seconds": round(wall, 3),
             "cpu_seconds": round(cpu, 3),
             "ms_per_sim_second": {k: round(v / seconds * 1000, 2) for k, v in ls.spent_s.items()},
@@ -66,18 +91,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds to time (default 60)")
     parser.add_argument("--world", default="arena5x5", help="world: shipped name, YAML file or barn:N")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--json", action="store_true", help="print JSON only (the default output is JSON too)")
+    parser.add_argument("--deployment", default=str(DEFAULT_DEPLOYMENT), help="the deployment file of the robot")
+    parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args(argv)
     if args.width <= 0 or args.height <= 0 or args.rate <= 0 or args.seconds <= 0:
         parser.error("--width, --height, --rate and --seconds must be > 0")
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
     try:
         out = bench_sim(width=args.width, height=args.height, rate=args.rate, seconds=args.seconds,
-                        world=args.world, seed=args.seed)
-    except (WorldError, ValueError) as exc:
+                        world=args.world, seed=args.seed, deployment=args.deployment)
+    except (WorldError, ConfigError, DeploymentError, ValueError) as exc:
         print(f"rc-sim-bench: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(out, indent=None if args.json else 2))
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    st = out["settings"]
+    print(f"{out['realtime_factor']:.1f}x real time: {st['sim_seconds']:g} simulated s in {out['wall_seconds']:.1f} "
+          f"wall s ({st['cameras']} cameras {st['width']}x{st['height']} at {st['rate_hz']:g} Hz, {st['world']})")
+    for name, ms in sorted(out["ms_per_sim_second"].items(), key=lambda kv: -kv[1]):
+        print(f"  {name:<24} {ms:8.1f} ms per simulated s")
+    print(f"  {out['scans_published']} scans, {out['distance_m']} m driven, {out['collisions']} collisions")
     return 0
 
 

@@ -29,12 +29,13 @@ from typing import Any, TextIO
 
 import zenoh
 
-from ..components.runtime.rpc import Proxy, ProxyUnavailable, RemoteError
-from ..interfaces import messages as m
-from ..interfaces.codec import DecodeError
-from ..interfaces.idsl import DIFFERENTIAL_ROBOT
-from ..interfaces.keys import check_name
-from .status import add_session_args, session_config
+from rclaser.components.runtime import DifferentialRobotPrx, ProxyUnavailable, RemoteError
+from rclaser.components.runtime.session import SessionError, client_config, open_session
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.codec import DecodeError
+from rclaser.interfaces.keys import check_name
+
+from .bus import add_session_args, remote
 
 FASTER, SLOWER, LEFT, RIGHT, STOP, QUIT = "faster", "slower", "left", "right", "stop", "quit"
 
@@ -169,7 +170,7 @@ class BaseLink:
     at ``rate_hz`` (a zero one only for ZERO_HOLD_S after it was set), stopBase when asked,
     and polls getBaseState every ``poll_s`` s."""
 
-    def __init__(self, proxy: Proxy, *, rate_hz: float, poll_s: float = 0.5) -> None:
+    def __init__(self, proxy: DifferentialRobotPrx, *, rate_hz: float, poll_s: float = 0.5) -> None:
         self.proxy, self.period_s, self.poll_s = proxy, 1.0 / rate_hz, poll_s
         self._lock = threading.Lock()
         self._wake = threading.Event()
@@ -208,10 +209,10 @@ class BaseLink:
             return f"base {self.proxy.component}: waiting"
         return f"{self.proxy.component}: {format_state(self.state)}"
 
-    def call(self, method: str, **fields: Any) -> Any:
+    def call(self, method: str, request: object | None = None) -> Any:
         """One call; records whether the base answered. Returns the response or None."""
         try:
-            result = self.proxy.call(method, **fields)
+            result = self.proxy.call(method, request)
         except ProxyUnavailable:
             self.problem = f"base {self.proxy.component} not answering"
             return None
@@ -236,7 +237,7 @@ class BaseLink:
                 self.call("stopBase")
             if dirty or now >= next_send:
                 if (adv, rot) != (0.0, 0.0) or now - changed_s < ZERO_HOLD_S:
-                    self.call("setSpeedBase", adv=adv, rot=rot)
+                    self.call("setSpeedBase", m.TSpeedBase(adv=adv, rot=rot))
                 next_send = now + self.period_s
             if now >= next_poll:
                 state = self.call("getBaseState")
@@ -245,7 +246,7 @@ class BaseLink:
             self._wake.wait(max(0.0, min(next_send, next_poll) - time.monotonic()))
 
 
-def stop_base(proxy: Proxy) -> str:
+def stop_base(proxy: DifferentialRobotPrx) -> str:
     """stopBase once, at quit; what happened, for the last line."""
     try:
         proxy.stopBase()
@@ -391,15 +392,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        zc = session_config(connect=args.connect, listen=args.listen, scouting=not args.no_scouting)
+        zc = client_config(connect=args.connect, listen=args.listen, scouting=not args.no_scouting)
     except Exception as exc:
         parser.error(f"bad Zenoh endpoint: {exc}")
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, _raise_terminated)
     try:
-        session = zenoh.open(zc)
-    except Exception as exc:
-        print(f"rc-teleop: cannot open the Zenoh session: {exc}", file=sys.stderr)
+        session = open_session(zc)
+    except SessionError as exc:
+        print(f"rc-teleop: {exc}", file=sys.stderr)
         return 1
     except (KeyboardInterrupt, Terminated):
         return 0
@@ -409,7 +410,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(session: zenoh.Session, args: argparse.Namespace) -> int:
     """Teleop on an open session; stops the base however the key loop ends."""
-    proxy = Proxy(session, DIFFERENTIAL_ROBOT, args.base, timeout_s=args.timeout)
+    proxy = remote(session, DifferentialRobotPrx, args.base, timeout_s=args.timeout)
     state = TeleopState(adv_step=args.adv_step, rot_step=args.rot_step, max_adv=args.max_adv, max_rot=args.max_rot)
     link = BaseLink(proxy, rate_hz=args.rate)
     line = StatusLine(sys.stdout)

@@ -9,10 +9,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from ..interfaces import codec
-from ..interfaces.fields import IDL_NAMES
-from ..interfaces.idsl import INTERFACES
-from ..interfaces.messages import ALL_MESSAGES
+from rclaser.interfaces import codec
+from rclaser.interfaces.fields import IDL_NAMES
+from rclaser.interfaces.idsl import INTERFACES
+from rclaser.interfaces.messages import ALL_MESSAGES
 
 
 def _idl(field: codec._Field) -> str:

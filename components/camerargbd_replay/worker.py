@@ -2,23 +2,25 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
 
-from ...interfaces import keys
-from ...interfaces import messages as m
-from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, Interface
-from ..runtime import Config, Param, Worker, run_component
-from .recording import Recording, RecordingError, back_project, expand, load_recording
+from rclaser.components.lib.depthfiles import DepthFileError, expand
+from rclaser.components.lib.servants import CameraRGBDServant
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, Interface
+
+from .recording import Recording, load_recording
 
 
 def recording_of(cfg: Config) -> Recording:
-    """The checked frames a configuration names (loaded once per process; RecordingError)."""
-    folder = cfg.conf.folder
-    frames = expand("Frames", cfg["Frames"], folder)
-    colors = expand("ColorFrames", cfg["ColorFrames"], folder) if cfg["ColorFrames"] else ()
+    """The checked frames a configuration names (loaded once per process; DepthFileError)."""
+    frames = expand("Frames", cfg["Frames"], cfg.conf.folder_of("Frames"))
+    colors = expand("ColorFrames", cfg["ColorFrames"], cfg.conf.folder_of("ColorFrames")) if cfg["ColorFrames"] \
+        else ()
     return load_recording(frames, colors, cfg["Intrinsics"], float(cfg["Focal"]), cfg["DepthUnitsPerMeter"])
 
 
@@ -51,26 +53,26 @@ class CameraRGBDReplay(Worker):
             raise cfg.error("CameraID", str(exc)) from None
         try:
             recording_of(cfg)
-        except RecordingError as exc:
+        except DepthFileError as exc:
             raise cfg.error(exc.key, str(exc)) from None
 
     def start(self) -> None:
         """Take the frames loaded by check() and declare the streams."""
         self.rec = recording_of(self.cfg)
         self.index = -1
-        self.depth_pub = self.rt.publisher(CAMERA_RGBD_SIMPLE, "pushDepth")
-        self.image_pub = self.rt.publisher(CAMERA_RGBD_SIMPLE, "pushImage") if self.rec.color else None
-        self.depth: m.TDepth | None = None
-        self.image: m.TImage | None = None
-        self._points: tuple[int, np.ndarray] | None = None  # (frame index, cloud) of the latest getPoints
-        i = self.rec.intrinsics
+        self.camera = CameraRGBDServant(self.rt, camera_id=self.cfg["CameraID"], publish_image=bool(self.rec.color))
+        c = self.rec.camera
         self.log.info("%d frames %dx%d (fx %.2f fy %.2f cx %.2f cy %.2f px, %g units/m)%s as camera %s",
-                      len(self.rec.depth), self.rec.width, self.rec.height, i.fx, i.fy, i.cx, i.cy,
-                      i.units_per_meter, " with colour" if self.rec.color else "", self.cfg["CameraID"])
+                      len(self.rec.depth), c.width, c.height, c.fx, c.fy, c.cx, c.cy, self.rec.units_per_meter,
+                      " with colour" if self.rec.color else "", self.cfg["CameraID"])
 
-    def node_id(self, interface: Interface) -> str:
+    def node_id(self) -> str:
         """The camera's InnerModel node."""
         return self.cfg["CameraID"]
+
+    def servant(self, interface: Interface) -> object:
+        """CameraRGBDSimple is the shared camera servant."""
+        return self.camera
 
     def compute(self) -> None:
         """Publish the next frame (depth, and colour if any)."""
@@ -80,59 +82,26 @@ class CameraRGBDReplay(Worker):
             self.index = -1
         self.index += 1
         stamp = self.rt.clock.now_ns()
-        self.depth = m.TDepth.from_array(
-            self.rec.depth[self.index], depth_factor=self.rec.intrinsics.depth_factor,
-            header=self._header(stamp), **self._camera_fields(stamp))
-        self.depth_pub.put(self.depth)
-        if self.image_pub is not None:
-            self.image = self._image(self.rec.color[self.index], self._header(stamp), stamp)
-            self.image_pub.put(self.image)
+        fields = self._camera_fields(stamp)
+        depth = m.TDepth.from_array(self.rec.depth[self.index], depth_factor=self.rec.depth_factor,
+                                    header=self._header(stamp), **fields)
+        image = None
+        if self.rec.color:
+            bgr = self.rec.color[self.index]
+            image = m.TImage(header=self._header(stamp), width=bgr.shape[1], height=bgr.shape[0], depth=3,
+                             image=np.ascontiguousarray(bgr).reshape(-1), **fields)
+        self.camera.publish(depth, image)
 
-    # ----------------------------------------------------------------- helpers
     def _header(self, stamp: int) -> m.THeader:
         return m.THeader(stampNs=stamp, nodeId=self.cfg["CameraID"])
 
     def _camera_fields(self, stamp: int) -> dict:
-        i = self.rec.intrinsics
-        return dict(cameraID=self.cfg["CameraNumber"], focalx=i.fx, focaly=i.fy, cx=i.cx, cy=i.cy,
+        c = self.rec.camera
+        return dict(cameraID=self.cfg["CameraNumber"], focalx=c.fx, focaly=c.fy, cx=c.cx, cy=c.cy,
                     period=self.cfg["Period"], alivetime=stamp // 1_000_000)
 
-    def _image(self, bgr: np.ndarray | None, header: m.THeader, stamp: int) -> m.TImage:
-        """A BGR8 TImage (an empty 0x0 one when there is no colour)."""
-        pixels = np.zeros(0, np.uint8) if bgr is None else bgr.reshape(-1)
-        h, w = (0, 0) if bgr is None else bgr.shape[:2]
-        return m.TImage(header=header, width=w, height=h, depth=3, image=pixels, **self._camera_fields(stamp))
 
-    def _latest(self, request: m.TCameraRequest) -> m.TDepth:
-        if request.camera not in ("", self.cfg["CameraID"]):
-            raise ValueError(f"no camera {request.camera!r} here: this is camera {self.cfg['CameraID']!r}")
-        if self.depth is None:
-            raise RuntimeError("no frame yet")
-        return self.depth
-
-    # ----------------------------------------------------------------- CameraRGBDSimple
-    def getDepth(self, request: m.TCameraRequest) -> m.TDepth:
-        """The latest published depth frame."""
-        return self._latest(request)
-
-    def getImage(self, request: m.TCameraRequest) -> m.TImage:
-        """The latest colour image (0x0 when the component has no ColorFrames)."""
-        depth = self._latest(request)
-        if self.image is not None:
-            return self.image
-        return self._image(None, dataclasses.replace(depth.header), depth.header.stampNs)
-
-    def getPoints(self, request: m.TCameraRequest) -> m.TPoints:
-        """The latest frame's valid pixels back-projected: camera frame, mm, row-major order."""
-        depth = self._latest(request)
-        if self._points is None or self._points[0] != self.index:
-            self._points = (self.index, back_project(self.rec.depth[self.index], self.rec.intrinsics))
-        return m.TPoints(header=dataclasses.replace(depth.header), cameraID=depth.cameraID,
-                         alivetime=depth.alivetime, period=depth.period, points=self._points[1])
-
-    def getAll(self, request: m.TCameraRequest) -> m.TRGBD:
-        """Colour, depth and points of the latest frame."""
-        return m.TRGBD(image=self.getImage(request), depth=self.getDepth(request), points=self.getPoints(request))
+WORKER = CameraRGBDReplay
 
 
 def main(argv: Sequence[str] | None = None) -> int:

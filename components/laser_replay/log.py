@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...interfaces.messages import BeamState
+from rclaser.interfaces.messages import BeamState
 
 
 class LaserLogError(ValueError):

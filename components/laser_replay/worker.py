@@ -6,9 +6,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...interfaces import messages as m
-from ...interfaces.idsl import LASER, Interface
-from ..runtime import Config, Param, Worker, run_component
+from rclaser.components.lib.servants import LaserServant
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import LASER, Interface
+
 from .log import LaserLogError, read_laser_log
 
 
@@ -37,14 +39,17 @@ class LaserReplay(Worker):
         """Load the scans and declare the stream."""
         self.scans = read_laser_log(self.cfg["LogPath"])
         self.index = -1
-        self.pub = self.rt.publisher(LASER, "pushLaserData")
-        self.current: m.TLaserData | None = None
+        self.laser = LaserServant(self.rt, conf=self._conf())
         self.log.info("%d scans of %d beams from %s", len(self.scans), len(self.scans[0].angle),
                       self.cfg["LogPath"])
 
-    def node_id(self, interface: Interface) -> str:
+    def node_id(self) -> str:
         """The laser's InnerModel node."""
         return self.cfg["LaserID"]
+
+    def servant(self, interface: Interface) -> object:
+        """Laser is the shared laser servant."""
+        return self.laser
 
     def compute(self) -> None:
         """Publish the next scan."""
@@ -54,23 +59,10 @@ class LaserReplay(Worker):
             self.index = -1
         self.index += 1
         scan = self.scans[self.index]
-        self.current = m.TLaserData(
-            header=m.THeader(stampNs=self.rt.clock.now_ns(), nodeId=self.cfg["LaserID"]),
-            angle=scan.angle, dist=scan.dist, state=scan.state)
-        self.pub.put(self.current)
+        self.laser.publish(m.TLaserData(header=m.THeader(stampNs=self.rt.clock.now_ns(), nodeId=self.cfg["LaserID"]),
+                                        angle=scan.angle, dist=scan.dist, state=scan.state))
 
-    # ----------------------------------------------------------------- Laser
-    def getLaserData(self) -> m.TLaserData:
-        """The latest published scan."""
-        if self.current is None:
-            raise RuntimeError("no scan published yet")
-        return self.current
-
-    def getLaserAndBStateData(self) -> m.TLaserAndBState:
-        """The latest scan; this component has no base, so the base state is all zero."""
-        return m.TLaserAndBState(laserData=self.getLaserData(), bState=m.TBaseState())
-
-    def getLaserConfData(self) -> m.LaserConfData:
+    def _conf(self) -> m.LaserConfData:
         """The log's beams, field of view and range."""
         scan = self.scans[0]
         n = len(scan.angle)
@@ -80,6 +72,9 @@ class LaserReplay(Worker):
             maxDegrees=round(np.rad2deg(res * (n - 1))), maxRange=int(scan.max_range), minRange=0,
             iniRange=0, endRange=n - 1, cluster=1, sampleRate=round(1000 / max(self.cfg["Period"], 1)),
             angleRes=res, angleIni=float(scan.angle[0]))
+
+
+WORKER = LaserReplay
 
 
 def main(argv: Sequence[str] | None = None) -> int:

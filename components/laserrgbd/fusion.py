@@ -24,7 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...interfaces.messages import BeamState
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.scan import bin_centre_angles
+from rclaser.interfaces.messages import BeamState
+
 from . import kernel
 
 TWO_PI = 2.0 * math.pi
@@ -68,23 +71,9 @@ class ScanSpec:
         """Angle covered by one beam, rad."""
         return self.fov / self.laser_size
 
-
-def beam_angles(spec: ScanSpec) -> np.ndarray:
-    """(N,) float32 centre angle of each beam, rad, ascending."""
-    i = np.arange(spec.laser_size, dtype=np.float64)
-    return (-spec.fov / 2 + (i + 0.5) * spec.beam_width).astype(np.float32)
-
-
-@dataclass(frozen=True, kw_only=True)
-class CameraModel:
-    """Pinhole intrinsics of a depth camera: size and fx, fy, cx, cy in px (centres at integers)."""
-
-    width: int
-    height: int
-    fx: float
-    fy: float
-    cx: float
-    cy: float
+    def angles(self) -> np.ndarray:
+        """(N,) float32 centre angle of each beam, rad, ascending."""
+        return bin_centre_angles(self.laser_size, self.fov)
 
 
 @dataclass
@@ -194,7 +183,7 @@ class CameraProjector:
     LaserBaseID coordinates. decimation n: every n-th row and column (0 and 1: all).
     """
 
-    def __init__(self, *, spec: ScanSpec, camera: CameraModel, base_from_camera: np.ndarray,
+    def __init__(self, *, spec: ScanSpec, camera: PinholeCamera, base_from_camera: np.ndarray,
                  decimation: int = 1) -> None:
         self.spec, self.camera = spec, camera
         self.step = max(1, int(decimation))
@@ -222,10 +211,8 @@ class CameraProjector:
         if depth_factor != self._factor:
             if not math.isfinite(depth_factor):
                 raise ValueError(f"depth factor {depth_factor}: not a usable geometry")
-            cam, R = self.camera, self.base_from_camera[:3, :3] * depth_factor
-            u = np.arange(0, cam.width, self.step, dtype=np.float64)
-            v = np.arange(0, cam.height, self.step, dtype=np.float64)
-            xu, yv = (u - cam.cx) / cam.fx, -(v - cam.cy) / cam.fy
+            R = self.base_from_camera[:3, :3] * depth_factor
+            xu, yv = self.camera.ray_terms(self.step)
             col, row = (R[:, 0:1] * xu).astype(np.float32), (R[:, 1:2] * yv + R[:, 2:3]).astype(np.float32)
             _check_reach(col, row, self._t, f"depth factor {depth_factor}")
             self._col, self._row, self._factor = col, row, depth_factor

@@ -29,6 +29,8 @@ from functools import cache
 import numba
 import numpy as np
 
+from rclaser.components.lib.jit import jit_cached
+
 #: interleaved copies of the accumulator (2 measured fastest: 4 and 8 gain nothing)
 LANES = 2
 
@@ -44,26 +46,7 @@ _HALF_PI, _PI, _TINY, _ZERO = np.float32(math.pi / 2), np.float32(math.pi), np.f
 #: steps of pi (numpy's float32 arctan2, used before, is off by up to 3.3e-7 on the same test grid)
 ATAN_MAX_ERROR = 3.5e-7
 
-_OPTIONS = dict(nogil=True, fastmath={"contract"})  # contract: FMAs only, no reassociation or inf/nan shortcuts
-
-
-def _jit(fn: Callable | None = None, *, signature: object = None, **options: object) -> Callable:
-    """numba.njit with the disk cache, or without it where numba finds no writable cache
-    folder (it raises at decoration then): an installed read-only tree still runs."""
-    def wrap(f: Callable) -> Callable:
-        args = (signature,) if signature else ()
-        try:
-            return numba.njit(*args, cache=True, **_OPTIONS, **options)(f)
-        except RuntimeError:
-            return numba.njit(*args, cache=False, **_OPTIONS, **options)(f)
-    return wrap if fn is None else wrap(fn)
-
-
-#: the same decorator for other compiled cores (the simulator's caster)
-jit_cached = _jit
-
-
-@_jit(inline="always")
+@jit_cached(inline="always")
 def _atan2_f32(x: np.float32, z: np.float32) -> np.float32:
     ax, az = abs(x), abs(z)
     t = min(ax, az) / max(max(ax, az), _TINY)  # in [0, 1]; (0, 0) gives 0
@@ -80,7 +63,7 @@ def atan2_f32(x: np.ndarray, z: np.ndarray) -> np.ndarray:
                         np.ascontiguousarray(z, np.float32).ravel()).reshape(np.shape(x))
 
 
-@_jit
+@jit_cached
 def _atan2_array(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     out = np.empty(x.shape, np.float32)
     for k in range(x.shape[0]):
@@ -97,7 +80,7 @@ _SIGNATURE = numba.void(numba.types.Array(numba.uint16, 2, "C", readonly=True), 
 @cache
 def _bin_image() -> Callable:
     """The compiled kernel, built (or loaded from numba's cache) on first use."""
-    return _jit(signature=_SIGNATURE)(_bin_image_py)
+    return jit_cached(signature=_SIGNATURE)(_bin_image_py)
 
 
 def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarray, colz: np.ndarray,
@@ -156,7 +139,7 @@ def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tu
     _bin_image()(depth, step, *col, *row, t, limits, bins, acc)
 
 
-@_jit
+@jit_cached
 def _finish(acc: np.ndarray, n: int, stride: int, max_r2: np.float32) -> tuple[np.ndarray, np.ndarray]:
     hit = np.empty(n, np.float32)
     extent = np.empty(n, np.float32)

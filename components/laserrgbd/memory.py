@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...interfaces.messages import BeamState
+from rclaser.interfaces.messages import BeamState
+
 from .fusion import BeamBinner, ScanSpec, points_partial
 
 

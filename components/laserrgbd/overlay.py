@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...interfaces import messages as m
+from rclaser.interfaces import messages as m
+
 from .fusion import PIXEL_CLASSES
 
 #: BGR colour of each PIXEL_CLASSES label.

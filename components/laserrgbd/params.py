@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from innermodel import InnerModel, InnerModelError
+from rclaser.components.runtime.conf import Config, Param
 
-from ..runtime.conf import Config, Param
 from .fusion import TWO_PI, ScanSpec
 
 PARAMS: tuple[Param, ...] = (

@@ -11,10 +11,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from innermodel import InnerModel
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.messages import BeamState
 
-from ...interfaces import messages as m
-from ...interfaces.messages import BeamState
-from .fusion import BeamPartial, CameraModel, CameraProjector, ScanSpec, points_partial
+from .fusion import BeamPartial, CameraProjector, ScanSpec, points_partial
 
 
 class FrameRejected(ValueError):
@@ -40,7 +41,6 @@ class Source:
     partial: BeamPartial | None = None
     arrival_s: float = -np.inf
     capture_ns: int = 0
-    accepted: int = 0
 
     def fresh(self, now_s: float, max_age_s: float) -> bool:
         """True if alive and its latest message arrived within max_age_s."""
@@ -78,14 +78,13 @@ class CameraSource(Source):
         pose = im.transformation_matrix(base_id, self.node_id)
         key = (msg.width, msg.height, fx, fy, cx, cy, pose.tobytes(), decimation)
         if key != self.projector_key:
-            cam = CameraModel(width=msg.width, height=msg.height, fx=fx, fy=fy, cx=cx, cy=cy)
+            cam = PinholeCamera(width=msg.width, height=msg.height, fx=fx, fy=fy, cx=cx, cy=cy)
             self.projector = CameraProjector(spec=spec, camera=cam, base_from_camera=pose, decimation=decimation)
             self.projector_key = key
         t0 = time.perf_counter()
         self.partial = self.projector.project(msg.array(), depth_factor=msg.depthFactor)
         self.fuse_ms.append((time.perf_counter() - t0) * 1e3)
         self.last_depth, self.arrival_s, self.capture_ns = msg, arrival_s, msg.header.stampNs
-        self.accepted += 1
 
     def recompute(self, motion: tuple[float, float, float]) -> BeamPartial | None:
         """The latest frame binned after a planar motion (motion compensation)."""
@@ -110,7 +109,6 @@ class LaserSource(Source):
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
         self.partial = points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE)
         self.arrival_s, self.capture_ns = arrival_s, msg.header.stampNs
-        self.accepted += 1
 
 
 @dataclass
@@ -123,4 +121,3 @@ class PointsSource(Source):
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
         self.partial = points_partial(pts, spec=spec, height_filter=True)
         self.arrival_s, self.capture_ns = arrival_s, msg.header.stampNs
-        self.accepted += 1

@@ -12,9 +12,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...interfaces import keys
-from ...interfaces import messages as m
-from ...interfaces.idsl import (
+from rclaser.components.lib.servants import LaserServant
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime.joints import follow_joints
+from rclaser.interfaces import keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import (
     CAMERA_RGBD_SIMPLE,
     GENERIC_BASE,
     LASER,
@@ -22,17 +25,12 @@ from ...interfaces.idsl import (
     POINT_CLOUD,
     Interface,
 )
-from ..runtime import Config, Param, Worker, run_component
-from ..runtime.joints import follow_joints
+
 from . import kernel
-from .fusion import beam_angles, combine
-from .memory import LaserMemory
-from .odometry import OdometryBuffer, relative
 from .overlay import overlay_image
 from .params import PARAMS, LaserRGBDSettings, fov_degrees, load_settings
+from .policy import Rules, ScanPolicy
 from .sources import CameraSource, FrameRejected, LaserSource, PointsSource, Source
-
-MEMORY_LEARN_NS = 100_000_000  # the laser memory learns from one scan per 100 ms at most
 
 
 class LaserRGBD(Worker):
@@ -49,9 +47,22 @@ class LaserRGBD(Worker):
         """Impossible values and unknown nodes are errors before the bus is touched."""
         load_settings(cfg)
 
-    def node_id(self, interface: Interface) -> str:
+    def node_id(self) -> str:
         """The scan's frame."""
         return self.cfg["LaserBaseID"]
+
+    def servant(self, interface: Interface) -> object:
+        """Laser is the shared laser servant; LaserRGBDDiagnostics has only a stream."""
+        return self.laser if interface is LASER else self
+
+    def _rules(self) -> Rules:
+        cfg = self.cfg
+        return Rules(max_frame_age_s=cfg["MaxFrameAge"] / 1000, publish_rate=cfg["PublishRate"],
+                     motion_compensation=cfg["MotionCompensation"], memory_ms=cfg["MemoryTime"])
+
+    def on_parameters(self, changed: dict) -> None:
+        """MaxFrameAge, PublishRate, MemoryTime changed: the policy follows."""
+        self.policy.follow(self._rules())
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -60,19 +71,13 @@ class LaserRGBD(Worker):
         s = self.settings
         kernel.warm_up()  # compile or load the fusion kernel now: the first frame must not wait for it
         self.spec, self.im, self.base_id = s.spec, s.innermodel, s.base_id
-        self.angles = beam_angles(self.spec)
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}
-        self.pub = self.rt.publisher(LASER, "pushLaserData")
+        self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state)
         self.overlay_pub = self.rt.publisher(LASER_RGBD_DIAGNOSTICS, "pushOverlay")
+        self.policy = ScanPolicy(spec=self.spec, base_id=self.base_id, rules=self._rules())
         self.cameras: dict[str, CameraSource] = {}
         self.others: list[Source] = []
-        self.scan: m.TLaserData | None = None
         self.base_state = m.TBaseState()
-        self.odometry = OdometryBuffer()
-        self.memory = LaserMemory(spec=self.spec, memory_ms=self.cfg["MemoryTime"])
-        self.memory_learned_ns = -MEMORY_LEARN_NS
-        self.published_at = -np.inf
-        self.pending = False
         self.latencies: deque[float] = deque(maxlen=2000)
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
@@ -103,8 +108,7 @@ class LaserRGBD(Worker):
     def compute(self) -> None:
         """Publish when a scan is due but no frame came (stale sources must turn unknown)."""
         now = self.rt.clock.monotonic()
-        period = self.cfg["Period"] / 1000
-        if self.pending or now - self.published_at >= max(period, self.cfg["MaxFrameAge"] / 1000):
+        if self.policy.stale_due(now, self.cfg["Period"] / 1000):
             self._publish(now, trigger_s=None)
 
     # ------------------------------------------------------------------ discovery
@@ -164,43 +168,15 @@ class LaserRGBD(Worker):
 
     def _on_base_state(self, msg: m.TBaseState) -> None:
         self.base_state = msg
-        self.odometry.add(msg.header.stampNs or self.rt.clock.now_ns(), (float(msg.x), float(msg.z), float(msg.alpha)))
+        self.policy.add_odometry(msg.header.stampNs or self.rt.clock.now_ns(),
+                                 (float(msg.x), float(msg.z), float(msg.alpha)))
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
-        rate = self.cfg["PublishRate"]
-        if rate > 0 and now - self.published_at < 1.0 / rate:
-            self.pending = True
+        if not self.policy.due(now):
             return
-        max_age = self.cfg["MaxFrameAge"] / 1000
-        fresh = [s for s in (*self.cameras.values(), *self.others) if s.fresh(now, max_age)]
-        stamps = [s.capture_ns for s in fresh if s.capture_ns]
-        partials = [s.partial for s in fresh]
-        scan_ns = min(stamps) if stamps else self.rt.clock.now_ns()
-        if self.cfg["MotionCompensation"] and stamps and len(self.odometry):
-            scan_ns = max(stamps)
-            to_pose = self.odometry.pose_at(scan_ns)
-            partials = []
-            for s in fresh:
-                motion = relative(self.odometry.pose_at(s.capture_ns), to_pose) if s.capture_ns else None
-                moved = s.recompute(motion) if isinstance(s, CameraSource) and motion and any(motion) else None
-                partials.append(moved or s.partial)
-        remembered = None
-        pose = self.odometry.pose_at(scan_ns) or (0.0, 0.0, 0.0)  # the base at the scan's time
-        if self.cfg["MemoryTime"]:
-            self.memory.memory_ns = self.cfg["MemoryTime"] * 1_000_000
-            remembered = self.memory.remembered(now_ns=scan_ns, pose=pose)
-        dist, state = combine(partials, spec=self.spec, remembered=remembered)
-        has_hits = bool(np.any(state == m.BeamState.HIT))
-        if self.cfg["MemoryTime"] and has_hits and scan_ns - self.memory_learned_ns >= MEMORY_LEARN_NS:
-            # learn (and clear) from at most 10 scans with hits a second: at 90 scans/s the
-            # memory would otherwise hold ~9x the points for the same picture of the world
-            self.memory.update(now_ns=scan_ns, pose=pose, angle=self.angles, dist=dist, state=state)
-            self.memory_learned_ns = scan_ns
-        self.scan = m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles,
-                                 dist=dist, state=state)
-        self.pub.put(self.scan)
-        self.published_at, self.pending = now, False
+        self.laser.publish(self.policy.scan((*self.cameras.values(), *self.others), now_s=now,
+                                            now_ns=self.rt.clock.now_ns()))
         if trigger_s is not None:
             self.latencies.append((self.rt.clock.monotonic() - trigger_s) * 1000)
 
@@ -215,7 +191,7 @@ class LaserRGBD(Worker):
     def update_gauges(self) -> None:
         """Per camera: age of its newest frame (ms) and whether it contributes; scan latency."""
         now = self.rt.clock.monotonic()
-        max_age = self.cfg["MaxFrameAge"] / 1000
+        max_age = self.policy.rules.max_frame_age_s
         for src in (*self.cameras.values(), *self.others):
             age = (now - src.arrival_s) * 1000 if np.isfinite(src.arrival_s) else -1.0
             self.rt.stats.gauge(f"{src.kind}/{src.node_id}/age_ms", round(age, 1))
@@ -226,22 +202,11 @@ class LaserRGBD(Worker):
             lat = np.array(self.latencies)
             self.rt.stats.gauge("scan/latency_ms_p50", float(np.percentile(lat, 50)))
             self.rt.stats.gauge("scan/latency_ms_p99", float(np.percentile(lat, 99)))
-        if self.scan is not None:
+        if self.laser.scan is not None:
             for st in m.BeamState:
-                self.rt.stats.gauge(f"scan/beams_{st.name.lower()}", float((self.scan.state == st).sum()))
+                self.rt.stats.gauge(f"scan/beams_{st.name.lower()}", float((self.laser.scan.state == st).sum()))
 
-    # ------------------------------------------------------------------ Laser
-    def getLaserData(self) -> m.TLaserData:
-        """The latest scan."""
-        if self.scan is None:
-            raise RuntimeError("no scan yet")
-        return self.scan
-
-    def getLaserAndBStateData(self) -> m.TLaserAndBState:
-        """The latest scan and the latest base state from odometry (zero without one)."""
-        return m.TLaserAndBState(laserData=self.getLaserData(), bState=self.base_state)
-
-    def getLaserConfData(self) -> m.LaserConfData:
+    def _conf(self) -> m.LaserConfData:
         """The scan's geometry: angleIni/angleRes in rad, ranges in mm, maxDegrees in degrees."""
         spec = self.spec
         return m.LaserConfData(
@@ -249,7 +214,10 @@ class LaserRGBD(Worker):
             maxMeasures=spec.laser_size, maxDegrees=fov_degrees(spec), maxRange=round(spec.max_range),
             minRange=round(spec.min_range), iniRange=0, endRange=spec.laser_size - 1, cluster=1,
             sampleRate=round(self.cfg["PublishRate"]) if self.cfg["PublishRate"] else 0,
-            angleRes=spec.beam_width, angleIni=float(self.angles[0]))
+            angleRes=spec.beam_width, angleIni=float(spec.angles()[0]))
+
+
+WORKER = LaserRGBD
 
 
 def main(argv: Sequence[str] | None = None) -> int:

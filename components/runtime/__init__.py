@@ -1,9 +1,34 @@
-"""The generic component runtime: .conf keys, Zenoh session, serving, proxies, discovery."""
+"""The generic component runtime: the Worker contract, .conf keys, the Zenoh and in-process
+runtimes, typed proxies, shared servants, deployments and the lockstep scheduler.
 
-from .component import Runtime, StreamPublisher, Worker
+Import what a worker needs from here; ``zenoh_runtime`` (and ``session``) are the only
+modules that import Zenoh, and they are loaded only by ``run_component``.
+"""
+
+from .api import Publisher, Runtime, Subscription, Worker
 from .conf import Config, ConfigError, Param
-from .main import run_component
-from .rpc import ProxyUnavailable, RemoteError
+from .proxies import (
+    CameraRGBDSimplePrx,
+    CommonBehaviorPrx,
+    DifferentialRobotPrx,
+    GenericBasePrx,
+    JointMotorPrx,
+    LaserPrx,
+    PointCloudPrx,
+    ProxyUnavailable,
+    Prx,
+    RemoteError,
+    SimulatorPrx,
+)
 
-__all__ = ["Config", "ConfigError", "Param", "ProxyUnavailable", "RemoteError", "Runtime",
-           "StreamPublisher", "Worker", "run_component"]
+
+def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> int:
+    """The component's command line (``main.run_component``; imports Zenoh only when called)."""
+    from .main import run_component as run
+
+    return run(worker_cls, argv)
+
+
+__all__ = ["CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
+           "GenericBasePrx", "JointMotorPrx", "LaserPrx", "Param", "PointCloudPrx", "ProxyUnavailable", "Prx",
+           "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription", "Worker", "run_component"]

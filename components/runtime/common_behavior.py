@@ -7,11 +7,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ...interfaces import messages as m
+from rclaser.interfaces import messages as m
+
 from .conf import ConfigError, convert, load_conf, resolve
 
 if TYPE_CHECKING:
-    from .component import Runtime
+    from .api import Runtime
 
 
 class CommonBehaviorServant:

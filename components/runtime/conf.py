@@ -38,11 +38,25 @@ class ConfigError(Exception):
 
 @dataclass(frozen=True)
 class Entry:
-    """One ``Key = value`` line."""
+    """One ``Key = value`` setting: from a line of the ``.conf`` (origin ''), or from elsewhere --
+    a deployment file's shared settings (``shared``: only components that declare the key take
+    it) or the command line -- named by ``origin``, whose folder relative paths resolve against."""
 
     key: str
     value: str
-    line: int
+    line: int | None
+    origin: str = ""
+    shared: bool = False
+    folder: str = ""  #: where its relative paths resolve, when not its origin's folder
+
+    def base_folder(self, conf_path: str) -> Path:
+        """The folder this setting's relative paths resolve against."""
+        return Path(self.folder or Path(self.origin or conf_path).resolve().parent)
+
+    def where(self, conf_path: str) -> str:
+        """'file:line' of this setting."""
+        path = self.origin or conf_path
+        return f"{path}:{self.line}" if self.line else path
 
 
 @dataclass
@@ -56,6 +70,27 @@ class ConfFile:
     def folder(self) -> Path:
         """Folder of the file, for resolving relative paths."""
         return Path(self.path).resolve().parent
+
+    def folder_of(self, key: str) -> Path:
+        """Folder relative paths of ``key``'s value resolve against: its origin's (the .conf's by default)."""
+        entry = self.entries.get(key)
+        return entry.base_folder(self.path) if entry is not None else self.folder
+
+    def merged(self, entries: Iterable[Entry], *, override: bool) -> ConfFile:
+        """A copy with ``entries`` added. ``override``: they replace the file's (command-line ``--set``);
+        otherwise they fill keys the file does not set, and one the file sets to another value is a
+        ConfigError naming both places (a shared setting is stated once)."""
+        out = ConfFile(self.path, dict(self.entries))
+        for entry in entries:
+            mine = out.entries.get(entry.key)
+            if mine is not None and not override:
+                if mine.value != entry.value:
+                    raise ConfigError(f"set to {mine.value!r} here and to {entry.value!r} in "
+                                      f"{entry.where(self.path)}: state it once", path=self.path, line=mine.line,
+                                      key=entry.key)
+                continue
+            out.entries[entry.key] = entry
+        return out
 
 
 def parse_conf_text(text: str, *, path: str = "<conf>") -> ConfFile:
@@ -133,10 +168,12 @@ class Param:
 
 
 def convert(param: Param, raw: str, *, conf: ConfFile, line: int | None, key: str) -> Any:
-    """Convert and range-check one raw value; ConfigError naming file, line and key."""
+    """Convert and range-check one raw value; ConfigError naming file (the setting's origin), line and key."""
+    entry = conf.entries.get(key)
+    origin = entry.origin if entry is not None and entry.origin else conf.path
 
     def fail(msg: str) -> ConfigError:
-        return ConfigError(msg, path=conf.path, line=line, key=key)
+        return ConfigError(msg, path=origin, line=line, key=key)
 
     kind = param.kind
     if kind == "bool":
@@ -165,7 +202,7 @@ def convert(param: Param, raw: str, *, conf: ConfFile, line: int | None, key: st
     if kind == "list":
         return [item.strip() for item in raw.split(",") if item.strip()]
     if kind == "path":
-        return str((conf.folder / raw).resolve()) if raw and not Path(raw).is_absolute() else raw
+        return str((conf.folder_of(key) / raw).resolve()) if raw and not Path(raw).is_absolute() else raw
     if kind == "proxy":
         match = _PROXY.match(raw)
         if not match or not re.match(r"^[A-Za-z0-9_.\-]+$", match.group(1)):
@@ -205,8 +242,11 @@ class Config:
         return entry.line if entry else None
 
     def error(self, key: str, message: str) -> ConfigError:
-        """A ConfigError located at ``key`` (for checks a component makes across keys)."""
-        return ConfigError(message, path=self.conf.path, line=self.line_of(key), key=key)
+        """A ConfigError located at ``key`` (its file -- the .conf, or where a shared setting or
+        override came from -- and line; for checks a component makes across keys)."""
+        entry = self.conf.entries.get(key)
+        path = entry.origin if entry is not None and entry.origin else self.conf.path
+        return ConfigError(message, path=path, line=self.line_of(key), key=key)
 
     def param(self, key: str) -> Param:
         """The declaration of ``key``."""
@@ -241,16 +281,19 @@ def resolve(conf: ConfFile, params: Sequence[Param], *, endpoints: Iterable[str]
         if key in endpoint_keys:
             values[key] = entry.value
             continue
+        if entry.shared:  # a deployment's setting for the components that declare it
+            continue
+        where = entry.where(conf.path)
         if key.startswith("Ice."):
-            msg = f"{conf.path}:{entry.line}: {key} ignored (Ice settings have no meaning over Zenoh)"
+            msg = f"{where}: {key} ignored (Ice settings have no meaning over Zenoh)"
         elif key.endswith(".Endpoints"):
-            msg = (f"{conf.path}:{entry.line}: {key} ignored: this component serves "
+            msg = (f"{where}: {key} ignored: this component serves "
                    f"{', '.join(sorted(endpoint_keys)) or 'no such adapter'}")
         else:
             known = list(exact) + [p.key.replace("{n}", "1") for p, _ in families] + sorted(endpoint_keys)
             close = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
             hint = f"; did you mean {close[0]}?" if close else ""
-            msg = f"{conf.path}:{entry.line}: unknown key {key}{hint}"
+            msg = f"{where}: unknown key {key}{hint}"
         warnings.append(msg)
         log.warning("%s", msg)
 

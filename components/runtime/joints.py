@@ -9,10 +9,10 @@ from __future__ import annotations
 import numpy as np
 
 from innermodel import InnerModel
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import JOINT_MOTOR
 
-from ...interfaces import messages as m
-from ...interfaces.idsl import JOINT_MOTOR
-from .component import Worker
+from .api import Worker
 from .conf import Param
 
 JOINT_PARAMS = (

@@ -2,7 +2,8 @@
 
 A ``LocalBus`` stands in for Zenoh inside one process: streams are delivered to their
 subscribers synchronously, in subscription order, as soon as they are published; proxy
-calls go straight to the servant; liveliness tokens drive the same ``watch`` callbacks.
+calls go straight to the servant (under its runtime's lock); liveliness tokens drive the same
+``watch`` callbacks.
 With ``use_codec`` every message -- streams, proxy requests and replies -- passes through the
 wire codec (encode, then decode for each receiver: float32 fields rounded, ``validate()``
 run), as it would live; without it (the default: faster) the published object itself is
@@ -17,20 +18,19 @@ call (there is one thread). ``LocalRuntime`` gives a worker the
 from __future__ import annotations
 
 import fnmatch
-import logging
-import threading
 from collections import deque
 from collections.abc import Callable
-from typing import Any
+from typing import Any, TypeVar
 
-from ...interfaces import codec, keys
-from ...interfaces import messages as m
-from ...interfaces.idsl import Interface, Method
+from rclaser.interfaces import codec, keys
+from rclaser.interfaces.idsl import Interface, Method
+
+from .api import Publisher, Runtime, Worker
 from .clock import Clock
-from .component import Runtime, StreamPublisher, Worker
 from .conf import Config
-from .rpc import MethodsByName, ProxyUnavailable, RemoteError
-from .stats import Stats
+from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
+
+P = TypeVar("P", bound=Prx)
 
 
 class SimClock:
@@ -59,11 +59,15 @@ class LocalBus:
     def __init__(self, *, use_codec: bool = False) -> None:
         self.use_codec = use_codec
         self.subscribers: dict[str, list[Callable[[Any], None]]] = {}
-        self.servants: dict[tuple[str, str], object] = {}
+        self.servants: dict[tuple[str, str], tuple[Runtime, object]] = {}
         self.tokens: list[keys.Peer] = []
         self.watchers: list[tuple[str, str, Callable[[keys.Peer], None], Callable[[keys.Peer], None]]] = []
         self._queue: deque[tuple[str, object]] = deque()
         self._delivering = False
+
+    def proxy(self, cls: type[P], component: str) -> P:
+        """A typed proxy to ``component`` on this bus (for schedulers and tests)."""
+        return cls(LocalCaller(self, cls.INTERFACE, component))
 
     def publish(self, key: str, msg: object) -> None:
         """Deliver ``msg`` to every subscriber of ``key`` now (with the codec each gets its own decoded
@@ -108,123 +112,88 @@ class LocalBus:
                     on_leave(peer)
 
 
-class LocalProxy(MethodsByName):
-    """A proxy whose calls go straight to the servant on the bus (``ProxyUnavailable`` if none)."""
+class LocalCaller(Caller):
+    """Proxy calls go straight to the servant's runtime on the bus (``ProxyUnavailable`` if none)."""
 
     def __init__(self, bus: LocalBus, interface: Interface, component: str) -> None:
-        self.bus, self.interface, self.component = bus, interface, keys.check_name(component)
+        super().__init__(interface, keys.check_name(component))
+        self.bus = bus
 
-    def invoke(self, method: Method, request: object) -> Any:
-        """Call the servant directly (through the codec with the bus's use_codec)."""
-        method_name = method.name
-        servant = self.bus.servants.get((self.component, self.interface.name))
-        if servant is None:
+    def invoke(self, method: Method, request: object) -> object:
+        """Call the servant under its runtime's lock (through the codec with the bus's use_codec)."""
+        served = self.bus.servants.get((self.component, self.interface.name))
+        if served is None:
             raise ProxyUnavailable(f"{self.component} does not serve {self.interface.name}")
+        rt, servant = served
         if self.bus.use_codec:  # as on the wire: float32 fields rounded, validate() run
             request = codec.decode(*codec.encode(request), method.request)
         try:
-            result = getattr(servant, method_name)() if method.request is m.Empty else \
-                getattr(servant, method_name)(request)
-            if result is None:
-                result = m.Empty()
-            if not isinstance(result, method.response):
-                raise TypeError(f"returned {type(result).__name__}, not {method.response.__name__}")
+            result = rt.call_servant(method, getattr(servant, method.name), request)
         except Exception as exc:
-            raise RemoteError(f"{self.component}.{method_name}: {type(exc).__name__}: {exc}") from exc
+            raise RemoteError(f"{self.component}.{method.name}: {type(exc).__name__}: {exc}") from exc
         if self.bus.use_codec:
             result = codec.decode(*codec.encode(result), method.response)
-        return None if isinstance(result, m.Empty) else result
+        return result
 
 
-class LocalPublisher(StreamPublisher):
-    """Publishes one stream on the bus; fills the header's seq (and stampNs when 0)."""
+class LocalPublisher(Publisher):
+    """Publishes one stream on the bus: delivered to its subscribers now."""
 
     def __init__(self, rt: LocalRuntime, interface: Interface, stream: str) -> None:
-        self.rt = rt
-        self.cls = interface.stream(stream)
-        self.key = keys.member_key(rt.name, interface.name, stream)
-        self.counter = f"published/{interface.name}/{stream}"
-        self.seq = 0
+        super().__init__(rt, interface, stream)
+        self.bus = rt.bus
 
     def send(self, msg: object) -> None:
         """Deliver to the bus's subscribers now."""
-        self.rt.bus.publish(self.key, msg)
+        self.bus.publish(self.key, msg)
+
+    def undeclare(self) -> None:
+        """Nothing is declared on a local bus for a publisher."""
 
 
 class LocalRuntime(Runtime):
     """Runs one Worker on a ``LocalBus`` and a given clock; ``compute_due(now_ns)`` is called by a scheduler."""
 
     def __init__(self, worker_cls: type[Worker], cfg: Config, bus: LocalBus, *, clock: Clock) -> None:
-        self.cfg = cfg
-        self.name = keys.check_name(cfg["Name"] or worker_cls.NAME)
-        self.log = logging.getLogger(self.name)
-        self.session = None
         self.bus = bus
-        self.clock = clock
-        self.stats = Stats()
-        self.lock = threading.RLock()
-        self.stop_event = threading.Event()
-        self.state = "Starting"
-        self.started_at = clock.monotonic()
-        self._declared = []
-        self._peers: list[keys.Peer] = []
-        self._subscriptions: list[tuple[str, Callable[[Any], None]]] = []
-        self._watchers: list[tuple] = []
         self.next_due_ns: int | None = None
-        self.worker = worker_cls(self)
+        super().__init__(worker_cls, cfg, clock=clock)
 
-    def serve(self, interface: Interface, servant: object, *, node_id: str = "") -> None:
-        """Register ``servant`` for ``interface`` and announce it on the bus."""
-        for method in interface.methods:
-            if getattr(servant, method.name, None) is None:
-                raise TypeError(f"{type(servant).__name__} does not implement {interface.name}.{method.name}")
-        self.bus.servants[(self.name, interface.name)] = servant
+    def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
+        key = (self.name, interface.name)
+        self.bus.servants[key] = (self, servant)
         peer = keys.Peer(interface=interface.name, component=self.name, node_id=node_id)
-        self._peers.append(peer)
         self.bus.declare_token(peer)
+        return [lambda: self.bus.servants.pop(key, None), lambda: self.bus.withdraw_token(peer)]
 
-    def publisher(self, interface: Interface, stream: str) -> LocalPublisher:  # type: ignore[override]
-        """A publisher of ``stream`` of ``interface`` under this component's name."""
+    def _publisher(self, interface: Interface, stream: str) -> Publisher:
         return LocalPublisher(self, interface, stream)
 
-    def proxy(self, interface: Interface, component: str) -> LocalProxy:  # type: ignore[override]
-        """A proxy to ``component``'s ``interface`` on the bus."""
-        return LocalProxy(self.bus, interface, component)
+    def _caller(self, interface: Interface, component: str) -> Caller:
+        return LocalCaller(self.bus, interface, component)
 
-    def subscribe(self, component: str, interface: Interface, stream: str,  # type: ignore[override]
-                  callback: Callable[..., None], *, with_arrival: bool = False) -> None:
-        """Call ``callback(message)`` (or ``(message, arrival_s)``) for each message of the stream."""
-        interface.stream(stream)
-        key = keys.member_key(keys.check_name(component), interface.name, stream)
-        counter = f"{component}/{interface.name}/{stream}"
-
-        def deliver(msg: object) -> None:
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
+                   max_bytes: int | None) -> Callable[[], None]:
+        def on_message(msg: object) -> None:
             self.stats.count(f"received/{counter}")
-            try:
-                callback(msg, self.clock.monotonic()) if with_arrival else callback(msg)
-            except Exception:
-                self.stats.count(f"errors/{counter}")
-                self.log.exception("callback for %s failed", counter)
+            deliver(msg, self.clock.monotonic())
 
-        self.bus.subscribers.setdefault(key, []).append(deliver)
-        self._subscriptions.append((key, deliver))
+        subs = self.bus.subscribers.setdefault(key, [])
+        subs.append(on_message)
+        return lambda: subs.remove(on_message) if on_message in subs else None
 
-    def watch(self, interface: Interface, *, on_join: Callable[[keys.Peer], None],  # type: ignore[override]
-              on_leave: Callable[[keys.Peer], None], component: str = "*") -> None:
-        """``on_join`` for every component serving ``interface`` now and later, ``on_leave`` when it stops."""
-        watcher = (interface.name, component, on_join, on_leave)
+    def _watch(self, interface: Interface, component: str,
+               on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:
+        watcher = (interface.name, component, lambda peer: on_token(peer, True), lambda peer: on_token(peer, False))
         self.bus.watchers.append(watcher)
-        self._watchers.append(watcher)
         for peer in list(self.bus.tokens):
             if peer.interface == interface.name and fnmatch.fnmatchcase(peer.component, component):
-                on_join(peer)
+                on_token(peer, True)
+        return lambda: self.bus.watchers.remove(watcher) if watcher in self.bus.watchers else None
 
     def start(self) -> None:
-        """Serve the worker's interfaces and start it (CommonBehavior is not served in process)."""
-        for interface, _adapter in self.worker.IMPLEMENTS:
-            self.serve(interface, self.worker, node_id=self.worker.node_id(interface))
-        self.worker.start()
-        self.state = "Running"
+        """Start the worker and serve its interfaces; its first compute() is due at once."""
+        super().start()
         self.next_due_ns = None
 
     def compute_due(self, now_ns: int) -> bool:
@@ -237,32 +206,5 @@ class LocalRuntime(Runtime):
         if now_ns < self.next_due_ns:
             return False
         self.next_due_ns += period_ns
-        try:
-            self.worker.compute()
-        except Exception:
-            self.stats.count("errors/compute")
-            self.log.exception("compute() failed")
+        self.compute_once()
         return True
-
-    def run(self) -> None:  # pragma: no cover - a scheduler drives a local runtime
-        raise RuntimeError("a LocalRuntime is stepped by a scheduler (compute_due), not run()")
-
-    def close(self) -> None:
-        """Stop the worker and withdraw its tokens (watchers see it leave)."""
-        self.state = "Stopping"
-        try:
-            self.worker.stop()
-        except Exception:
-            self.log.exception("stop() failed")
-        for key, deliver in self._subscriptions:  # as the Zenoh runtime undeclares its subscribers
-            self.bus.subscribers[key].remove(deliver)
-        for watcher in self._watchers:
-            self.bus.watchers.remove(watcher)
-        self._subscriptions.clear()
-        self._watchers.clear()
-        for peer in self._peers:
-            self.bus.withdraw_token(peer)
-        for (component, _iface) in [k for k in self.bus.servants if k[0] == self.name]:
-            self.bus.servants.pop((component, _iface), None)
-        self._peers.clear()
-        self.log.info("stopped")

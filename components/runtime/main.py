@@ -1,7 +1,9 @@
-"""The command line of every component: ``<component> path/to/file.conf``.
+"""The command line of every component: ``<component> CONF [--deployment FILE] [--set KEY=VALUE ...]``.
 
-Exit status: 0 after a clean stop (SIGINT, SIGTERM, killYourSelf), 2 for a bad
-command line or configuration (before the bus is touched), 1 if Zenoh cannot start.
+``--deployment FILE`` applies a deployment's shared settings (and its router's endpoint) as
+``rc-launch`` does; ``--set`` overrides one key of the ``.conf`` (repeatable). Exit status: 0
+after a clean stop (SIGINT, SIGTERM, killYourSelf), 2 for a bad command line or
+configuration (before the bus is touched) or a Zenoh session that cannot open.
 """
 
 from __future__ import annotations
@@ -12,42 +14,35 @@ import signal
 import sys
 from collections.abc import Sequence
 
-import zenoh
-
-from ...interfaces import keys
-from .component import Runtime, Worker
-from .conf import ConfFile, ConfigError, load_conf, resolve
-from .session import zenoh_config
-
-
-def keys_help(worker_cls: type[Worker]) -> str:
-    """The ``--help`` listing of every ``.conf`` key of a component."""
-    lines = [f"{worker_cls.NAME} .conf keys ('Key = value', '#' comments):"]
-    lines += [p.describe() for p in worker_cls.PARAMS]
-    for interface, adapter in worker_cls.IMPLEMENTS:
-        lines.append(f"  {adapter + '.Endpoints':<28} serves {interface.name} (RoboComp endpoint accepted; "
-                     "port ignored over Zenoh)")
-    lines.append("runtime keys (every component):")
-    lines += [p.describe() for p in worker_cls.all_params()[len(worker_cls.PARAMS):]]
-    return "\n".join(lines)
+from .api import Worker
+from .component_conf import config_of, keys_help
+from .conf import ConfFile, ConfigError, Entry, load_conf
+from .deployment import DeploymentError, load_deployment
+from .session import SessionError, open_session, zenoh_config
+from .zenoh_runtime import ZenohRuntime
 
 
-def load_config(worker_cls: type[Worker], path: str):  # noqa: ANN201 - Config
-    """Load, check and cross-check a component's ``.conf``; raises ConfigError."""
-    return config_of(worker_cls, load_conf(path))
+def parse_set(items: Sequence[str]) -> list[Entry]:
+    """``KEY=VALUE`` arguments as override entries; ConfigError for one without '='."""
+    out = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set {item!r}: expected KEY=VALUE", path="command line")
+        out.append(Entry(key.strip(), value.strip(), None, origin="command line"))
+    return out
 
 
-def config_of(worker_cls: type[Worker], conf: ConfFile):  # noqa: ANN201 - Config
-    """Resolve, check and cross-check parsed ``.conf`` entries for a component; raises ConfigError."""
-    cfg = resolve(conf, worker_cls.all_params(),
-                  endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
-    if cfg["Name"]:
+def component_conf(conf_path: str, *, deployment: str | None = None, overrides: Sequence[str] = ()) -> ConfFile:
+    """The .conf, with a deployment's shared settings and the ``--set`` overrides; ConfigError."""
+    conf = load_conf(conf_path)
+    if deployment:
         try:
-            keys.check_name(cfg["Name"])
-        except ValueError as exc:
-            raise cfg.error("Name", str(exc)) from None
-    worker_cls.check(cfg)
-    return cfg
+            dep = load_deployment(deployment)
+        except DeploymentError as exc:
+            raise ConfigError(str(exc), path=deployment) from None
+        conf = conf.merged(dep.shared_entries(), override=False)
+    return conf.merged(parse_set(overrides), override=True)
 
 
 def run_component(worker_cls: type[Worker], argv: Sequence[str] | None = None) -> int:
@@ -59,23 +54,26 @@ def run_component(worker_cls: type[Worker], argv: Sequence[str] | None = None) -
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("conf", help="the component's .conf file")
+    parser.add_argument("--deployment", metavar="FILE", help="a deployment YAML whose shared settings apply")
+    parser.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="overrides",
+                        help="override one .conf key (repeatable)")
     parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING", "ERROR"])
     args = parser.parse_args(argv)
     logging.basicConfig(level=args.log_level, stream=sys.stderr,
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     try:
-        cfg = load_config(worker_cls, args.conf)
+        cfg = config_of(worker_cls, component_conf(args.conf, deployment=args.deployment, overrides=args.overrides))
         zc = zenoh_config(cfg)
     except ConfigError as exc:
         print(f"{worker_cls.NAME}: configuration error: {exc}", file=sys.stderr)
         return 2
     try:
-        session = zenoh.open(zc)
-    except Exception as exc:
-        print(f"{worker_cls.NAME}: cannot open the Zenoh session: {exc}", file=sys.stderr)
-        return 1
+        session = open_session(zc)
+    except SessionError as exc:
+        print(f"{worker_cls.NAME}: {exc}", file=sys.stderr)
+        return 2
     with session:
-        rt = Runtime(worker_cls, cfg, session)
+        rt = ZenohRuntime(worker_cls, cfg, session)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda signum, _frame: (rt.log.info("signal %d: stopping", signum),
                                                        rt.request_stop()))

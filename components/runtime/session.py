@@ -1,4 +1,4 @@
-"""Zenoh session settings from the ``.conf`` (``Zenoh.*`` keys, shared by every component).
+"""Zenoh sessions: the one place a Zenoh config is built (components, tools, routers, tests).
 
 Defaults work out of the box on one machine and on one LAN: peer mode, multicast
 scouting on, a 1 s lease so a dead laptop is noticed within a second. Tests and
@@ -8,36 +8,45 @@ multi-laptop deployments set explicit ``Zenoh.Listen`` / ``Zenoh.Connect`` endpo
 from __future__ import annotations
 
 import json
+import re
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import zenoh
 
-from .conf import Config, ConfigError, Param
+from .conf import Config, ConfigError
 
-ZENOH_PARAMS: tuple[Param, ...] = (
-    Param("Zenoh.Mode", "str", "peer", "Zenoh session mode", choices=("peer", "client", "router")),
-    Param("Zenoh.Connect", "list", [], "endpoints to connect to, e.g. tcp/192.168.1.10:7447"),
-    Param("Zenoh.Listen", "list", [], "endpoints to listen on, e.g. tcp/0.0.0.0:7447 (Zenoh's default if empty)"),
-    Param("Zenoh.Scouting", "bool", True, "multicast scouting: find peers on the LAN by themselves"),
-    Param("Zenoh.LeaseMs", "int", 1000, "link lease, ms: a silent peer is declared dead after it", min=100),
-    Param("Zenoh.SharedMemory", "bool", True, "shared-memory transport between processes of one host"),
-    Param("Zenoh.Config", "path", "", "a Zenoh JSON5 config file applied first (the keys above override it)"),
-)
+
+class SessionError(RuntimeError):
+    """A Zenoh session that cannot be opened; the message says what is in the way, in one line."""
+
+
+def build_config(settings: dict[str, Any], *, base: zenoh.Config | None = None,
+                 where: str = "Zenoh") -> zenoh.Config:
+    """A zenoh.Config from ``{json5 path: value}`` (``mode``, ``connect/endpoints``, ...) over ``base``;
+    ConfigError naming the setting Zenoh rejects."""
+    zc = base if base is not None else zenoh.Config()
+    for key, value in settings.items():
+        try:
+            zc.insert_json5(key, json.dumps(value))
+        except Exception as exc:
+            raise ConfigError(f"Zenoh rejects {key}={value!r}: {exc}", path=where) from None
+    return zc
 
 
 def zenoh_config(cfg: Config) -> zenoh.Config:
-    """Build the zenoh.Config of a component from its checked ``.conf``."""
+    """The zenoh.Config of a component from its checked ``.conf`` (``Zenoh.*`` keys)."""
     path = cfg["Zenoh.Config"]
+    base = None
     if path:
         if not Path(path).is_file():
             raise cfg.error("Zenoh.Config", f"no such file {path}")
         try:
-            zc = zenoh.Config.from_file(path)
+            base = zenoh.Config.from_file(path)
         except Exception as exc:  # zenoh raises ZError on a bad JSON5 file
             raise cfg.error("Zenoh.Config", f"bad Zenoh config {path}: {exc}") from None
-    else:
-        zc = zenoh.Config()
-    settings = {
+    settings: dict[str, Any] = {
         "mode": cfg["Zenoh.Mode"],
         "scouting/multicast/enabled": cfg["Zenoh.Scouting"],
         "transport/link/tx/lease": cfg["Zenoh.LeaseMs"],
@@ -47,9 +56,37 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         settings["connect/endpoints"] = cfg["Zenoh.Connect"]
     if cfg["Zenoh.Listen"]:
         settings["listen/endpoints"] = cfg["Zenoh.Listen"]
-    for key, value in settings.items():
-        try:
-            zc.insert_json5(key, json.dumps(value))
-        except Exception as exc:
-            raise ConfigError(f"Zenoh rejects {key}={value!r}: {exc}", path=cfg.conf.path) from None
-    return zc
+    return build_config(settings, base=base, where=cfg.conf.path)
+
+
+def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), scouting: bool = True,
+                  mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None) -> zenoh.Config:
+    """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise)."""
+    settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting}
+    if connect:
+        settings["connect/endpoints"] = list(connect)
+    if listen:
+        settings["listen/endpoints"] = list(listen)
+    if lease_ms is not None:
+        settings["transport/link/tx/lease"] = lease_ms
+    if shared_memory is not None:
+        settings["transport/shared_memory/enabled"] = shared_memory
+    return build_config(settings)
+
+
+def router_config(listen: str) -> zenoh.Config:
+    """A router listening on ``listen`` (the launcher's; no multicast scouting)."""
+    return client_config(mode="router", listen=[listen], scouting=False)
+
+
+def open_session(zc: zenoh.Config) -> zenoh.Session:
+    """zenoh.open, with SessionError saying in one line what is in the way (a port in use, a bad endpoint)."""
+    try:
+        return zenoh.open(zc)
+    except Exception as exc:  # zenoh.ZError, with Zenoh's multi-line text
+        text = " ".join(str(exc).split())
+        if "Address already in use" in text:
+            bound = re.search(r"bound to (\S+?):? \[", text)
+            raise SessionError(f"cannot listen on {bound.group(1) if bound else 'its endpoint'}: the address is "
+                               "already in use (another robot or router running on this machine?)") from None
+        raise SessionError(f"cannot open the Zenoh session: {text.split(' at /')[0]}") from None

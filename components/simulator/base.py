@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...interfaces import messages as m
-from ..laserrgbd.odometry import compose, inverse
+from rclaser.components.lib.pose import Pose, arc, compose, inverse, wrap
+from rclaser.interfaces import messages as m
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -36,22 +36,7 @@ def _towards(value: float, target: float, step: float) -> float:
     return min(value + step, target) if target > value else max(value - step, target)
 
 
-def wrap(a: float) -> float:
-    """An angle in [-pi, pi), rad."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
-
-
-def arc(pose: tuple[float, float, float], adv: float, rot: float, dt: float) -> tuple[float, float, float]:
-    """The pose after moving at adv mm/s and rot rad/s for dt s (exact circular arc; heading wrapped)."""
-    x, z, a = pose
-    if abs(rot) < 1e-9:
-        return (x + adv * dt * math.sin(a), z + adv * dt * math.cos(a), a)
-    r = adv / rot
-    a1 = a + rot * dt
-    return (x + r * (math.cos(a) - math.cos(a1)), z + r * (math.sin(a1) - math.sin(a)), wrap(a1))
-
-
-def _finite_pose(x: float, z: float, alpha: float) -> tuple[float, float, float]:
+def _finite_pose(x: float, z: float, alpha: float) -> Pose:
     pose = (float(x), float(z), float(alpha))
     if not all(math.isfinite(v) for v in pose):
         raise ValueError(f"pose must be finite, got x={x}, z={z}, alpha={alpha}")
@@ -61,12 +46,12 @@ def _finite_pose(x: float, z: float, alpha: float) -> tuple[float, float, float]
 class DifferentialBase:
     """The simulated base: true pose, commanded and actual speeds, odometry."""
 
-    def __init__(self, *, limits: BaseLimits = BaseLimits(), pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    def __init__(self, *, limits: BaseLimits = BaseLimits(), pose: Pose = (0.0, 0.0, 0.0),
                  seed: int = 0) -> None:
         self.limits = limits
         self.pose = pose  # ground truth
         self.odometry = (0.0, 0.0, 0.0)  # what the wheels report, from the start pose
-        self.correction: tuple[float, float, float] | None = None  # corrected = correction * odometry
+        self.correction: Pose | None = None  # corrected = correction * odometry
         self.adv = self.rot = 0.0
         self.target_adv = self.target_rot = 0.0
         self.last_command_s = -math.inf
@@ -122,7 +107,7 @@ class DifferentialBase:
         self.correction = compose(_finite_pose(x, z, alpha), inverse(self.odometry))
 
     @property
-    def corrected(self) -> tuple[float, float, float]:
+    def corrected(self) -> Pose:
         """The corrected pose: the odometry moved by the last correction (the odometry if none)."""
         if self.correction is None:
             return self.odometry

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .world import World, rect_corners
+from rclaser.components.lib.world import World, rect_corners
 
 #: Chance that a new waypoint lies across the robot's path.
 CROSS_PROBABILITY = 0.25

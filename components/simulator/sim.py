@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rclaser.components.lib.world import DEFAULT_FOOTPRINT, World
+
 from .base import BaseLimits, DifferentialBase
 from .people import CONTACT_MARGIN, PeopleWalkers
-from .world import DEFAULT_FOOTPRINT, World
 
 #: The trajectory keeps one pose per this many seconds of simulated time.
 TRAJECTORY_EVERY_S = 0.1

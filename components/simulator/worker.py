@@ -17,51 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
-from innermodel import InnerModel, InnerModelError
+from rclaser.components.lib.world import DEFAULT_FOOTPRINT, WorldError, check_world, load_world
+from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
+from rclaser.components.lib.world.picture import top_down_png
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, GENERIC_BASE, SIMULATOR
 
-from ...interfaces import messages as m
-from ...interfaces.idsl import DIFFERENTIAL_ROBOT, GENERIC_BASE, SIMULATOR, Interface
-from ..runtime import Config, Param, Worker, run_component
 from .base import BaseLimits
-from .picture import top_down_png
 from .sim import Simulation
-from .world import DEFAULT_FOOTPRINT, WorldError, check_world, load_world
 
 #: A real-time step longer than this (a stalled process) is cut to it, and counted.
 MAX_STEP_S = 0.1
-
-WORLD_PARAMS = (
-    Param("World", "str", required=True,
-          help="world: a YAML file (relative to this .conf), a shipped name (arena5x5, people, office), "
-               "barn:N or barn:PATH#N"),
-    Param("InnerModelPath", "path", required=True, help="the robot's InnerModel XML"),
-    Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
-)
-
-
-def world_of(cfg: Config):  # noqa: ANN201 - World
-    """The world a .conf names (a path relative to the .conf, a shipped name, barn:N); ConfigError."""
-    spec = cfg["World"]
-    local = cfg.conf.folder / spec
-    try:
-        return load_world(local if local.suffix in (".yaml", ".yml") and local.exists() else spec)
-    except WorldError as exc:
-        raise cfg.error("World", str(exc)) from None
-
-
-def robot_of(cfg: Config) -> tuple[InnerModel, str]:
-    """The InnerModel and its differentialrobot node id; ConfigError if there is none."""
-    try:
-        im = InnerModel.load(cfg["InnerModelPath"])
-    except (InnerModelError, OSError) as exc:
-        raise cfg.error("InnerModelPath", str(exc)) from None
-    robots = [n.id for n in im.nodes_of_type("differentialrobot")]
-    robot_id = cfg["RobotID"] or (robots[0] if robots else "")
-    if robot_id not in robots:
-        raise cfg.error("RobotID" if cfg["RobotID"] else "InnerModelPath",
-                        f"no differentialrobot node {robot_id!r} in {cfg['InnerModelPath']} (has {robots})")
-    return im, robot_id
-
 
 class SimulatorWorker(Worker):
     """The simulated world, people and differential base (DifferentialRobot + Simulator)."""
@@ -97,7 +64,7 @@ class SimulatorWorker(Worker):
         if problems:
             raise cfg.error("World", "; ".join(problems))
 
-    def node_id(self, interface: Interface) -> str:
+    def node_id(self) -> str:
         """The robot's node."""
         return self.robot_id
 
@@ -222,6 +189,9 @@ class SimulatorWorker(Worker):
         self.sim.base.correct_odometer(request.x, request.z, request.alpha)
 
 
+WORKER = SimulatorWorker
+
+
 def check_main(spec: str, *, footprint: tuple[float, float] = DEFAULT_FOOTPRINT) -> int:
     """``simulator --check WORLD``: 0 if valid, 2 with the problems on stderr."""
     try:
@@ -234,8 +204,12 @@ def check_main(spec: str, *, footprint: tuple[float, float] = DEFAULT_FOOTPRINT)
         print(f"simulator: {spec}: {p}", file=sys.stderr)
     if not problems:
         print(f"{spec}: ok ({world.name}: {len(world.shapes)} shapes, "
-              f"{world.people.count if world.people else 0} people)")
+              f"{_people(world.people.count if world.people else 0)})")
     return 2 if problems else 0
+
+
+def _people(n: int) -> str:
+    return "1 person" if n == 1 else f"{n} people"
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -15,10 +15,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from innermodel import InnerModel, InnerModelError
-
-from ...interfaces import messages as m
-from ...interfaces.idsl import JOINT_MOTOR
-from ..runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import JOINT_MOTOR
 
 
 def motors_of(cfg: Config) -> tuple[InnerModel, dict[str, str]]:
@@ -98,6 +97,9 @@ class JointMotorSim(Worker):
         lo, hi = float(node.values.get("min", -np.inf)), float(node.values.get("max", np.inf))
         self.goal[i] = min(max(float(request.position), lo), hi)
         self.speed[i] = float(request.maxSpeed) if request.maxSpeed > 0 else self._top(request.name)
+
+
+WORKER = JointMotorSim
 
 
 def main(argv: Sequence[str] | None = None) -> int:

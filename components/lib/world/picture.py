@@ -14,7 +14,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .world import Circle, Polygon, World, rect_corners
+from .model import World
+from .shapes import Circle, Polygon, rect_corners
 
 #: White border around the arena (px).
 MARGIN = 40

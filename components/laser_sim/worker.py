@@ -16,16 +16,19 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ...interfaces import messages as m
-from ...interfaces.idsl import LASER, Interface
-from ..runtime import Config, Param, Worker, run_component
-from ..runtime.joints import JOINT_PARAMS, follow_joints
-from .render import Scene, cast_rays
-from .truth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
-from .worker import WORLD_PARAMS, robot_of, world_of
+from innermodel import LaserNode
+from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
+from rclaser.components.lib.scan import spread_angles
+from rclaser.components.lib.servants import LaserServant
+from rclaser.components.lib.world.caster import Scene, cast_rays
+from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime.joints import JOINT_PARAMS, follow_joints
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import LASER, Interface
 
 
-def laser_node(cfg: Config):  # noqa: ANN201 - LaserNode
+def laser_node(cfg: Config) -> LaserNode:
     """The .conf's LaserID node of the InnerModel; ConfigError if it is not a laser node."""
     im, _ = robot_of(cfg)
     lasers = {n.id: n for n in im.nodes_of_type("laser")}
@@ -37,13 +40,6 @@ def laser_node(cfg: Config):  # noqa: ANN201 - LaserNode
         if key not in node.values:
             raise cfg.error("LaserID", f"laser node {node.id!r} has no {key!r} attribute")
     return node
-
-
-def beam_angles(measures: int, fov: float) -> np.ndarray:
-    """(measures,) float32 beam angles, rad, evenly spread over [-fov/2, fov/2] (ascending)."""
-    if measures == 1:
-        return np.zeros(1, np.float32)
-    return np.linspace(-fov / 2, fov / 2, measures).astype(np.float32)
 
 
 class LaserSim(Worker):
@@ -68,9 +64,13 @@ class LaserSim(Worker):
         world_of(cfg)
         laser_node(cfg)
 
-    def node_id(self, interface: Interface) -> str:
+    def node_id(self) -> str:
         """The laser's InnerModel node."""
         return self.cfg["LaserID"]
+
+    def servant(self, interface: Interface) -> object:
+        """Laser is the shared laser servant."""
+        return self.laser
 
     def start(self) -> None:
         """Build the scene and the beams; follow the ground truth."""
@@ -81,13 +81,12 @@ class LaserSim(Worker):
         follow_joints(self, self.im, cfg["JointMotorProxy"])
         self.min_range = float(node.values.get("min", 0.0))
         self.max_range = node.max
-        self.angles = beam_angles(node.measures, node.angle)
+        self.angles = spread_angles(node.measures, node.angle)
         a = self.angles.astype(np.float64)
         self.local_dirs = np.stack([np.sin(a), np.zeros_like(a), np.cos(a)], axis=1)  # x = sin a, z = cos a
         self.rng = np.random.default_rng(cfg["Seed"])
         self.truth = GroundTruthFollower(self)
-        self.current: m.TLaserData | None = None
-        self.pub = self.rt.publisher(LASER, "pushLaserData")
+        self.laser = LaserServant(self.rt, conf=self._conf())
         self.log.info("laser %s: %d beams over %.1f deg, %g-%g mm", cfg["LaserID"], len(a), np.degrees(node.angle),
                       self.min_range, self.max_range)
 
@@ -113,21 +112,9 @@ class LaserSim(Worker):
         truth = self.truth.fresh()
         if truth is None:
             return
-        self.current = self.scan_at(truth)
-        self.pub.put(self.current)
+        self.laser.publish(self.scan_at(truth))
 
-    # ----------------------------------------------------------------- Laser
-    def getLaserData(self) -> m.TLaserData:
-        """The latest scan."""
-        if self.current is None:
-            raise RuntimeError("no scan yet (waiting for the simulator's ground truth)")
-        return self.current
-
-    def getLaserAndBStateData(self) -> m.TLaserAndBState:
-        """The latest scan; the base state is the simulator's (ask it), here all zero."""
-        return m.TLaserAndBState(laserData=self.getLaserData(), bState=m.TBaseState())
-
-    def getLaserConfData(self) -> m.LaserConfData:
+    def _conf(self) -> m.LaserConfData:
         """Beams, field of view and range of the node."""
         n = len(self.angles)
         res = float(self.angles[1] - self.angles[0]) if n > 1 else 0.0
@@ -136,6 +123,9 @@ class LaserSim(Worker):
                                maxRange=int(self.max_range), minRange=int(self.min_range), iniRange=0,
                                endRange=n - 1, cluster=1, sampleRate=round(1000 / max(self.cfg["Period"], 1)),
                                angleRes=res, angleIni=float(self.angles[0]))
+
+
+WORKER = LaserSim
 
 
 def main(argv: Sequence[str] | None = None) -> int:

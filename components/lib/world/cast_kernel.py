@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-from ..laserrgbd.kernel import jit_cached
+from rclaser.components.lib.jit import jit_cached
 
 _INF = math.inf
 

@@ -19,9 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..laserrgbd.fusion import CameraModel
+from rclaser.components.lib.camera import PinholeCamera
+
 from . import cast_kernel as ck
-from .world import Box, Circle, World, rect_corners
+from .model import World
+from .shapes import Box, Circle
 
 #: Arena walls (when ``arena.walls``): boxes this thick and tall just outside the floor rectangle, mm.
 ARENA_WALL_THICKNESS = 100.0
@@ -29,19 +31,6 @@ ARENA_WALL_HEIGHT = 1000.0
 
 #: Object classes in the id image (the simple colour image shades them).
 FLOOR, OBSTACLE, PERSON, PIT, WALL = 1, 2, 3, 4, 5
-
-
-@dataclass(frozen=True, kw_only=True)
-class DepthCameraModel(CameraModel):
-    """A pinhole depth camera: size px, fx fy cx cy px, depth range [min_depth, max_depth] mm."""
-
-    min_depth: float = 300.0
-    max_depth: float = 8000.0
-
-    @classmethod
-    def from_focal(cls, *, width: int, height: int, focal: float, **kw: float) -> DepthCameraModel:
-        """An InnerModel ``rgbd`` node's camera: fx = fy = focal, principal point at the centre."""
-        return cls(width=width, height=height, fx=focal, fy=focal, cx=width / 2, cy=height / 2, **kw)
 
 
 @dataclass(frozen=True)
@@ -162,12 +151,6 @@ def _cylinder_corners(rows: np.ndarray) -> np.ndarray:
     return out
 
 
-def pose_matrix(x: float, z: float, alpha: float, *, y: float = 0.0) -> np.ndarray:
-    """4x4 world_from_robot of a ground-plane pose (rotation alpha about Y, as InnerModel's ry)."""
-    c, s = math.cos(alpha), math.sin(alpha)
-    return np.array([[c, 0, s, x], [0, 1, 0, y], [-s, 0, c, z], [0, 0, 0, 1.0]])
-
-
 class _Rays:
     """World-frame ray directions of one camera pose over a pixel window, as outer sums.
 
@@ -201,8 +184,8 @@ class _Rays:
 class DepthCaster:
     """Renders one camera's z-depth (and object-class) images of a scene."""
 
-    def __init__(self, camera: DepthCameraModel) -> None:
-        self.camera = camera
+    def __init__(self, camera: PinholeCamera, *, min_depth: float = 300.0, max_depth: float = 8000.0) -> None:
+        self.camera, self.min_depth, self.max_depth = camera, float(min_depth), float(max_depth)
         # float32: at 8 m its rounding is 0.5 um, and the SIMD work halves
         self._un = ((np.arange(camera.width) - camera.cx) / camera.fx).astype(np.float32)
         self._vn = (-(np.arange(camera.height) - camera.cy) / camera.fy).astype(np.float32)
@@ -238,7 +221,7 @@ class DepthCaster:
                      self._windows(_cylinder_corners(cyl), camera_from_world))
         tbuf = tbuf.astype(np.float32)
         ids = ids if with_ids else None
-        valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
+        valid = (tbuf >= self.min_depth) & (tbuf <= self.max_depth)
         if ids is not None:
             ids[~valid] = 0
         tbuf[~valid] = 0.0
@@ -256,7 +239,7 @@ class DepthCaster:
         tbuf = _cast(scene, rays, origin, (0, cam.height, 0, cam.width),
                      lambda corners: self._window(corners, camera_from_world), ids,
                      _people(people, person_radius, person_height))
-        valid = (tbuf >= cam.min_depth) & (tbuf <= cam.max_depth)
+        valid = (tbuf >= self.min_depth) & (tbuf <= self.max_depth)
         ids[~valid] = 0
         tbuf[~valid] = 0.0
         return tbuf, ids
@@ -271,7 +254,7 @@ class DepthCaster:
         pc = corners @ camera_from_world[:3, :3].T + camera_from_world[:3, 3]
         z = pc[..., 2]
         front = z > 1e-6
-        seen = front.any(axis=1) & (z.min(axis=1) <= cam.max_depth)
+        seen = front.any(axis=1) & (z.min(axis=1) <= self.max_depth)
         zs = np.where(front, z, 1.0)
         u = pc[..., 0] / zs * cam.fx + cam.cx
         v = -pc[..., 1] / zs * cam.fy + cam.cy
@@ -522,5 +505,4 @@ def to_depth16(depth: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(depth), 0, 65535).astype(np.uint16)
 
 
-__all__ = ["DepthCameraModel", "DepthCaster", "DepthNoise", "Scene", "colour_image", "pose_matrix", "rect_corners",
-           "to_depth16"]
+__all__ = ["DepthCaster", "DepthNoise", "Scene", "cast_rays", "colour_image", "to_depth16"]

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...interfaces import messages as m
-from ...interfaces.idsl import SIMULATOR
-from ..runtime import Param, Worker
-from .render import pose_matrix
+from rclaser.components.runtime import Param, Worker
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import SIMULATOR
+
+from .pose import base_pose_matrix
 
 TRUTH_PARAMS = (
     Param("SimulatorProxy", "str", "simulator", "the simulator component whose ground truth it follows"),
@@ -44,7 +45,7 @@ class GroundTruthFollower:
 
 def world_from_sensor(truth: m.TGroundTruth, robot_from_sensor: np.ndarray) -> np.ndarray:
     """4x4 world <- sensor at the robot's true pose (mm)."""
-    return pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_sensor
+    return base_pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha) @ robot_from_sensor
 
 
 def people_of(truth: m.TGroundTruth) -> dict:

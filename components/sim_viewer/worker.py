@@ -19,13 +19,14 @@ from collections.abc import Sequence
 import numpy as np
 import viser
 
-from ...interfaces import keys
-from ...interfaces import messages as m
-from ...interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, SIMULATOR
-from ..runtime import Config, Param, Worker, run_component
-from .render import Scene, pose_matrix
-from .worker import robot_of, world_of
-from .world import Circle, Polygon
+from rclaser.components.lib.pose import base_pose_matrix
+from rclaser.components.lib.world import Circle, Polygon, World
+from rclaser.components.lib.world.caster import Scene
+from rclaser.components.lib.world.conf import robot_of, world_of
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, SIMULATOR
 
 STATE_COLOURS = {m.BeamState.HIT: (230, 40, 40), m.BeamState.FREE: (40, 200, 60),
                  m.BeamState.UNKNOWN: (150, 150, 150), m.BeamState.REMEMBERED: (250, 150, 20)}
@@ -110,7 +111,7 @@ class SimViewer(Worker):
                           lambda msg, node=peer.node_id: self.depth.__setitem__(node, msg))
 
     # ----------------------------------------------------------------- drawing
-    def _draw_world(self, world: object) -> None:
+    def _draw_world(self, world: World) -> None:
         x0, z0, x1, z1 = world.arena.bounds
         centre = to_viser(np.array([(x0 + x1) / 2, -5.0, (z0 + z1) / 2]))
         self.scene.add_box("/world/floor", color=(225, 225, 215), dimensions=((z1 - z0) / 1000, (x1 - x0) / 1000, 0.01),
@@ -141,7 +142,7 @@ class SimViewer(Worker):
         truth = self.truth
         if truth is None:
             return
-        world_from_robot = pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha)
+        world_from_robot = base_pose_matrix(truth.robotX, truth.robotZ, truth.robotAlpha)
         self.robot.position = tuple(to_viser(np.array([truth.robotX, 150.0, truth.robotZ])))
         self.robot.wxyz = yaw_quat(truth.robotAlpha)
         self._draw_people(truth)
@@ -175,6 +176,9 @@ class SimViewer(Worker):
         ends = ends @ world_from_robot[:3, :3].T + world_from_robot[:3, 3]
         colours = np.array([STATE_COLOURS.get(int(s), (0, 0, 0)) for s in state], dtype=np.uint8)
         self.scene.add_point_cloud("/scan", points=to_viser(ends), colors=colours, point_size=0.05)
+
+
+WORKER = SimViewer
 
 
 def main(argv: Sequence[str] | None = None) -> int:

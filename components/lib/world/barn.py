@@ -14,10 +14,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
-from .world import DEFAULT_BARN, Arena, Cylinder, Pose, World, WorldError
+from .model import Arena, Pose, World
+from .shapes import Cylinder, WorldError
+
+#: Environment variable naming the BARN worlds file (``barn_worlds.json``) for ``barn:N``.
+BARN_ENV = "RCLASER_BARN"
 
 #: The arena put around every BARN map: (x0, z0, x1, z1) mm.
 BARN_BOUNDS = (-5000.0, -500.0, 500.0, 14500.0)
@@ -49,12 +54,20 @@ def _read(path: Path) -> dict[str, Any]:
     return data
 
 
-def barn_count(*, path: str | Path = DEFAULT_BARN) -> int:
-    """How many worlds the BARN file holds (300)."""
-    return len(_read(Path(path))["worlds"])
+def barn_file() -> Path:
+    """The BARN worlds file ``barn:N`` reads: $RCLASER_BARN, else ``shared/data/barn/barn_worlds.json``
+    beside this checkout (the project's shared data folder); WorldError naming both when neither exists."""
+    env = os.environ.get(BARN_ENV)
+    if env:
+        return Path(env)
+    beside = Path(__file__).resolve().parents[4] / "shared" / "data" / "barn" / "barn_worlds.json"
+    if beside.is_file():
+        return beside
+    raise WorldError(f"no BARN worlds file: set {BARN_ENV} to the path of barn_worlds.json, or use "
+                     f"barn:PATH#N (looked for {beside})", path="barn:")
 
 
-def load_barn(index: int, *, path: str | Path = DEFAULT_BARN) -> World:
+def load_barn(index: int, *, path: str | Path) -> World:
     """BARN world ``index`` (0..299) as a World; WorldError naming the file and the index."""
     path = Path(path)
     data = _read(path)

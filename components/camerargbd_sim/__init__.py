@@ -1,0 +1,1 @@
+"""camerargbd_sim."""

@@ -1,0 +1,1 @@
+"""jointmotor_sim."""

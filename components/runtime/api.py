@@ -1,0 +1,350 @@
+"""The component contract (RoboComp's GenericWorker, written once): ``Worker`` is the specific
+worker of a component, ``Runtime`` what runs it -- serving its interfaces and CommonBehavior,
+liveliness tokens, publishers, subscriptions, typed proxies, discovery, counters, the clock.
+
+No transport here. Two runtimes implement the contract: ``zenoh_runtime.ZenohRuntime`` (live,
+real processes over Zenoh) and ``local.LocalRuntime`` (in one process on a simulated clock,
+stepped by the lockstep scheduler). What they share -- the checks, the delivery of a message
+to the worker under the lock, the servant call, the counters, the order of a clean stop --
+is written here once; a transport only moves bytes or objects.
+
+Every entry into the worker (compute, RPC handlers, stream callbacks, discovery callbacks)
+runs under one re-entrant lock, so a worker needs no locking of its own. Once the runtime
+is closing no callback enters the worker any more, and what the worker uses (its publishers,
+queryables, tokens) is undeclared only after its ``stop()``.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any, ClassVar, Protocol, TypeVar
+
+from rclaser.interfaces import keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import COMMON_BEHAVIOR, Interface, Method
+
+from .clock import Clock
+from .conf import Config, Param
+from .proxies import Caller, Prx
+from .stats import Stats
+
+ZENOH_PARAMS: tuple[Param, ...] = (
+    Param("Zenoh.Mode", "str", "peer", "Zenoh session mode", choices=("peer", "client", "router")),
+    Param("Zenoh.Connect", "list", [], "endpoints to connect to, e.g. tcp/192.168.1.10:7447"),
+    Param("Zenoh.Listen", "list", [], "endpoints to listen on, e.g. tcp/0.0.0.0:7447 (Zenoh's default if empty)"),
+    Param("Zenoh.Scouting", "bool", True, "multicast scouting: find peers on the LAN by themselves"),
+    Param("Zenoh.LeaseMs", "int", 1000, "link lease, ms: a silent peer is declared dead after it", min=100),
+    Param("Zenoh.SharedMemory", "bool", True, "shared-memory transport between processes of one host"),
+    Param("Zenoh.Config", "path", "", "a Zenoh JSON5 config file applied first (the keys above override it)"),
+)
+
+RUNTIME_PARAMS: tuple[Param, ...] = (
+    Param("Name", "str", "", "component name on the bus (key chunk); default: the component's own name"),
+    Param("Period", "int", None, "compute() period, ms (0 = event-driven only)", min=0, max=3_600_000,
+          editable=True),
+    Param("ProxyTimeoutMs", "int", 1000, "how long a proxy call waits for an answer, ms", min=1, max=60_000,
+          editable=True),
+    *ZENOH_PARAMS,
+)
+
+P = TypeVar("P", bound=Prx)
+
+
+class Subscription(Protocol):
+    """Something declared on the bus that can be withdrawn (a subscription, a watch, a queryable, a token)."""
+
+    def undeclare(self) -> None:
+        """Withdraw it (idempotent)."""
+
+
+class Worker:
+    """The specific worker of a component: subclass it.
+
+    Class attributes: NAME (default component name and console script), HELP (one line),
+    PARAMS (its ``.conf`` keys), IMPLEMENTS ((Interface, adapter) pairs: the interfaces it
+    serves and the RoboComp ``<adapter>.Endpoints`` key naming each), DEFAULT_PERIOD_MS.
+    A servant method is named after the interface method: ``getLaserData(self)`` for an
+    Empty request, ``setSpeedBase(self, request)`` otherwise; ``servant(interface)`` says
+    which object serves an interface (the worker itself unless a shared servant does).
+    """
+
+    NAME: ClassVar[str] = "component"
+    HELP: ClassVar[str] = ""
+    PARAMS: ClassVar[tuple[Param, ...]] = ()
+    IMPLEMENTS: ClassVar[tuple[tuple[Interface, str], ...]] = ()
+    DEFAULT_PERIOD_MS: ClassVar[int] = 100
+
+    def __init__(self, rt: Runtime) -> None:
+        self.rt = rt
+        self.cfg = rt.cfg
+        self.log = rt.log
+
+    @classmethod
+    def all_params(cls) -> tuple[Param, ...]:
+        """The worker's keys, then the runtime's (with this worker's default Period)."""
+        runtime = tuple(
+            dataclasses.replace(p, default=cls.DEFAULT_PERIOD_MS) if p.key == "Period" else p
+            for p in RUNTIME_PARAMS
+        )
+        return (*cls.PARAMS, *runtime)
+
+    @classmethod
+    def check(cls, cfg: Config) -> None:
+        """Cross-key checks before the bus is touched; raise ``cfg.error(key, msg)``."""
+
+    def node_id(self) -> str:
+        """InnerModel node id named in the liveliness tokens of its interfaces ('' if none)."""
+        return ""
+
+    def servant(self, interface: Interface) -> object:
+        """The object serving ``interface`` (called after ``start()``): the worker itself by default."""
+        return self
+
+    def start(self) -> None:
+        """Called once the session is open, before the interfaces are served."""
+
+    def compute(self) -> None:
+        """Called every Period ms."""
+
+    def stop(self) -> None:
+        """Called once before the worker's publishers, queryables and tokens are withdrawn."""
+
+    def on_parameters(self, changed: dict[str, Any]) -> None:
+        """Editable parameters changed (setParameterList / reloadConfig); values already set."""
+
+    def update_gauges(self) -> None:
+        """Refresh gauges (``self.rt.stats.gauge``) before getState answers."""
+
+
+class Publisher(abc.ABC):
+    """Publishes one stream under the component's name; fills the header's seq (and stampNs when 0)."""
+
+    def __init__(self, rt: Runtime, interface: Interface, stream: str) -> None:
+        self.rt = rt
+        self.cls = interface.stream(stream)
+        self.key = keys.member_key(rt.name, interface.name, stream)
+        self.counter = f"published/{interface.name}/{stream}"
+        self.seq = 0
+
+    def put(self, msg: object) -> None:
+        """Publish ``msg`` (an instance of the stream's message class); nothing once the runtime stopped."""
+        if not isinstance(msg, self.cls):
+            raise TypeError(f"{self.key} carries {self.cls.__name__}, not {type(msg).__name__}")
+        if self.rt.state == "Stopped":
+            return
+        header = getattr(msg, "header", None)
+        if header is not None:
+            self.seq += 1
+            header.seq = self.seq
+            if not header.stampNs:
+                header.stampNs = self.rt.clock.now_ns()
+        self.send(msg)
+        self.rt.stats.count(self.counter)
+
+    @abc.abstractmethod
+    def send(self, msg: object) -> None:
+        """Carry the message to the subscribers (encoded on the wire, or handed over in process)."""
+
+    @abc.abstractmethod
+    def undeclare(self) -> None:
+        """Withdraw the publisher."""
+
+
+class _Handle:
+    """A declared entity in one of the runtime's registries; ``undeclare`` withdraws it once."""
+
+    def __init__(self, registry: list[_Handle], undeclare: Callable[[], None], log: logging.Logger) -> None:
+        self._registry, self._undeclare, self._log = registry, undeclare, log
+        registry.append(self)
+
+    def undeclare(self) -> None:
+        if self in self._registry:
+            self._registry.remove(self)
+            try:
+                self._undeclare()
+            except Exception as exc:  # already gone with a closing session
+                self._log.debug("undeclare: %s", exc)
+
+
+class Runtime(abc.ABC):
+    """Runs one Worker: the API a worker sees (``self.rt``), whatever the transport."""
+
+    def __init__(self, worker_cls: type[Worker], cfg: Config, *, clock: Clock) -> None:
+        self.cfg = cfg
+        self.name = keys.check_name(cfg["Name"] or worker_cls.NAME)
+        self.log = logging.getLogger(self.name)
+        self.clock = clock
+        self.stats = Stats()
+        self.lock = threading.RLock()
+        self.stop_event = threading.Event()
+        self.state = "Starting"
+        self.closing = False
+        self.started_at = clock.monotonic()
+        self._inbound: list[_Handle] = []  # subscriptions and watches: withdrawn first when closing
+        self._outbound: list[_Handle] = []  # publishers, queryables, tokens: withdrawn after stop()
+        self.worker = worker_cls(self)
+
+    # ------------------------------------------------------------------ what a worker calls
+    def serve(self, interface: Interface, servant: object, *, node_id: str = "") -> None:
+        """Serve every method of ``interface`` by ``servant``'s methods of the same names and
+        declare its liveliness token ``rc/alive/<Interface>/<name>/<node_id>``."""
+        for method in interface.methods:
+            if getattr(servant, method.name, None) is None:
+                raise TypeError(f"{type(servant).__name__} does not implement {interface.name}.{method.name}")
+        for undeclare in self._serve(interface, servant, node_id):
+            _Handle(self._outbound, undeclare, self.log)
+        self.log.info("serving %s (token %s)", interface.name, keys.alive_key(interface.name, self.name, node_id))
+
+    def publisher(self, interface: Interface, stream: str) -> Publisher:
+        """A publisher of ``stream`` of ``interface`` under this component's name."""
+        pub = self._publisher(interface, stream)
+        _Handle(self._outbound, pub.undeclare, self.log)
+        return pub
+
+    def proxy(self, cls: type[P], component: str) -> P:
+        """A typed proxy (``DifferentialRobotPrx``, ...) to ``component`` (timeout: ProxyTimeoutMs)."""
+        return cls(self._caller(cls.INTERFACE, keys.check_name(component)))
+
+    def subscribe(self, component: str, interface: Interface, stream: str, callback: Callable[..., None], *,
+                  with_arrival: bool = False, max_bytes: int | None = None) -> Subscription:
+        """Call ``callback(message)`` (under the lock) for each message of ``component``'s stream --
+        ``callback(message, arrival_s)`` with ``with_arrival``, arrival_s being the monotonic time the
+        message arrived, before decoding and waiting for the lock. A payload that does not decode, or is
+        larger than ``max_bytes`` (checked before decoding), is dropped, counted and logged. Returns the
+        subscription (``undeclare()`` ends it)."""
+        cls = interface.stream(stream)
+        key = keys.member_key(keys.check_name(component), interface.name, stream)
+        counter = f"{component}/{interface.name}/{stream}"
+
+        def deliver(msg: object, arrival: float) -> None:
+            with self.lock:
+                if self.closing:
+                    return
+                try:
+                    callback(msg, arrival) if with_arrival else callback(msg)
+                except Exception:
+                    self.stats.count(f"errors/{counter}")
+                    self.log.exception("callback for %s failed", counter)
+
+        undeclare = self._subscribe(key, cls, counter, deliver, max_bytes)
+        return _Handle(self._inbound, undeclare, self.log)
+
+    def watch(self, interface: Interface, *, on_join: Callable[[keys.Peer], None],
+              on_leave: Callable[[keys.Peer], None], component: str = "*") -> Subscription:
+        """Dynamic discovery: ``on_join(peer)`` for every component implementing ``interface``
+        (those alive now, then each that appears), ``on_leave(peer)`` when its token goes
+        (clean exit, crash, or link loss after the lease)."""
+
+        def on_token(peer: keys.Peer, joined: bool) -> None:
+            self.log.info("%s %s %s (node %s)", interface.name, peer.component, "joined" if joined else "left",
+                          peer.node_id or "-")
+            with self.lock:
+                if self.closing:
+                    return
+                try:
+                    (on_join if joined else on_leave)(peer)
+                except Exception:
+                    self.stats.count("errors/discovery")
+                    self.log.exception("discovery callback failed")
+
+        undeclare = self._watch(interface, component, on_token)
+        return _Handle(self._inbound, undeclare, self.log)
+
+    def drop(self, reason: str, detail: object = "") -> None:
+        """Count a dropped input under 'dropped/<reason>' and log it (first 5, then every 100th)."""
+        name = f"dropped/{reason}"
+        self.stats.count(name)
+        n = self.stats.get(name)
+        if n <= 5 or n % 100 == 0:
+            self.log.warning("dropped (%s, %d so far): %s", reason, n, detail)
+
+    # ------------------------------------------------------------------ shared by the transports
+    def call_servant(self, method: Method, handler: Callable[..., Any], request: object) -> object:
+        """Run one RPC under the lock: ``handler()`` for an Empty request, ``handler(request)``
+        otherwise; the response message (Empty for None). TypeError for a wrong return type,
+        RuntimeError once the component is stopping; the servant's own errors pass through."""
+        with self.lock:
+            if self.closing:
+                raise RuntimeError(f"{self.name} is stopping")
+            result = handler() if method.request is m.Empty else handler(request)
+        if result is None:
+            result = m.Empty()
+        if not isinstance(result, method.response):
+            raise TypeError(f"{method.name} returned {type(result).__name__}, not {method.response.__name__}")
+        return result
+
+    # ------------------------------------------------------------------ the transport
+    @abc.abstractmethod
+    def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
+        """Declare the methods' endpoints and the liveliness token; their undeclare functions."""
+
+    @abc.abstractmethod
+    def _publisher(self, interface: Interface, stream: str) -> Publisher:
+        """The transport's publisher of a stream."""
+
+    @abc.abstractmethod
+    def _caller(self, interface: Interface, component: str) -> Caller:
+        """The transport's carrier of proxy calls to ``component``'s ``interface``."""
+
+    @abc.abstractmethod
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
+                   max_bytes: int | None) -> Callable[[], None]:
+        """Deliver each message of ``key`` (decoded as ``cls``; drops counted as 'decode/<counter>' or
+        'size/<counter>') to ``deliver(msg, arrival_s)``, counting 'received/<counter>'; the undeclare
+        function."""
+
+    @abc.abstractmethod
+    def _watch(self, interface: Interface, component: str,
+               on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:
+        """Call ``on_token(peer, joined)`` for the tokens of ``interface`` (those alive now first)."""
+
+    # ------------------------------------------------------------------ lifecycle
+    def start(self) -> None:
+        """Start the worker, then serve CommonBehavior and its interfaces (tokens appear when it is ready)."""
+        from .common_behavior import CommonBehaviorServant
+
+        with self.lock:
+            self.worker.start()
+        self.serve(COMMON_BEHAVIOR, CommonBehaviorServant(self))
+        node = self.worker.node_id()
+        for interface, _adapter in self.worker.IMPLEMENTS:
+            self.serve(interface, self.worker.servant(interface), node_id=node)
+        self.state = "Running"
+
+    def request_stop(self) -> None:
+        """Ask the loop to end (signal, killYourSelf)."""
+        self.stop_event.set()
+
+    def compute_once(self) -> None:
+        """One compute() under the lock; a failure is counted and logged, never raised."""
+        with self.lock:
+            if self.closing:
+                return
+            try:
+                self.worker.compute()
+            except Exception:
+                self.stats.count("errors/compute")
+                self.log.exception("compute() failed")
+
+    def close(self) -> None:
+        """A clean stop, in this order: no callback enters the worker any more; its subscriptions
+        and watches are withdrawn; ``worker.stop()``; then its publishers, queryables and tokens."""
+        with self.lock:
+            if self.state == "Stopped":
+                return
+            self.state, self.closing = "Stopping", True
+        for handle in reversed(list(self._inbound)):
+            handle.undeclare()
+        with self.lock:
+            try:
+                self.worker.stop()
+            except Exception:
+                self.log.exception("stop() failed")
+        for handle in reversed(list(self._outbound)):
+            handle.undeclare()
+        self.state = "Stopped"
+        self.log.info("stopped")

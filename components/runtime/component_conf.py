@@ -1,0 +1,39 @@
+"""A component's configuration: its ``.conf`` (with a deployment's shared settings and the
+command line's overrides) resolved against the component's declared keys and cross-checked."""
+
+from __future__ import annotations
+
+from rclaser.interfaces import keys
+
+from .api import Worker
+from .conf import ConfFile, Config, load_conf, resolve
+
+
+def keys_help(worker_cls: type[Worker]) -> str:
+    """The ``--help`` listing of every ``.conf`` key of a component."""
+    lines = [f"{worker_cls.NAME} .conf keys ('Key = value', '#' comments):"]
+    lines += [p.describe() for p in worker_cls.PARAMS]
+    for interface, adapter in worker_cls.IMPLEMENTS:
+        lines.append(f"  {adapter + '.Endpoints':<28} serves {interface.name} (RoboComp endpoint accepted; "
+                     "port ignored over Zenoh)")
+    lines.append("runtime keys (every component):")
+    lines += [p.describe() for p in worker_cls.all_params()[len(worker_cls.PARAMS):]]
+    return "\n".join(lines)
+
+
+def config_of(worker_cls: type[Worker], conf: ConfFile) -> Config:
+    """Resolve, check and cross-check parsed ``.conf`` entries for a component; raises ConfigError."""
+    cfg = resolve(conf, worker_cls.all_params(),
+                  endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
+    if cfg["Name"]:
+        try:
+            keys.check_name(cfg["Name"])
+        except ValueError as exc:
+            raise cfg.error("Name", str(exc)) from None
+    worker_cls.check(cfg)
+    return cfg
+
+
+def load_config(worker_cls: type[Worker], path: str) -> Config:
+    """Load, check and cross-check a component's ``.conf`` file; raises ConfigError."""
+    return config_of(worker_cls, load_conf(path))

@@ -1,0 +1,169 @@
+"""The live runtime: one Worker on one Zenoh session (the component side's only Zenoh user).
+
+A method is a queryable at ``rc/<component>/<Interface>/<method>`` whose query payload is
+the CDR request and whose attachment names its type; the reply carries the CDR response,
+or a Zenoh error reply with a UTF-8 message when the servant raised. A stream is a
+publisher at ``rc/<component>/<Interface>/<stream>``; a liveliness token per interface at
+``rc/alive/<Interface>/<component>/<nodeId>``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TypeVar
+
+import zenoh
+
+from rclaser.interfaces import codec, keys
+from rclaser.interfaces.idsl import Interface, Method
+
+from .api import Publisher, Runtime, Worker
+from .clock import Clock, RealClock
+from .conf import Config
+from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
+
+P = TypeVar("P", bound=Prx)
+
+
+class ZenohPublisher(Publisher):
+    """Encodes each message and puts it on a Zenoh publisher."""
+
+    def __init__(self, rt: ZenohRuntime, interface: Interface, stream: str) -> None:
+        super().__init__(rt, interface, stream)
+        self._pub = rt.session.declare_publisher(self.key)
+
+    def send(self, msg: object) -> None:
+        """Encode and put."""
+        payload, attachment = codec.encode(msg)
+        self._pub.put(payload, attachment=attachment)
+
+    def undeclare(self) -> None:
+        """Undeclare the Zenoh publisher."""
+        self._pub.undeclare()
+
+
+class ZenohCaller(Caller):
+    """Proxy calls as Zenoh queries (ProxyUnavailable after ``timeout_s``)."""
+
+    def __init__(self, session: zenoh.Session, interface: Interface, component: str, *,
+                 timeout_s: float = 1.0) -> None:
+        super().__init__(interface, keys.check_name(component))
+        self.session, self.timeout_s = session, timeout_s
+
+    def invoke(self, method: Method, request: object) -> object:
+        """One query; the first reply decoded as the method's response."""
+        payload, attachment = codec.encode(request)
+        key = keys.member_key(self.component, self.interface.name, method.name)
+        for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=self.timeout_s):
+            if reply.ok is None:
+                raise RemoteError(f"{self.component}.{self.interface.name}.{method.name}: "
+                                  f"{reply.err.payload.to_bytes().decode(errors='replace')}")
+            sample = reply.ok
+            att = sample.attachment.to_bytes() if sample.attachment is not None else None
+            return codec.decode(sample.payload.to_bytes(), att, method.response)
+        raise ProxyUnavailable(f"no component {self.component!r} answered {self.interface.name}.{method.name} "
+                               f"on {key} within {self.timeout_s:g} s")
+
+
+def remote(session: zenoh.Session, cls: type[P], component: str, *, timeout_s: float = 1.0) -> P:
+    """A typed proxy on a session of a tool (``remote(s, CommonBehaviorPrx, "laserrgbd").getState()``)."""
+    return cls(ZenohCaller(session, cls.INTERFACE, component, timeout_s=timeout_s))
+
+
+class ZenohRuntime(Runtime):
+    """Runs one Worker on one Zenoh session, in real time: ``run()`` until stopped."""
+
+    def __init__(self, worker_cls: type[Worker], cfg: Config, session: zenoh.Session, *,
+                 clock: Clock | None = None) -> None:
+        self.session = session
+        super().__init__(worker_cls, cfg, clock=clock or RealClock())
+
+    def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
+        out = []
+        for method in interface.methods:
+            q = self.session.declare_queryable(keys.member_key(self.name, interface.name, method.name),
+                                               self._query_handler(interface, method, getattr(servant, method.name)))
+            out.append(q.undeclare)
+        token = self.session.liveliness().declare_token(keys.alive_key(interface.name, self.name, node_id))
+        return [*out, token.undeclare]
+
+    def _query_handler(self, interface: Interface, method: Method,
+                       handler: Callable[..., object]) -> Callable[[zenoh.Query], None]:
+        counter = f"{interface.name}/{method.name}"
+
+        def on_query(query: zenoh.Query) -> None:
+            self.stats.count(f"received/{counter}")
+            try:
+                payload = query.payload.to_bytes() if query.payload is not None else b""
+                attachment = query.attachment.to_bytes() if query.attachment is not None else None
+                request = codec.decode(payload, attachment, method.request)
+            except codec.DecodeError as exc:
+                self.stats.count(f"dropped/decode/{counter}")
+                self.log.warning("dropped a %s request: %s", counter, exc)
+                query.reply_err(str(exc).encode())
+                return
+            try:
+                payload, attachment = codec.encode(self.call_servant(method, handler, request))
+            except Exception as exc:  # the servant's failure goes back to the caller, not up
+                self.stats.count(f"errors/{counter}")
+                self.log.warning("%s failed: %s: %s", counter, type(exc).__name__, exc)
+                query.reply_err(f"{type(exc).__name__}: {exc}".encode())
+                return
+            query.reply(query.key_expr, payload, attachment=attachment)
+            self.stats.count(f"replied/{counter}")
+
+        return on_query
+
+    def _publisher(self, interface: Interface, stream: str) -> Publisher:
+        return ZenohPublisher(self, interface, stream)
+
+    def _caller(self, interface: Interface, component: str) -> Caller:
+        return ZenohCaller(self.session, interface, component, timeout_s=self.cfg["ProxyTimeoutMs"] / 1000)
+
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
+                   max_bytes: int | None) -> Callable[[], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            arrival = self.clock.monotonic()
+            self.stats.count(f"received/{counter}")
+            if max_bytes is not None and len(sample.payload) > max_bytes:
+                self.drop(f"size/{counter}", f"{len(sample.payload)} bytes, at most {max_bytes} expected")
+                return
+            try:
+                att = sample.attachment.to_bytes() if sample.attachment is not None else None
+                msg = codec.decode(sample.payload.to_bytes(), att, cls)
+            except codec.DecodeError as exc:
+                self.drop(f"decode/{counter}", exc)
+                return
+            deliver(msg, arrival)
+
+        return self.session.declare_subscriber(key, on_sample).undeclare
+
+    def _watch(self, interface: Interface, component: str,
+               on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                peer = keys.parse_alive_key(str(sample.key_expr))
+            except ValueError as exc:
+                self.drop("liveliness", exc)
+                return
+            on_token(peer, sample.kind == zenoh.SampleKind.PUT)
+
+        pattern = keys.alive_pattern(interface.name, component)
+        return self.session.liveliness().declare_subscriber(pattern, on_sample, history=True).undeclare
+
+    def run(self) -> None:
+        """Start, call compute() every Period ms (re-read each time: setPeriod) until stopped, then close."""
+        try:
+            self.start()
+            self.log.info("running (period %s ms)", self.cfg["Period"])
+            next_at = self.clock.monotonic()
+            while not self.stop_event.is_set():
+                period = self.cfg["Period"] / 1000
+                if period <= 0:
+                    self.stop_event.wait(0.5)
+                    continue
+                next_at = max(next_at + period, self.clock.monotonic() - period)
+                self.compute_once()
+                self.stop_event.wait(max(0.0, next_at - self.clock.monotonic()))
+        finally:
+            self.close()
