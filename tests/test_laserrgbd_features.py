@@ -29,6 +29,7 @@ from rclaser.components.laserrgbd.fusion import (
     points_partial,
 )
 from rclaser.components.laserrgbd.memory import LaserMemory
+from rclaser.components.laserrgbd.policy import Rules, ScanPolicy
 from rclaser.components.laserrgbd.sources import CameraSource, LaserSource, PointsSource
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.odometry import OdometryBuffer
@@ -330,10 +331,16 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
     src = CameraSource("camera", "cam", "level")
     msg = m.TDepth.from_array(frame_at(pose0), header=m.THeader(stampNs=t0, nodeId="level"))
     src.accept(msg, spec=spec, im=im, base_id="robot", decimation=1, arrival_s=0.0)
-    motion = relative(odo.pose_at(src.capture_ns), odo.pose_at(t1))
-    moved = src.recompute(motion)
-    assert moved is not None
-    d_moved, s_moved = combine([moved], spec=spec)
+    # the publication policy compensates every camera to the newest contributing capture: another
+    # source (a laser that saw nothing) captured at t1
+    later = LaserSource("laser", "lidar", "laser", partial=BeamPartial.empty(spec.laser_size), arrival_s=0.0,
+                        capture_ns=t1)
+    policy = ScanPolicy(spec=spec, base_id="robot", rules=Rules(max_frame_age_s=1.0, motion_compensation=True))
+    for k in range(3):
+        policy.add_odometry(t0 + k * 100_000_000, odo.pose_at(t0 + k * 100_000_000))
+    scan = policy.scan([src, later], now_s=0.1, now_ns=t1)
+    assert scan.header.stampNs == t1  # stamped with the time it was compensated to
+    d_moved, s_moved = np.asarray(scan.dist), np.asarray(scan.state)
     direct = CameraProjector(spec=spec, camera=PinholeCamera(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
                              base_from_camera=T).project(frame_at(pose1))
     d_direct, s_direct = combine([direct], spec=spec)
