@@ -15,6 +15,7 @@ from rclaser.components.lib.world import (
     Circle,
     Cylinder,
     GoalRules,
+    People,
     Pit,
     Polygon,
     Pose,
@@ -31,11 +32,20 @@ from rclaser.components.lib.world import barn as barn_mod
 from rclaser.components.lib.world import loader as world_mod
 from rclaser.components.lib.world.barn import load_barn
 from rclaser.components.lib.world.picture import (
+    FLOOR_COLOUR,
     GOAL_FAILED_COLOUR,
     GOAL_REACHED_COLOUR,
+    LEGEND_ENTRIES,
+    MARGIN,
     OBSTACLE_COLOUR,
+    PERSON_COLOUR,
     PIT_COLOUR,
     PIT_HATCH_COLOUR,
+    ROBOT_COLOUR,
+    ROBOT_END_ARROW_COLOUR,
+    ROBOT_END_COLOUR,
+    legend_height,
+    legend_width,
     picture_size,
     top_down_png,
     world_to_pixel,
@@ -369,7 +379,8 @@ def test_picture_colours_and_size(tmp_path):
     top_down_png(world, out, trajectory=trajectory, goals_reached=[reached], goals_failed=[failed], px_per_m=50)
     img = cv2.imread(str(out))
     assert img is not None and img.shape[:2] == picture_size(world, 50)
-    assert img.shape[:2] == (150 + 80, 200 + 80)
+    # the arena and its margins, the legend column to the right (and as tall as the legend needs)
+    assert img.shape[:2] == (max(150 + 80, legend_height()), 200 + 80 + legend_width())
 
     def px(x, z):
         u, v = world_to_pixel(world, x, z, 50)
@@ -384,6 +395,41 @@ def test_picture_colours_and_size(tmp_path):
     u0, v0 = world_to_pixel(world, 0, 0, 50)
     u1, v1 = world_to_pixel(world, 1000, 1000, 50)
     assert u1 > u0 and v1 < v0
+
+
+def test_picture_draws_the_final_pose_apart_from_the_start_and_a_legend(tmp_path):
+    world = World(name="end", arena=Arena(width=4000, depth=4000), robot=Pose(x=-1000, z=-1000),
+                  people=People(count=1, region=(-1500, 500, -500, 1500)))
+    out = tmp_path / "end.png"
+    trajectory = np.array([[-1000, -1000, 0.0], [0, -500, 0.8], [1000, 0, math.pi / 2]])
+    top_down_png(world, out, trajectory=trajectory, final_pose=(1000.0, 0.0, math.pi / 2),
+                 people_end=np.array([[1000.0, 1500.0]]), px_per_m=100)
+    img = cv2.imread(str(out))
+
+    def px(x, z):
+        u, v = world_to_pixel(world, x, z, 100)
+        return tuple(int(c) for c in img[int(round(float(v))), int(round(float(u)))])
+
+    # the end: a filled body (off its arrow), its white heading arrow along +X past the body's front
+    assert px(1000, 150) == ROBOT_END_COLOUR and px(950, -150) == ROBOT_END_COLOUR
+    assert px(1300, 0) == ROBOT_END_ARROW_COLOUR
+    assert px(1000, -300) != ROBOT_END_ARROW_COLOUR  # nothing behind it
+    # the start: an outline (its inside is floor), its arrow along +Z
+    assert px(-1250, -1000) == ROBOT_COLOUR and px(-1100, -1150) == FLOOR_COLOUR
+    assert px(-1000, -650) == ROBOT_COLOUR
+    assert px(1000, 1500) == PERSON_COLOUR  # a person at the end: a filled disc
+    # the legend column, right of the arena's margin, shows every mark: the end's colours, the goals', the pit's
+    u_legend = int(round(float(world_to_pixel(world, 2000, 0, 100)[0]))) + MARGIN
+    legend = img[:, u_legend:]
+    for colour in (ROBOT_COLOUR, ROBOT_END_COLOUR, GOAL_REACHED_COLOUR, GOAL_FAILED_COLOUR, PERSON_COLOUR,
+                   PIT_COLOUR, OBSTACLE_COLOUR):
+        assert (legend == colour).all(axis=-1).sum() >= 10, colour
+    assert {"robot at start", "robot at end", "path", "goal reached", "goal failed", "goal pending",
+            "person at start", "obstacle", "pit"} <= set(LEGEND_ENTRIES)
+    # without final_pose, the trajectory's last pose (with a heading) is the end
+    again = tmp_path / "again.png"
+    top_down_png(world, again, trajectory=trajectory, px_per_m=100)
+    assert (cv2.imread(str(again))[:, :u_legend] == img[:, :u_legend]).all(axis=-1).mean() > 0.99
 
 
 def test_picture_of_shipped_and_barn_worlds(tmp_path):

@@ -134,7 +134,8 @@ class SimulatorWorker(Worker):
         results = self.sim.counters.goals
         top_down_png(self.world, path, trajectory=np.array(self.sim.trajectory),
                      goals_reached=[(r.x, r.z) for r in results if r.reached],
-                     goals_failed=[(r.x, r.z) for r in results if not r.reached])
+                     goals_failed=[(r.x, r.z) for r in results if not r.reached],
+                     final_pose=self.sim.base.pose, people_end=self.sim.people_xz(), footprint=self.sim.footprint)
 
     # ----------------------------------------------------------------- Simulator
     def getGroundTruth(self, stamp: int | None = None) -> m.TGroundTruth:
