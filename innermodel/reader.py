@@ -13,6 +13,7 @@ the including file.
 from __future__ import annotations
 
 import io
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +38,7 @@ from .nodes import (
 
 ROOT_ID = "root"
 
-_FLOAT_RE = re.compile(r"^[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|inf|infinity)$", re.IGNORECASE)
+_FLOAT_RE = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$")
 _INT_RE = re.compile(r"^[+-]?\d+$")
 
 
@@ -52,9 +53,13 @@ class Document:
 
 
 def parse_float(text: str) -> float | None:
-    """Float value of ``text`` (surrounding blanks allowed), or None if it is not a number."""
+    """Float value of ``text`` (surrounding blanks allowed), or None if it is not a finite number
+    (``inf``, ``nan`` and ``1e400`` are not: a transform must never become NaN)."""
     t = text.strip()
-    return float(t) if _FLOAT_RE.match(t) else None
+    if not _FLOAT_RE.match(t):
+        return None
+    v = float(t)
+    return v if math.isfinite(v) else None
 
 
 def _convert(kind: str, name: str, text: str, tag: str, path: str, line: int) -> Any:
@@ -64,7 +69,7 @@ def _convert(kind: str, name: str, text: str, tag: str, path: str, line: int) ->
     if kind == FLOAT:
         v = parse_float(text)
         if v is None:
-            raise bad("a number")
+            raise bad("a finite number")
         return v
     if kind == INT:
         if not _INT_RE.match(text.strip()):
@@ -74,7 +79,7 @@ def _convert(kind: str, name: str, text: str, tag: str, path: str, line: int) ->
         parts = text.split(",")
         vals = [parse_float(p) for p in parts]
         if not 1 <= len(parts) <= 3 or any(v is None for v in vals):
-            raise bad("1 to 3 comma-separated numbers")
+            raise bad("1 to 3 comma-separated finite numbers")
         return tuple(vals)
     if kind == AXIS:
         if text not in ("x", "y", "z"):

@@ -31,6 +31,11 @@ def member_key(component: str, interface: str, member: str) -> str:
     return f"{PREFIX}/{component}/{interface}/{member}"
 
 
+def component_of(key: str) -> str:
+    """The component chunk of a member key ``rc/<component>/<Interface>/<member>``."""
+    return str(key).split("/")[1]
+
+
 def alive_key(interface: str, component: str, node_id: str = "") -> str:
     """Key of the liveliness token of ``component`` implementing ``interface``."""
     return f"{PREFIX}/{ALIVE}/{interface}/{component}/{node_id or NO_NODE}"

@@ -93,26 +93,42 @@ class Empty:
 # --------------------------------------------------------------------------- Laser
 
 
-@message("RoboCompLaser")
+@message("RoboCompLaser", version=2)
 @dataclass(kw_only=True)
 class TLaserData:
-    """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns.
+    """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns, plus each beam's
+    state and near limit.
 
     angle: (N,) float32 rad, 0 = forward (+Z), positive towards +X (clockwise from above).
     dist: (N,) float32 mm. state: (N,) uint8 BeamState. Beam i is (angle[i], dist[i]).
+    near: (N,) float32 mm, the nearest range the beam was observed at: nearer than it the beam is
+    unobserved (a blind zone; hit: free from near to dist; free: free from near to dist; unknown
+    and remembered: near = dist). A 2D laser's near is its minimum range.
     """
 
     header: THeader = field(default_factory=THeader)
     angle: Float32Array = field(default_factory=_f32)
     dist: Float32Array = field(default_factory=_f32)
     state: UInt8Array = field(default_factory=_u8)
+    near: Float32Array = field(default_factory=_f32)
 
     def validate(self) -> None:
-        """Raise ValueError unless the three columns have one length."""
-        if not (len(self.angle) == len(self.dist) == len(self.state)):
-            raise ValueError(
-                f"angle/dist/state lengths differ: {len(self.angle)}/{len(self.dist)}/{len(self.state)}"
-            )
+        """Raise ValueError unless the four columns have one length."""
+        if not (len(self.angle) == len(self.dist) == len(self.state) == len(self.near)):
+            raise ValueError(f"angle/dist/state/near lengths differ: {len(self.angle)}/{len(self.dist)}/"
+                             f"{len(self.state)}/{len(self.near)}")
+
+    @classmethod
+    def laser(cls, *, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, min_range: float = 0.0,
+              header: THeader | None = None) -> TLaserData:
+        """A 2D laser's scan: each hit or free beam observed from ``min_range`` mm (the laser's own
+        minimum range) out to dist, the others (near = dist) not at all."""
+        dist = np.asarray(dist, np.float32)
+        state = np.asarray(state, np.uint8)
+        seen = (state == BeamState.HIT) | (state == BeamState.FREE)
+        near = np.where(seen, np.minimum(np.float32(min_range), dist), dist).astype(np.float32)
+        return cls(header=header or THeader(), angle=np.asarray(angle, np.float32), dist=dist, state=state,
+                   near=near)
 
     def tdata(self) -> np.ndarray:
         """The scan as RoboComp's TLaserData: a structured (N,) array with fields angle, dist."""

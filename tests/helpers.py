@@ -81,7 +81,7 @@ def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: in
     width x height and rate_hz (noise and colour images off unless ``noise``), laserrgbd without motion
     compensation or memory unless ``laser`` says otherwise; without ``wander`` nothing drives the base."""
     period = max(1, int(round(1000 / rate_hz)))
-    components = {"simulator": {"Seed": seed, **(simulator or {})},
+    components = {"simulator": {"Seed": seed, "PicturePath": "", **(simulator or {})},
                   "camera-*": {"Period": period, "Noise": noise, "PublishImage": False},
                   "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period),
                                 **(laser or {})}}

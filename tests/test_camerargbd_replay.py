@@ -239,7 +239,7 @@ def test_servant_before_the_first_frame_and_wrong_camera(tmp_path):
     ls = Lockstep(folder=tmp_path)
     rt = ls.add_conf(CameraRGBDReplay, conf)
     published: list[m.TDepth] = []
-    ls.bus.subscribers.setdefault(keys.member_key("cam", "CameraRGBDSimple", "pushDepth"), []).append(published.append)
+    ls.bus.subscribe(keys.member_key("cam", "CameraRGBDSimple", "pushDepth"), lambda msg, _key: published.append(msg))
     rt.worker.start()
     cam = rt.worker.camera
     with pytest.raises(RuntimeError, match="no frame yet"):

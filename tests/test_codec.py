@@ -88,12 +88,14 @@ def test_float_depth_in_mm_is_converted_to_uint16():
 
 
 def test_scan_columns_and_tdata_view():
-    scan = m.TLaserData(angle=np.array([-0.1, 0.1], np.float32), dist=np.array([100, 200], np.float32),
-                        state=np.array([m.BeamState.HIT, m.BeamState.UNKNOWN], np.uint8))
+    scan = m.TLaserData.laser(angle=[-0.1, 0.1], dist=[100, 200], state=[m.BeamState.HIT, m.BeamState.UNKNOWN],
+                              min_range=50.0)
     out = codec.decode(*codec.encode(scan), m.TLaserData)
     td = out.tdata()
     assert td["dist"].tolist() == [100, 200]
     assert td.dtype.names == ("angle", "dist")
+    assert out.near.tolist() == [50, 200]  # a laser observes a hit from its minimum range; an unknown beam: nothing
+    assert codec.envelope(m.TLaserData) == b"RoboCompLaser/TLaserData@2"
 
 
 def test_wrong_type_is_refused_naming_both():
@@ -162,4 +164,4 @@ def test_unregistered_class_cannot_be_encoded():
 def test_msg_definitions_are_derived_from_the_dataclasses():
     text = codec.msg_definition(m.TLaserData)
     assert text.splitlines() == ["robocompcommon/msg/THeader header", "float32[] angle", "float32[] dist",
-                                 "uint8[] state"]
+                                 "uint8[] state", "float32[] near"]

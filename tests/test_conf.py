@@ -78,8 +78,12 @@ def test_unreadable_file_names_it(tmp_path):
         load_conf(tmp_path / "nope.conf")
     binary = tmp_path / "bin.conf"
     binary.write_bytes(b"\xff\xfe\x00garbage")
-    with pytest.raises(ConfigError, match="bin.conf: cannot read"):
+    with pytest.raises(ConfigError, match="bin.conf:1: not UTF-8 text: byte 0xff"):
         load_conf(binary)
+    latin = tmp_path / "latin.conf"
+    latin.write_bytes(b"Name = a\n# caf\xe9\nPeriod = 3\n")  # a Latin-1 comment on line 2
+    with pytest.raises(ConfigError, match="latin.conf:2: not UTF-8"):
+        load_conf(latin)
 
 
 def test_unknown_keys_warn_with_the_closest_known_key():

@@ -58,8 +58,8 @@ def synthetic_frame(scene: Scene, T: np.ndarray) -> dict:
 
 
 def implementation_scan(fusion, frames: list[dict], *, laser_size: int, fov: float, decimation: int = 1,
-                        points: tuple = (), **limits) -> tuple[np.ndarray, np.ndarray]:
-    """(dist, state) of the implementation for the same inputs as reference_scan."""
+                        points: tuple = (), **limits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(dist, state, near) of the implementation for the same inputs as reference_scan."""
     spec = fusion.ScanSpec(laser_size=laser_size, fov=fov, **limits)
     parts = []
     for f in frames:
@@ -67,12 +67,12 @@ def implementation_scan(fusion, frames: list[dict], *, laser_size: int, fov: flo
         cam = PinholeCamera(width=w, height=h, fx=f["fx"], fy=f["fy"], cx=f["cx"], cy=f["cy"])
         proj = fusion.CameraProjector(spec=spec, camera=cam, base_from_camera=f["T_base_cam"], decimation=decimation)
         part = proj.project(f["depth"], depth_factor=f["depth_factor"])
-        assert part.hit.shape == (laser_size,) and part.extent.shape == (laser_size,)
+        assert part.hit.shape == part.far.shape == part.near.shape == (laser_size,)
         parts.append(part)
     parts += [fusion.points_partial(np.asarray(p, dtype=np.float64), spec=spec) for p in points]
-    dist, state = fusion.combine(parts, spec=spec)
-    assert dist.dtype == np.float32 and state.dtype == np.uint8
-    return dist, state
+    dist, state, near = fusion.combine(parts, spec=spec)
+    assert dist.dtype == np.float32 and state.dtype == np.uint8 and near.dtype == np.float32
+    return dist, state, near
 
 
 def compare(fusion, frames: list[dict], *, laser_size: int = 360, fov: float = 2 * np.pi, decimation: int = 1,
@@ -176,7 +176,8 @@ def test_real_frame_single_camera_forward(fusion):
 def test_five_people_hand_checked(fusion):
     """pcl five_people: a level camera at 1000 mm puts the corridor floor at y = -100..+50 mm (the real camera
     was slightly tilted), so the band here is 200..1800 mm and holes below -200 mm. The five people are HIT at
-    about 2-3 m, and the corridor between the second and third person is FREE beyond MaxRange."""
+    about 2-3 m, and the corridor between the second and third person is FREE over the floor the camera saw:
+    from about 2.2 m (its lowest row, 24.5 deg below the horizon from 1 m up) to nearly MaxRange."""
     f = real_frame("pcl_single_frames/five_people_depth")
     limits = dict(LIMITS, min_height=200.0, min_height_neg=-200.0)
     ref = compare(fusion, [frame(f.depth, camera_pose(0, 1000, 0), fx=f.fx, fy=f.fy, cx=f.cx, cy=f.cy)],
@@ -189,7 +190,8 @@ def test_five_people_hand_checked(fusion):
         assert all(state[i] == HIT and 2000 <= dist[i] <= 3000 for i in near), (col, dist[near], state[near])
     right = range(beam[540] - 2, beam[540] + 3)  # the nearest person, on the right, at about 1.9 m
     assert all(state[i] == HIT and 1750 <= dist[i] <= 2100 for i in right), (dist[right], state[right])
-    assert (state[172:175] == FREE).all() and (dist[172:175] == LIMITS["max_range"]).all()
+    assert (state[172:175] == FREE).all() and (dist[172:175] > 3900).all() and (dist[172:175] <= 4000).all()
+    assert (ref.near[172:175] > 1900).all() and (ref.near[172:175] < 2600).all(), ref.near[172:175]
     assert (state[:140] == UNKNOWN).all() and (state[220:] == UNKNOWN).all()
 
 
@@ -341,7 +343,8 @@ def test_invalid_pixels_add_nothing(fusion):
 
 
 def test_laser_points(fusion):
-    """Laser points are base-frame: an obstacle iff MinRange <= r <= MaxRange, with no height filter."""
+    """Laser points are base-frame: an obstacle iff MinRange <= r <= MaxRange, with no height filter; a point
+    with no ray (nearer than MinRange, or beyond MaxRange) proves nothing: its beam stays unknown."""
     w = 2 * np.pi / 360
 
     def at(i: int, r: float, y: float = 300.0) -> list[float]:  # a point at beam i's centre
@@ -351,11 +354,10 @@ def test_laser_points(fusion):
     pts = np.array([at(10, 1500), at(10, 1200, y=5000), at(20, 50), at(30, 6000), at(40, 3999), at(50, 99.9),
                     [0.0, 0.0, -1000.0], at(200, 2500, y=-900)])
     ref = compare(fusion, [], points=(pts,))
-    expect = {10: (HIT, 1200), 20: (FREE, 50), 30: (FREE, 4000), 40: (HIT, 3999), 50: (FREE, 99.9), 0: (HIT, 1000),
-              200: (HIT, 2500)}
+    expect = {10: (HIT, 1200), 40: (HIT, 3999), 0: (HIT, 1000), 200: (HIT, 2500)}
     for i, (state, dist) in expect.items():
         assert ref.state[i] == state and abs(ref.dist[i] - dist) < 1e-6, (i, ref.state[i], ref.dist[i])
-    assert (ref.state == UNKNOWN).sum() == 360 - len(expect)
+    assert (ref.state == UNKNOWN).sum() == 360 - len(expect)  # beams 20, 30 and 50 among them
     # laser points fused with a camera
     scene = Scene(boxes=[Box(-400, 600, 0, 1000, 1500, 1900)])
     compare(fusion, [synthetic_frame(scene, camera_pose(0, 600, 0))], points=(pts, pts[:3] * 0.5))
@@ -409,8 +411,12 @@ def test_assert_scans_match_accepts_float32_rounding_and_rejects_bugs():
             [dict(f, T_base_cam=pose(ry=np.pi / 360) @ f["T_base_cam"]) for f in frames], **kw))[1:],
         "dist 2 mm short": (ref.dist - 2.0 * (ref.state == HIT), ref.state),
         "gap reported FREE": (ref.dist, np.where(ref.state == UNKNOWN, FREE, ref.state).astype(np.uint8)),
-        "no MaxRange cap": (np.where(ref.state == FREE, ref.extent, ref.dist), ref.state),
+        "the blind zone claimed observed": (ref.dist, ref.state,
+                                            np.where(ref.state == FREE, LIMITS["min_range"], ref.near)),
+        "a near limit past the hit": (ref.dist, ref.state, np.where(ref.state == HIT, ref.dist + 50.0, ref.near)),
+        "free beyond the farthest floor": (np.where(ref.state == FREE, LIMITS["max_range"], ref.dist), ref.state),
     }
+    assert (ref.state == FREE).any() and (ref.near[ref.state == FREE] > LIMITS["min_range"] + 100).any()
     for name, got in bugs.items():
         with pytest.raises(AssertionError):
             assert_scans_match(ref, got)

@@ -112,7 +112,8 @@ def test_input_layouts_give_the_same_partial():
     for depth in (ro, wide[:, ::2], np.asfortranarray(f.depth), unaligned):
         p = proj.project(depth, depth_factor=f.depth_factor)
         np.testing.assert_array_equal(p.hit, base.hit)
-        np.testing.assert_array_equal(p.extent, base.extent)
+        np.testing.assert_array_equal(p.far, base.far)
+        np.testing.assert_array_equal(p.near, base.near)
     ref = reference_scan([frame(f.depth, camera_pose(0, 1000, 0), depth_factor=2.5, fx=f.fx, fy=f.fy, cx=f.cx,
                                 cy=f.cy)], laser_size=360, fov=2 * np.pi, **LIMITS)
     assert_scans_match(ref, fusion.combine([proj.project(f.depth, depth_factor=2.5)], spec=spec))

@@ -215,7 +215,8 @@ def test_wrong_size_frames_and_truncated_messages_are_dropped_and_counted(bus, w
     bus.camera("cam_big", "rgbd_left", frame=str(tmp_path / "big.png"))
     ref = reference(world[1], ["rgbd_front"])
     assert wait_for(lambda: matches(bus.latest(), ref), timeout=30), bus.log("vlaser")
-    assert wait_for(lambda: bus.counter("dropped/size/rgbd_left") >= 3, timeout=10)
+    # twice the node's size in each direction: larger than a frame of the node can be, refused before decoding
+    assert wait_for(lambda: bus.counter("dropped/size/cam_big/CameraRGBDSimple/pushDepth") >= 3, timeout=10)
     key = keys.member_key("cam_front", "CameraRGBDSimple", "pushDepth")
     payload, att = codec.encode(m.TDepth.from_array(np.zeros((H, W), np.uint16)))
     for _ in range(3):

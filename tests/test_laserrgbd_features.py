@@ -28,12 +28,12 @@ from rclaser.components.laserrgbd.fusion import (
     combine,
     points_partial,
 )
-from rclaser.components.laserrgbd.memory import LaserMemory
 from rclaser.components.laserrgbd.policy import Rules, ScanPolicy
-from rclaser.components.laserrgbd.sources import CameraSource, LaserSource, PointsSource
+from rclaser.components.laserrgbd.sources import CameraSource, LaserSource, PointsSource, Source
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.odometry import OdometryBuffer
 from rclaser.components.lib.pose import compose, inverse, relative
+from rclaser.components.runtime import Arrival
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.messages import BeamState
 from synthetic_scenes import Box, Scene, camera_pose, person, render_depth
@@ -105,8 +105,18 @@ def sick_scans() -> list:
 
 
 def laser_msg(angle, dist, state, stamp_ns: int = 1) -> m.TLaserData:
-    return m.TLaserData(header=m.THeader(stampNs=stamp_ns, nodeId="laser"), angle=np.asarray(angle, np.float32),
-                        dist=np.asarray(dist, np.float32), state=np.asarray(state, np.uint8))
+    return m.TLaserData.laser(header=m.THeader(stampNs=stamp_ns, nodeId="laser"), angle=angle, dist=dist, state=state)
+
+
+def arrived(stamp_ns: int, at_s: float = 0.0) -> Arrival:
+    """A message that arrived at ``at_s`` (monotonic) with its capture stamp on this host's clock."""
+    return Arrival(at_s, stamp_ns, stamp_ns)
+
+
+def sick_rays(scan) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The SICK's origin, its HIT and FREE readings as base-frame points, and which are obstacles."""
+    use = (scan.state == HIT) | (scan.state == FREE)
+    return np.array([SICK["tx"], SICK["ty"], SICK["tz"]]), sick_base_points(scan), scan.state[use] == HIT
 
 
 def sick_base_points(scan) -> np.ndarray:
@@ -143,14 +153,15 @@ def test_real_sick_scans_fused_with_a_camera_match_the_reference(im, fov, laser_
         saw_free += int((scan.state == FREE).sum())
         saw_unknown += int((scan.state == UNKNOWN).sum())
         src = LaserSource("laser", "sick", "laser")
-        src.accept(laser_msg(scan.angle, scan.dist, scan.state), spec=spec, im=im, base_id="robot", arrival_s=0.0)
+        src.accept(laser_msg(scan.angle, scan.dist, scan.state), spec=spec, im=im, base_id="robot",
+                   arrival=arrived(1))
         assert src.partial is not None and src.fresh(0.1, 0.2)
-        pts = sick_base_points(scan)
+        rays = sick_rays(scan)
         try:
             # the laser alone, then beside the camera
-            ref = reference_scan([], points=[pts], **ref_kw(spec))
+            ref = reference_scan([], lasers=[rays], **ref_kw(spec))
             assert_scans_match(ref, (spec.angles(), *combine([src.partial], spec=spec)))
-            ref = reference_scan([frame], points=[pts], **ref_kw(spec))
+            ref = reference_scan([frame], lasers=[rays], **ref_kw(spec))
             assert_scans_match(ref, (spec.angles(), *combine([cam, src.partial], spec=spec)))
         except AssertionError as e:
             raise AssertionError(f"scan {name}: {e}") from None
@@ -167,8 +178,10 @@ def test_laser_no_return_within_max_range_is_free_not_a_hit(im):
     dist = [2000.0, 3000.0, 3000.0, 3000.0, 3000.0]
     state = [HIT, FREE, HIT, UNKNOWN, FREE]
     src = LaserSource("laser", "short", "laser2")  # at the base origin, 300 mm up
-    src.accept(laser_msg(angle, dist, state), spec=spec, im=im, base_id="robot", arrival_s=0.0)
-    d, s = combine([src.partial], spec=spec)
+    src.accept(laser_msg(angle, dist, state), spec=spec, im=im, base_id="robot", arrival=arrived(1))
+    d, s, near = combine([src.partial], spec=spec)
+    seen = s != UNKNOWN
+    assert np.all(near[seen] == LIMITS["min_range"])  # at the base origin: observed from MinRange on
     expect = {beam_of(-1.0, spec): (HIT, 2000.0), beam_of(-0.5, spec): (FREE, 3000.0),
               beam_of(0.01, spec): (HIT, 3000.0), beam_of(0.5, spec): (UNKNOWN, 4000.0),
               beam_of(1.0, spec): (FREE, 3000.0)}
@@ -178,11 +191,11 @@ def test_laser_no_return_within_max_range_is_free_not_a_hit(im):
     others[list(expect)] = False
     assert np.all(s[others] == UNKNOWN) and np.all(d[others] == 4000.0)
     # beside a camera that sees nothing there, still FREE; a real obstacle farther away is hidden by nothing
-    d2, s2 = combine([src.partial, BeamPartial.empty(spec.laser_size)], spec=spec)
+    d2, s2, _ = combine([src.partial, BeamPartial.empty(spec.laser_size)], spec=spec)
     np.testing.assert_array_equal(s2, s)
     # the same no-return in another laser beside a hit farther out: the hit wins (FREE is no obstacle)
     far = points_partial(np.array([[3500 * math.sin(-0.5), 300.0, 3500 * math.cos(-0.5)]]), spec=spec)
-    d3, s3 = combine([src.partial, far], spec=spec)
+    d3, s3, _ = combine([src.partial, far], spec=spec)
     i = beam_of(-0.5, spec)
     assert s3[i] == HIT and abs(d3[i] - 3500) < 0.5
 
@@ -194,9 +207,9 @@ def test_point_sensor_with_height_filter(im):
     local = np.array([
         [0.0, 0.0, 1000.0],  # at sensor height (500 mm): in the band -> hit
         [300.0, -700.0, 1000.0],  # 200 mm below the floor, below MinHeightNeg: a hole -> hit
-        [-600.0, -500.0, 1500.0],  # on the floor (y = 0): observed, not an obstacle
-        [-300.0, 1500.0, 1000.0],  # 2000 mm up, above MaxHeight: observed, not an obstacle
-        [150.0, 0.0, -70.0],  # base (30, 500, 50): in the band, but 58 mm < MinRange: not a hit
+        [-600.0, -500.0, 1500.0],  # on the floor (y = 0): observed floor, free out to it
+        [-300.0, 1500.0, 1000.0],  # 2000 mm up, above MaxHeight: a ceiling proves nothing (unknown)
+        [150.0, 0.0, -70.0],  # base (30, 500, 50): in the band, but 58 mm < MinRange: the body (unknown)
     ], np.float32)
     c, s_ = math.cos(math.pi / 2), math.sin(math.pi / 2)
     base = np.stack([c * local[:, 0] + s_ * local[:, 2] + 100, local[:, 1] + 500,
@@ -205,11 +218,12 @@ def test_point_sensor_with_height_filter(im):
                                atol=1e-3)
     msg = m.TPoints(header=m.THeader(stampNs=5, nodeId="sonar"), points=local.reshape(-1))
     src = PointsSource("points", "sonars", "sonar")
-    src.accept(msg, spec=spec, im=im, base_id="robot", arrival_s=1.0)
-    dist, state = combine([src.partial], spec=spec)
+    src.accept(msg, spec=spec, im=im, base_id="robot", arrival=arrived(5, 1.0))
+    dist, state, _ = combine([src.partial], spec=spec)
     r = np.hypot(base[:, 0], base[:, 2])
     a = np.arctan2(base[:, 0], base[:, 2])
-    expect = [HIT, HIT, FREE, FREE, FREE]
+    expect = [HIT, HIT, FREE, UNKNOWN, UNKNOWN]
+    r[3:] = LIMITS["max_range"]  # unknown beams report MaxRange
     beams = [beam_of(x, spec) for x in a]
     assert len(set(beams)) == len(beams)
     for i, (b, st) in enumerate(zip(beams, expect, strict=True)):
@@ -224,22 +238,28 @@ def test_point_sensor_with_height_filter(im):
 MEM_SPEC = ScanSpec(laser_size=361, fov=2 * math.pi, **LIMITS)  # odd: 0 and -pi/2 fall inside beams
 
 
-def mem_step(mem: LaserMemory, t_ms: int, pose_: tuple, partials: list) -> tuple[np.ndarray, np.ndarray]:
-    """One published scan, as the component does it: remembered -> combine -> update."""
+def memory_policy(memory_ms: int) -> ScanPolicy:
+    return ScanPolicy(spec=MEM_SPEC, base_id="robot", rules=Rules(max_frame_age_s=1.0, memory_ms=memory_ms))
+
+
+def mem_step(policy: ScanPolicy, t_ms: int, pose_: tuple, partials: list) -> tuple[np.ndarray, ...]:
+    """One published scan through the publication policy: the base at pose_, one source per partial."""
     now = t_ms * 1_000_000
-    remembered = mem.remembered(now_ns=now, pose=pose_)
-    dist, state = combine(partials, spec=MEM_SPEC, remembered=remembered)
-    mem.update(now_ns=now, pose=pose_, angle=MEM_SPEC.angles().astype(np.float64), dist=dist, state=state)
-    return dist, state
+    policy.add_odometry(now, pose_)
+    sources = [Source("camera", f"cam{k}", "rgbd", partial=p, arrival_s=t_ms / 1000, capture_ns=now)
+               for k, p in enumerate(partials)]
+    scan = policy.scan(sources, now_s=t_ms / 1000, now_ns=now)
+    return np.asarray(scan.dist), np.asarray(scan.state), np.asarray(scan.near)
 
 
 def ahead_obstacle() -> BeamPartial:
     return points_partial(np.array([[0.0, 300.0, 1500.0]]), spec=MEM_SPEC)
 
 
-def at_beam(i: int, *, hit: float = np.inf, extent: float = -np.inf) -> BeamPartial:
+def at_beam(i: int, *, hit: float = np.inf, far: float = -np.inf, near: float = np.inf) -> BeamPartial:
+    """A partial with one beam: a hit, and/or floor seen from ``near`` to ``far`` mm."""
     p = BeamPartial.empty(MEM_SPEC.laser_size)
-    p.hit[i], p.extent[i] = hit, extent
+    p.hit[i], p.far[i], p.near[i] = hit, far, near
     return p
 
 
@@ -250,48 +270,62 @@ def test_laser_memory_remembers_clears_and_expires():
     ahead, left, right = beam_of(0.0, MEM_SPEC), beam_of(-math.pi / 2, MEM_SPEC), beam_of(math.pi / 2, MEM_SPEC)
     angles = MEM_SPEC.angles()
 
-    mem = LaserMemory(spec=MEM_SPEC, memory_ms=1000)
-    dist, state = mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    mem = memory_policy(1000)
+    dist, state, _ = mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
     assert state[ahead] == HIT and abs(dist[ahead] - 1500) < 1
     # turned right: the point is now at the robot's LEFT (-pi/2); no sensor sees anything
-    dist, state = mem_step(mem, 100, turned, empty)
+    dist, state, near = mem_step(mem, 100, turned, empty)
     assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1, (int(state[left]), float(dist[left]))
+    assert near[left] == dist[left]  # a remembered obstacle: nothing observed before it
     assert abs(angles[left] - (-math.pi / 2)) <= MEM_SPEC.beam_width / 2 + 1e-6
     assert np.flatnonzero(state == REMEMBERED).tolist() == [left]
     assert state[right] == UNKNOWN and state[ahead] == UNKNOWN
     assert np.all(dist[state == UNKNOWN] == 4000)
 
-    # a current observation always wins (combine only; the memory is not updated here)
-    remembered = mem.remembered(now_ns=150_000_000, pose=turned)
-    d, s = combine([at_beam(left, hit=800.0)], spec=MEM_SPEC, remembered=remembered)
-    assert s[left] == HIT and d[left] == pytest.approx(800)
-    d, s = combine([at_beam(left, extent=1000.0)], spec=MEM_SPEC, remembered=remembered)
-    assert s[left] == FREE and d[left] == pytest.approx(1000)
-    # free only up to 1000 mm does not see past the point at 1500: still remembered afterwards
-    mem_step(mem, 200, turned, [at_beam(left, extent=1000.0)])
-    dist, state = mem_step(mem, 300, turned, empty)
+    # a current observation of that place always wins: a hit nearer, or floor seen through it
+    dist, state, _ = mem_step(mem, 200, turned, [at_beam(left, hit=800.0, far=600.0, near=300.0)])
+    assert state[left] == HIT and dist[left] == pytest.approx(800)
+    # free only up to 1000 mm does not see the point at 1500: still remembered afterwards
+    dist, state, _ = mem_step(mem, 300, turned, [at_beam(left, far=1000.0, near=300.0)])
+    assert state[left] == FREE and dist[left] == pytest.approx(1000)
+    dist, state, _ = mem_step(mem, 400, turned, empty)
     assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
-    # free space seen past the point clears it
-    dist, state = mem_step(mem, 400, turned, [at_beam(left, extent=2500.0)])
+    # free space seen past the point, from nearer than it: its place observed free, it is forgotten
+    dist, state, _ = mem_step(mem, 500, turned, [at_beam(left, far=2500.0, near=300.0)])
     assert state[left] == FREE and dist[left] == pytest.approx(2500)
-    dist, state = mem_step(mem, 500, turned, empty)
+    dist, state, _ = mem_step(mem, 600, turned, empty)
     assert np.all(state == UNKNOWN), np.flatnonzero(state != UNKNOWN)
 
     # expiry: after MemoryTime the point is forgotten
-    mem = LaserMemory(spec=MEM_SPEC, memory_ms=1000)
+    mem = memory_policy(1000)
     mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
-    dist, state = mem_step(mem, 900, turned, empty)
+    dist, state, _ = mem_step(mem, 900, turned, empty)
     assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
-    dist, state = mem_step(mem, 1100, turned, empty)
+    dist, state, _ = mem_step(mem, 1100, turned, empty)
     assert np.all(state == UNKNOWN) and np.all(dist == 4000)
+
+
+def test_a_remembered_obstacle_in_a_blind_zone_is_reported_and_never_forgotten_there():
+    """The box seen at 1500 mm; the robot closes in until it stands in the cameras' blind zone: the beam
+    is observed free only from 2000 mm on (the floor behind the box). The box is reported, remembered at
+    its distance, in the FREE beam -- and not forgotten, since its place was never observed."""
+    ahead = beam_of(0.0, MEM_SPEC)
+    mem = memory_policy(3000)
+    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    for k, z in enumerate((300.0, 600.0, 900.0)):  # drove forward: the box 1200, 900, 600 mm ahead
+        dist, state, near = mem_step(mem, 100 * (k + 1), (0.0, z, 0.0), [at_beam(ahead, far=3500.0, near=2000.0)])
+        assert state[ahead] == REMEMBERED and dist[ahead] == pytest.approx(1500 - z, abs=1), (z, state[ahead])
+    # a hit further out, behind the blind zone: the remembered box still wins
+    dist, state, _ = mem_step(mem, 500, (0.0, 900.0, 0.0), [at_beam(ahead, hit=2500.0, far=2400.0, near=2000.0)])
+    assert state[ahead] == REMEMBERED and dist[ahead] == pytest.approx(600, abs=1)
 
 
 def test_laser_memory_after_translation_and_turn():
     """Moved 500 mm forward (odometry Z) and turned left by 90 deg (alpha = -pi/2): the obstacle
     1500 mm ahead of the start is 1000 mm away at the robot's RIGHT (+pi/2)."""
-    mem = LaserMemory(spec=MEM_SPEC, memory_ms=5000)
+    mem = memory_policy(5000)
     mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
-    dist, state = mem_step(mem, 100, (0.0, 500.0, -math.pi / 2), [BeamPartial.empty(MEM_SPEC.laser_size)])
+    dist, state, _ = mem_step(mem, 100, (0.0, 500.0, -math.pi / 2), [BeamPartial.empty(MEM_SPEC.laser_size)])
     right = beam_of(math.pi / 2, MEM_SPEC)
     assert np.flatnonzero(state == REMEMBERED).tolist() == [right]
     assert abs(dist[right] - 1000) <= 1
@@ -330,11 +364,11 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
 
     src = CameraSource("camera", "cam", "level")
     msg = m.TDepth.from_array(frame_at(pose0), header=m.THeader(stampNs=t0, nodeId="level"))
-    src.accept(msg, spec=spec, im=im, base_id="robot", decimation=1, arrival_s=0.0)
+    src.accept(msg, spec=spec, im=im, base_id="robot", decimation=1, arrival=arrived(t0))
     # the publication policy compensates every camera to the newest contributing capture: another
     # source (a laser that saw nothing) captured at t1
     later = LaserSource("laser", "lidar", "laser", partial=BeamPartial.empty(spec.laser_size), arrival_s=0.0,
-                        capture_ns=t1)
+                        capture_ns=t1, offset_ns=0)
     policy = ScanPolicy(spec=spec, base_id="robot", rules=Rules(max_frame_age_s=1.0, motion_compensation=True))
     for k in range(3):
         policy.add_odometry(t0 + k * 100_000_000, odo.pose_at(t0 + k * 100_000_000))
@@ -343,8 +377,8 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
     d_moved, s_moved = np.asarray(scan.dist), np.asarray(scan.state)
     direct = CameraProjector(spec=spec, camera=PinholeCamera(width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2),
                              base_from_camera=T).project(frame_at(pose1))
-    d_direct, s_direct = combine([direct], spec=spec)
-    d_old, s_old = combine([src.partial], spec=spec)
+    d_direct, s_direct, _ = combine([direct], spec=spec)
+    d_old, s_old, _ = combine([src.partial], spec=spec)
 
     h_moved, h_direct, h_old = hit_beams(s_moved), hit_beams(s_direct), hit_beams(s_old)
     assert len(h_direct) >= 6 and len(h_moved) >= 6

@@ -178,7 +178,7 @@ def test_five_people_hand_checked(tmp_path):
     right = range(beam[540] - 2, beam[540] + 3)  # the nearest person, on the right, about 1.9 m
     assert all(state[i] == HIT and 1750 <= dist[i] <= 2100 for i in right), (dist[right], state[right])
     assert (state == HIT).sum() >= 25
-    assert (state[172:175] == FREE).all() and (dist[172:175] == 4000).all()
+    assert (state[172:175] == FREE).all() and (dist[172:175] > 3900).all() and (dist[172:175] <= 4000).all()
     assert (state[:140] == UNKNOWN).all() and (state[220:] == UNKNOWN).all()
     assert np.all(dist[state == UNKNOWN] == 4000)
     np.testing.assert_allclose(angle, -np.pi + (np.arange(360) + 0.5) * step, atol=1e-6)

@@ -147,9 +147,18 @@ def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
     # the pole at 240 degrees (-120), 2 m away: its near side at 1900 mm, seen by the left camera
     pole = np.argmin(np.abs(angles - math.atan2(-1732, -1000)))
     assert state[pole] == m.BeamState.HIT and dist[pole] == pytest.approx(1900.0, abs=20.0)
-    # the gap between the front and right cameras (about 60 degrees) is unknown, never free
+    # the gap between the front and right cameras (about 60 degrees) is no camera's: free only as far as
+    # the start-up assumption (StartFreeRadius 2000 mm in deploy/conf/sim-laserrgbd.conf), never beyond
     gap = np.argmin(np.abs(angles - math.radians(60)))
-    assert state[gap] == m.BeamState.UNKNOWN
+    assert state[gap] == m.BeamState.FREE and dist[gap] <= 2000.0 and scan.near[gap] == 300.0
+    ls.close()
+    # without the assumption (and the free-space grid) it is unknown, never free
+    ls = sim_robot(tmp_path / "raw", world=str(path), wander=False, laser={"FreeSpaceTime": 0, "StartFreeRadius": 0})
+    ls.start()
+    ls.run(1.0)
+    scan = ls.runtime("laserrgbd").worker.laser.scan
+    assert scan.state[gap] == m.BeamState.UNKNOWN and scan.near[gap] == scan.dist[gap] == 4000.0
+    assert scan.state[ahead] == m.BeamState.HIT and scan.near[ahead] > 1200  # the floor seen from ~1.5 m only
     ls.close()
 
 
@@ -170,12 +179,13 @@ def test_the_local_bus_keeps_each_keys_order_when_a_callback_publishes():
     bus = LocalBus(use_codec=True)
     got: list[tuple[str, float]] = []
 
-    def first(msg: m.TSpeedBase) -> None:
+    def first(msg: m.TSpeedBase, _key: str) -> None:
         got.append(("s1", msg.adv))
         if msg.adv == 1.0:
             bus.publish("k", m.TSpeedBase(adv=2.0))  # published during the delivery of message 1
 
-    bus.subscribers["k"] = [first, lambda msg: got.append(("s2", msg.adv))]
+    bus.subscribe("k", first)
+    bus.subscribe("k", lambda msg, _key: got.append(("s2", msg.adv)))
     bus.publish("k", m.TSpeedBase(adv=1.0))
     assert got == [("s1", 1.0), ("s2", 1.0), ("s1", 2.0), ("s2", 2.0)]
 
@@ -320,15 +330,21 @@ def test_the_wander_never_drives_on_bad_or_unknown_beams():
     for bad in (np.nan, np.inf, -5.0):
         dist = walls.copy()
         dist[np.abs(angles) < 0.5] = bad
-        scan = m.TLaserData(angle=angles, dist=dist, state=np.zeros(360, np.uint8))
+        scan = m.TLaserData(angle=angles, dist=dist, state=np.zeros(360, np.uint8), near=np.zeros(360, np.float32))
         adv, _, _ = wander_command(angles, clearance(scan, unknown_clearance=400.0), **kw)
         assert adv == 0.0, bad
     unknown = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
-                           state=np.full(360, m.BeamState.UNKNOWN, np.uint8))
+                           state=np.full(360, m.BeamState.UNKNOWN, np.uint8), near=np.full(360, 4000.0, np.float32))
     assert wander_command(angles, clearance(unknown, unknown_clearance=400.0), **kw)[0] == 0.0
     free = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
-                        state=np.full(360, m.BeamState.FREE, np.uint8))
+                        state=np.full(360, m.BeamState.FREE, np.uint8), near=np.full(360, 300.0, np.float32))
     adv, rot, _ = wander_command(angles, clearance(free, unknown_clearance=400.0), **kw)
     assert adv > 0 and abs(rot) < 0.01  # all open: straight ahead, not circling
     with pytest.raises(ValueError):
-        clearance(m.TLaserData(angle=angles, dist=walls[:10], state=np.zeros(360, np.uint8)), unknown_clearance=400.0)
+        clearance(m.TLaserData(angle=angles, dist=walls[:10], state=np.zeros(360, np.uint8), near=walls),
+                  unknown_clearance=400.0)
+    # free beams seen only from 1400 mm on (the cameras' blind zone): as far as unknown space, no farther
+    blind = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
+                         state=np.full(360, m.BeamState.FREE, np.uint8), near=np.full(360, 1400.0, np.float32))
+    assert np.all(clearance(blind, unknown_clearance=400.0) == 400.0)
+    assert wander_command(angles, clearance(blind, unknown_clearance=400.0), **kw)[0] == 0.0

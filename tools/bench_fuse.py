@@ -48,7 +48,7 @@ def bench_fuse(*, cameras: int = 3, width: int = 640, height: int = 480, repeat:
         times = []
         for _ in range(repeat):
             t0 = time.perf_counter()
-            dist, state = combine([p.project(d) for p, (_, d) in zip(projectors, frames, strict=True)], spec=spec)
+            dist, state, _ = combine([p.project(d) for p, (_, d) in zip(projectors, frames, strict=True)], spec=spec)
             times.append(time.perf_counter() - t0)
         return float(np.median(times)) * 1e3, dist, state
 
@@ -91,4 +91,7 @@ def bench_fuse(*, cameras: int = 3, width: int = 640, height: int = 480, repeat:
     out["c_checksum"] = float(match.group(2))
     out["checksum_rel_diff"] = abs(out["c_checksum"] - out["rclaser_checksum"]) / max(abs(out["c_checksum"]), 1)
     out["rclaser_unknown"], out["c_unknown"] = int((state == 2).sum()), int(match.group(4))
+    out["checksum_note"] = ("the C loop does the former free-space rule (a beam free to its farthest valid pixel) "
+                            "with one update per pixel; rclaser's beams are free only over observed floor, with its "
+                            "near limit (two updates per floor pixel): free beams differ, hits are the same rule")
     return out

@@ -7,7 +7,8 @@ node of its InnerModel; DEPTH a 16-bit PNG; INTRINSICS a JSON with fx, fy, cx, c
 depth_units_per_meter (``#KEY`` picks one entry of a file holding several). Without it:
 fx = fy = the node's focal, cx = width/2, cy = height/2, 1000 units per metre.
 Prints a summary of the beams; with ``--json`` one object on stdout,
-``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"]}``.
+``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"], "near": [mm]}`` (near: each
+beam's near limit -- nearer than it the beam was not observed).
 Bad input exits 2 with a message naming the frame, and prints nothing on stdout.
 """
 
@@ -90,8 +91,8 @@ def load_frame(arg: str, *, im) -> Frame:  # noqa: ANN001 - InnerModel
     return Frame(node_id, depth, 1000.0 / units, cam)
 
 
-def summary(angles: np.ndarray, dist: np.ndarray, state: np.ndarray) -> str:
-    """A few lines for people: beams per state, the nearest hit, the free extent."""
+def summary(angles: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, min_range: float) -> str:
+    """A few lines for people: beams per state, the nearest hit, the free extent, the blind zones."""
     counts = ", ".join(f"{int((state == s).sum())} {s.name.lower()}" for s in BeamState)
     lines = [f"{len(state)} beams: {counts}"]
     hit = np.flatnonzero(state == BeamState.HIT)
@@ -101,7 +102,13 @@ def summary(angles: np.ndarray, dist: np.ndarray, state: np.ndarray) -> str:
                      "(0 ahead, + towards +X)")
     free = state == BeamState.FREE
     if free.any():
-        lines.append(f"free beams observed to {np.median(dist[free]):.0f} mm (median)")
+        lines.append(f"free beams observed from {np.median(near[free]):.0f} to {np.median(dist[free]):.0f} mm "
+                     "(medians)")
+    seen = free | (state == BeamState.HIT)
+    blind = seen & (near > min_range + 1.0)
+    if blind.any():
+        lines.append(f"{int(blind.sum())} beams not observed nearer than their near limit (a blind zone: "
+                     f"median {np.median(near[blind]):.0f} mm)")
     lines.append("(--json prints every beam)")
     return "\n".join(lines)
 
@@ -133,16 +140,17 @@ def main(argv: Sequence[str] | None = None) -> int:
                   for f in frames]
     t0 = time.perf_counter()
     for _ in range(args.repeat):
-        dist, state = combine([p.project(f.depth, depth_factor=f.depth_factor)
+        dist, state, near = combine([p.project(f.depth, depth_factor=f.depth_factor)
                                for p, f in zip(projectors, frames, strict=True)], spec=spec)
     elapsed = time.perf_counter() - t0
     names = {int(s): s.name.lower() for s in BeamState}
     angles = spec.angles()
     if args.json:
         sys.stdout.write(json.dumps({"angle": angles.astype(float).tolist(), "dist": dist.astype(float).tolist(),
-                                     "state": [names[int(s)] for s in state]}) + "\n")
+                                     "state": [names[int(s)] for s in state],
+                                     "near": near.astype(float).tolist()}) + "\n")
     else:
-        print(summary(angles, dist, state))
+        print(summary(angles, dist, state, near, min_range=spec.min_range))
     print(f"laserrgbd-fuse: {len(frames)} frame(s), {spec.laser_size} beams, "
           f"{(elapsed / args.repeat) * 1e3:.2f} ms per fusion", file=sys.stderr)
     return 0

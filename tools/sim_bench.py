@@ -40,7 +40,7 @@ def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYME
     period = max(1, int(round(1000 / rate)))
     return Lockstep.from_deployment(
         deployment, folder=folder, settings={"World": world}, camera_size=(width, height),
-        components={"simulator": {"Seed": seed, "Period": 20},
+        components={"simulator": {"Seed": seed, "Period": 20, "PicturePath": ""},
                     "camera-*": {"Period": period, "Noise": False, "PublishImage": False},
                     "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period)},
                     "wander": {"Period": 100}})

@@ -65,8 +65,8 @@ KEYS_HELP = """keys:
 
 stdin not a terminal: one command per line, key names or characters separated by spaces
 (w, "w w d", wwd, space, stop, q); end of input quits.
-exit status: 0 after q / Ctrl-C / SIGTERM / end of input, 2 for a bad command line,
-1 if the Zenoh session cannot be opened."""
+exit status: 0 after q / Ctrl-C / SIGTERM / end of input, 2 for a bad command line or a Zenoh
+session that cannot be opened (as every component and tool)."""
 
 #: After a zero command, keep re-sending it this long, s, then fall silent.
 ZERO_HOLD_S = 1.0
@@ -384,7 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Drive the base until q / Ctrl-C / SIGTERM / end of input; exit status 0, 2 bad command line, 1 no Zenoh."""
+    """Drive the base until q / Ctrl-C / SIGTERM / end of input; exit status 0, 2 bad command line or no Zenoh."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -401,7 +401,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         session = open_session(zc)
     except SessionError as exc:
         print(f"rc-teleop: {exc}", file=sys.stderr)
-        return 1
+        return 2
     except (KeyboardInterrupt, Terminated):
         return 0
     with session:

@@ -59,8 +59,8 @@ class LaserReplay(Worker):
             self.index = -1
         self.index += 1
         scan = self.scans[self.index]
-        self.laser.publish(m.TLaserData(header=m.THeader(stampNs=self.rt.clock.now_ns(), nodeId=self.cfg["LaserID"]),
-                                        angle=scan.angle, dist=scan.dist, state=scan.state))
+        header = m.THeader(stampNs=self.rt.clock.now_ns(), nodeId=self.cfg["LaserID"])
+        self.laser.publish(m.TLaserData.laser(header=header, angle=scan.angle, dist=scan.dist, state=scan.state))
 
     def _conf(self) -> m.LaserConfData:
         """The log's beams, field of view and range."""

@@ -104,8 +104,8 @@ class LaserSim(Worker):
         unknown = (rng < self.min_range) | np.isnan(rng)  # blinded, or not computable: never free
         state[unknown] = m.BeamState.UNKNOWN
         dist = np.where(far | unknown, self.max_range, rng).astype(np.float32)  # RoboComp: an empty beam at max
-        return m.TLaserData(header=m.THeader(stampNs=truth.header.stampNs, nodeId=self.cfg["LaserID"]),
-                            angle=self.angles, dist=dist, state=state)
+        return m.TLaserData.laser(header=m.THeader(stampNs=truth.header.stampNs, nodeId=self.cfg["LaserID"]),
+                                  angle=self.angles, dist=dist, state=state, min_range=self.min_range)
 
     def compute(self) -> None:
         """Publish one scan from the newest ground truth (nothing if it is stale)."""

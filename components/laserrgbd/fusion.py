@@ -4,17 +4,26 @@ No I/O. Frames: the LaserBaseID frame of the InnerModel (mm; X right, Y up, Z fo
 Beam i of N covers angles [-FOV/2 + i*FOV/N, -FOV/2 + (i+1)*FOV/N) and is reported at its
 centre; angle 0 = forward (+Z), positive towards +X (a = atan2(x, z)).
 
+What a beam claims is only what was observed in it (the paper's height band, MinRange <= r
+<= MaxRange): an *obstacle* is a point with MinHeight <= y <= MaxHeight or y < MinHeightNeg
+(a hole); a *floor* point, MinHeightNeg <= y < MinHeight, shows the band free above it out to
+its range. A beam is a **hit** at its nearest obstacle; else **free** from its nearest to its
+farthest floor point; else **unknown** (no floor and no obstacle: a ceiling, a wall beyond
+MaxRange, the robot's body or nothing at all prove nothing). Each beam also carries its
+**near** limit: the nearest floor point (for a hit, the nearest floor point before it, else
+the hit itself): nearer than it the beam was not observed -- the blind zone under the
+cameras, where a low box can stand unseen.
+
 Per camera a ``CameraProjector`` precomputes, once per pose, each pixel's ray in the base
 frame with the depth factor folded in -- as an outer sum of a per-column and a per-row term,
 so no per-pixel table is streamed from memory -- and bins an image in one call of a compiled
 kernel (kernel.py, numba): per row, a SIMD loop computes each pixel's point, beam (a float32
-polynomial atan2) and height/range class, then a scalar loop does one max-update per pixel
-into an accumulator partitioned like ``BeamBinner.accumulate``'s: an obstacle candidate
-updates its beam's nearest hit, any other observed point its beam's extent -- a beam with a
-hit never needs its extent. Point sensors and lasers go through ``BeamBinner`` (numpy).
+polynomial atan2) and class, then a scalar loop does two max-updates per pixel into an
+accumulator partitioned like ``BeamBinner``'s (farthest floor, nearest obstacle, nearest
+floor). Point sensors and lasers go through ``BeamBinner`` (numpy).
 
 A source's result is a ``BeamPartial``; ``combine`` merges the partials of every fresh
-source into (dist, state), so when one camera sends a new frame only it is recomputed.
+source into (dist, state, near), so when one camera sends a new frame only it is recomputed.
 """
 
 from __future__ import annotations
@@ -78,21 +87,24 @@ class ScanSpec:
 
 @dataclass
 class BeamPartial:
-    """One source's contribution: hit (N,) float32 nearest obstacle range, mm (inf = none);
-    extent (N,) float32 farthest observed range of the points that are not obstacles, mm
-    (-inf = none). Where hit is finite the beam is a hit and extent is not used."""
+    """One source's contribution, (N,) float32 mm each: hit, the nearest obstacle (inf = none); far,
+    the farthest observed floor point (-inf = none); near, the nearest one (inf = none)."""
 
     hit: np.ndarray
-    extent: np.ndarray
+    far: np.ndarray
+    near: np.ndarray
 
     @classmethod
     def empty(cls, n: int) -> BeamPartial:
         """A source that saw nothing."""
-        return cls(np.full(n, np.inf, np.float32), np.full(n, -np.inf, np.float32))
+        return cls(np.full(n, np.inf, np.float32), np.full(n, -np.inf, np.float32), np.full(n, np.inf, np.float32))
 
 
 class BeamBinner:
-    """Shared binning of planar points into beams, for cameras and point sensors."""
+    """Binning of planar points into beams (numpy), for point sensors, lasers and the memory; the same
+    accumulator layout as the camera kernel: bins [0, N] the farthest floor r^2 (max of r^2), bins
+    [stride, stride + N] the nearest obstacle (max of -r^2), bins [2 stride, 2 stride + N] the nearest
+    floor (max of -r^2); bin N of each section collects points outside the FOV."""
 
     def __init__(self, spec: ScanSpec) -> None:
         self.spec = spec
@@ -121,59 +133,27 @@ class BeamBinner:
 
     @property
     def stride(self) -> int:
-        """Bins per half of the accumulator: the power of two >= N + 1."""
+        """Bins per section of the accumulator: the power of two >= N + 1."""
         return 1 << self.n.bit_length()
 
-    def accumulate(self, acc: np.ndarray, idx: np.ndarray, r2: np.ndarray, band: np.ndarray,
-                   invalid: np.ndarray) -> None:
-        """Scatter points into ``acc`` (2 * stride,) float32 with one max-reduction: bins
-        [0, N] hold each beam's max r^2 over the observed points that are not candidate
-        obstacles, bins [stride, stride + N] minus its min r^2 over the candidates (band
-        points at r >= min_range; ``finish`` turns a nearest candidate beyond max_range into
-        "free to max_range"). Signs and offsets are set with bit operations (a masked
-        assignment costs several arithmetic passes): a candidate's r^2 is negated and moved
-        to the second half; an invalid point's r^2 is negated in place, so it never counts
-        as observed. idx and r2 are modified. (The camera kernel, kernel.py, fills the same
-        layout, with a dump bin for the pixels with no depth.)"""
-        obstacle = band & ~invalid
-        obstacle &= r2 >= self.min_r2
-        sign = np.left_shift(obstacle | invalid, 31, dtype=np.uint32)
-        r2.view(np.uint32)[...] |= sign
-        idx |= np.left_shift(obstacle, self.n.bit_length(), dtype=np.int32)
-        np.maximum.at(acc, idx, r2)
-
-    def new_accumulator(self) -> np.ndarray:
-        """An empty accumulator for ``accumulate``."""
-        return np.full(2 * self.stride, -np.inf, np.float32)
-
-    def finish(self, acc: np.ndarray) -> BeamPartial:
-        """The BeamPartial of an accumulator."""
-        n, k = self.n, self.stride
-        extent2, hit2 = acc[:n].copy(), -acc[k: k + n]  # -(-inf) = inf: no candidate
-        beyond = (hit2 > self.max_r2) & (hit2 < np.inf)  # nearest candidate past max_range: no obstacle, but
-        extent2[beyond] = self.max_r2  # the beam was observed at least that far (the cap)
-        hit2[beyond] = np.inf
-        # an invalid point at r = 0 leaves -0.0, which compares >= 0: test the sign bit
-        extent = np.where(np.signbit(extent2), -np.inf, np.sqrt(np.abs(extent2))).astype(np.float32)
-        return BeamPartial(np.sqrt(hit2).astype(np.float32), extent)
-
-    def partial(self, x: np.ndarray, y: np.ndarray | None, z: np.ndarray, invalid: np.ndarray,
-                obstacle: np.ndarray | None = None) -> BeamPartial:
-        """Bin base-frame points (P,) float32 (y None: no height filter; obstacle (P,) bool:
-        only these may be obstacles)."""
-        acc = self.new_accumulator()
-        spec = self.spec
-        if y is None:
-            band = np.ones(len(x), bool)
-        else:
-            band = (y >= spec.min_height) & (y <= spec.max_height)
-            band |= y < spec.min_height_neg
-        if obstacle is not None:
-            band &= obstacle
+    def partial(self, x: np.ndarray, z: np.ndarray, *, obstacle: np.ndarray, floor: np.ndarray) -> BeamPartial:
+        """Bin base-frame points (P,) float32: ``obstacle`` (P,) bool ones are obstacle candidates,
+        ``floor`` ones observed floor; both only at MinRange <= r <= MaxRange (others count nothing)."""
+        acc = np.full(3 * self.stride, -np.inf, np.float32)
         r2 = x * x
         r2 += z * z
-        self.accumulate(acc, self.beam_index(x, z), r2, band, invalid)
-        return self.finish(acc)
+        in_range = (r2 >= self.min_r2) & (r2 <= self.max_r2)
+        idx = self.beam_index(x, z)
+        k = self.stride
+        for section, mask, key in ((0, floor, r2), (k, obstacle, -r2), (2 * k, floor, -r2)):
+            m = mask & in_range
+            np.maximum.at(acc, idx[m] + section, key[m])
+        n = self.n
+        hit = np.sqrt(-acc[k: k + n]).astype(np.float32)
+        far2 = acc[:n]
+        far = np.where(far2 >= 0, np.sqrt(np.abs(far2)), -np.inf).astype(np.float32)
+        near = np.sqrt(-acc[2 * k: 2 * k + n]).astype(np.float32)
+        return BeamPartial(hit, far, near)
 
 
 class CameraProjector:
@@ -199,10 +179,10 @@ class CameraProjector:
         self._factor: float | None = None
         b = self.binner
         self._limits = np.array([spec.min_height, spec.max_height, spec.min_height_neg, b.min_r2, b.half,
-                                 b.inv_width], np.float32)
+                                 b.inv_width, b.max_r2], np.float32)
         n = spec.laser_size  # out of the FOV: bin N; on the full circle a = +pi (rounded) is beam N-1
         below, above = (0, n - 1) if spec.full_circle else (n, n)
-        self._bins = np.array([n, below, above, b.stride, 2 * b.stride], np.int32)  # the last: the dump bin
+        self._bins = np.array([n, below, above, b.stride, 3 * b.stride], np.int32)  # the last: the dump bin
         kernel.warm_up()
 
     def _rays(self, depth_factor: float) -> tuple[np.ndarray, np.ndarray]:
@@ -249,7 +229,7 @@ class CameraProjector:
         """Bin one (H, W) uint16 depth image (raw units; depth_factor mm per unit; 0 = no data).
 
         One call of the compiled kernel (kernel.py): per pixel the point from the outer-sum
-        rays, its beam and the height/range test in SIMD, then one max-update per pixel.
+        rays, its beam and the height/range test in SIMD, then two max-updates per pixel.
         motion: optional planar (dx, dz, dalpha) moving the points after the pose (see points);
         it is folded into the rays and the origin, so it costs nothing per pixel.
         """
@@ -265,7 +245,7 @@ class CameraProjector:
         kernel.bin_image(depth, self.step, tuple(col), tuple(row), t, self._limits,
                          self._bins, acc)
         b = self.binner
-        return BeamPartial(*kernel.finish(acc, n=b.n, stride=b.stride, max_r2=b.max_r2))
+        return BeamPartial(*kernel.finish(acc, n=b.n, stride=b.stride))
 
     def classify(self, depth: np.ndarray, *, depth_factor: float = 1.0) -> np.ndarray:
         """Per sampled pixel label (H', W') uint8 for the debugging overlay: see PIXEL_CLASSES."""
@@ -273,18 +253,21 @@ class CameraProjector:
         spec = self.spec
         r2 = x * x + z * z
         idx = self.binner.beam_index(x, z)
-        label = np.full(x.shape, PIXEL_CLASSES.index("floor/ceiling"), np.uint8)
+        label = np.full(x.shape, PIXEL_CLASSES.index("ceiling"), np.uint8)
+        label[(y >= spec.min_height_neg) & (y < spec.min_height)] = PIXEL_CLASSES.index("floor")
         label[(y >= spec.min_height) & (y <= spec.max_height)] = PIXEL_CLASSES.index("obstacle")
         label[y < spec.min_height_neg] = PIXEL_CLASSES.index("hole")
-        band = label != PIXEL_CLASSES.index("floor/ceiling")
-        label[band & ((r2 < self.binner.min_r2) | (r2 > self.binner.max_r2))] = PIXEL_CLASSES.index("out of range")
+        label[r2 > self.binner.max_r2] = PIXEL_CLASSES.index("out of range")
+        label[r2 < self.binner.min_r2] = PIXEL_CLASSES.index("body")
         label[idx == spec.laser_size] = PIXEL_CLASSES.index("outside FOV")
         label[invalid] = PIXEL_CLASSES.index("no data")
         return label.reshape(self.shape)
 
 
-#: labels of CameraProjector.classify, by value.
-PIXEL_CLASSES = ("no data", "obstacle", "hole", "floor/ceiling", "out of range", "outside FOV")
+#: labels of CameraProjector.classify, by value: what each pixel counts for (obstacle and hole: a hit;
+#: floor: observed free space; ceiling, out of range (beyond MaxRange), body (nearer than MinRange),
+#: outside FOV and no data: nothing)
+PIXEL_CLASSES = ("no data", "obstacle", "hole", "floor", "ceiling", "out of range", "body", "outside FOV")
 
 
 def _move(x: np.ndarray, z: np.ndarray, motion: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -319,44 +302,80 @@ def _move_rays(col: np.ndarray, row: np.ndarray, t: np.ndarray,
     return rotate(col), rotate(row), rotate(t, (dx, dz))
 
 
-def points_partial(points: np.ndarray, *, spec: ScanSpec, height_filter: bool = False,
-                   obstacle: np.ndarray | None = None) -> BeamPartial:
-    """Bin base-frame points (M, 3) mm of a laser or point sensor. Every finite point
-    extends its beam's observed extent; it is an obstacle at min_range <= r <= max_range
-    (with height_filter, also only inside the height band or below min_height_neg; with
-    ``obstacle`` (M,) bool, only where it is True -- e.g. not a laser's no-return)."""
-    pts = np.asarray(points, np.float32).reshape(-1, 3)
-    invalid = ~np.isfinite(pts).all(axis=1)
-    x, y, z = (np.where(invalid, 0, pts[:, i]).astype(np.float32) for i in range(3))
-    mask = None if obstacle is None else np.asarray(obstacle, bool).reshape(-1)
-    return BeamBinner(spec).partial(x, y if height_filter else None, z, invalid, mask)
+def points_partial(points: np.ndarray, *, spec: ScanSpec, obstacle: np.ndarray | None = None,
+                   height_filter: bool = False, origin: np.ndarray | None = None,
+                   near: np.ndarray | None = None) -> BeamPartial:
+    """Bin base-frame points (M, 3) mm of a point sensor or a laser; non-finite points count nothing.
+
+    height_filter (a point sensor): classified as camera pixels -- in the band or a hole an obstacle,
+    MinHeightNeg <= y < MinHeight floor. Without it (a laser, the memory): every point is an obstacle,
+    or with ``obstacle`` (M,) bool only those. A laser gives its rays: it observes each from ``near``
+    (M,) mm along it (its reading's near limit) from ``origin`` (3,) mm, its position in the base frame,
+    so the beam of a reading is observed from the planar range of that point on, and its free readings
+    and its obstacles beyond MaxRange show free space out to them (clipped to MaxRange). Points with no
+    ray (no ``origin``) that are not obstacles in range count nothing.
+    """
+    pts = np.asarray(points, np.float64).reshape(-1, 3)
+    valid = np.isfinite(pts).all(axis=1)
+    x, y, z = (np.where(valid, pts[:, i], 0.0) for i in range(3))
+    if height_filter:
+        obst = valid & (((y >= spec.min_height) & (y <= spec.max_height)) | (y < spec.min_height_neg))
+        floor = valid & (y >= spec.min_height_neg) & (y < spec.min_height)
+    else:
+        r = np.hypot(x, z)
+        obst = valid & (r <= spec.max_range)
+        if obstacle is not None:
+            obst &= np.asarray(obstacle, bool).reshape(-1)
+        rays = near is not None and origin is not None
+        floor = valid & ~obst if rays else np.zeros(len(x), bool)
+        beyond = floor & (r > spec.max_range)  # seen free beyond MaxRange: free to MaxRange
+        scale = np.where(beyond, spec.max_range / np.where(beyond, r, 1.0), 1.0)
+        x, z = x * scale, z * scale
+    binner = BeamBinner(spec)
+    xf, zf = x.astype(np.float32), z.astype(np.float32)
+    part = binner.partial(xf, zf, obstacle=obst, floor=floor)
+    if near is not None and origin is not None and len(pts):
+        o = np.asarray(origin, np.float64).reshape(3)
+        d = pts - o
+        length = np.linalg.norm(d, axis=1)
+        along = np.clip(np.asarray(near, np.float64).reshape(-1), 0.0, length)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            start = o + d * np.where(length > 0, along / length, 0.0)[:, None]
+        r_from = np.maximum(np.hypot(start[:, 0], start[:, 2]), spec.min_range)
+        idx = binner.beam_index(xf, zf)
+        r2 = xf * xf + zf * zf
+        counted = (obst | floor) & (r2 >= binner.min_r2) & (r2 <= binner.max_r2)  # what the binner counted
+        m = valid & counted & (idx < spec.laser_size)
+        np.minimum.at(part.near, idx[m], r_from[m].astype(np.float32))
+    return part
 
 
-def combine(partials: list[BeamPartial], *, spec: ScanSpec,
-            remembered: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Merge the partials of every fresh source (Eq. 2) into (dist (N,) float32 mm, state (N,) uint8).
+def combine(partials: list[BeamPartial], *, spec: ScanSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Merge the partials of every fresh source (Eq. 2) into (dist, state, near), (N,) float32 mm and uint8.
 
-    hit: nearest obstacle; free: nothing hit, dist = observed extent capped at max_range;
-    unknown: nothing observed, dist = max_range. remembered: optional (N,) float32 range of
-    remembered obstacles (inf = none), used only where the beam is unknown.
+    hit: the nearest obstacle; near = the nearest floor point before it, else the hit itself.
+    free: nothing hit, floor observed: dist = the farthest floor point, near = the nearest.
+    unknown: neither: dist = near = max_range. (The memory and the free-space grid are applied after
+    this, by the publication policy: policy.py.)
     """
     n = spec.laser_size
     hit = np.full(n, np.inf, np.float32)
-    extent = np.full(n, -np.inf, np.float32)
+    far = np.full(n, -np.inf, np.float32)
+    near = np.full(n, np.inf, np.float32)
     for p in partials:
         np.minimum(hit, p.hit, out=hit)
-        np.maximum(extent, p.extent, out=extent)
+        np.maximum(far, p.far, out=far)
+        np.minimum(near, p.near, out=near)
     max_range = np.float32(spec.max_range)
     state = np.full(n, BeamState.UNKNOWN, np.uint8)
     dist = np.full(n, max_range, np.float32)
-    free = extent >= 0
+    near_out = np.full(n, max_range, np.float32)
+    free = far >= 0
     state[free] = BeamState.FREE
-    dist[free] = np.minimum(extent[free], max_range)
+    dist[free] = far[free]
+    near_out[free] = near[free]
     is_hit = np.isfinite(hit)
     state[is_hit] = BeamState.HIT
     dist[is_hit] = hit[is_hit]
-    if remembered is not None:
-        mem = (state == BeamState.UNKNOWN) & np.isfinite(remembered)
-        state[mem] = BeamState.REMEMBERED
-        dist[mem] = remembered[mem]
-    return dist, state
+    near_out[is_hit] = np.minimum(near[is_hit], hit[is_hit])
+    return dist, state, near_out

@@ -7,12 +7,15 @@ Per row of sampled pixels, two loops over row-sized buffers that stay in L1:
    x, y, z = t + d * (col[u] + row[v]) (the per-column and per-row ray terms, depth factor
    folded in), r^2 = x^2 + z^2, the height/range test, and the beam index from a float32
    polynomial atan2 (error <= 3.5e-7 rad, 1.5 float32 steps of pi: see ATAN_MAX_ERROR).
-   Out: per pixel an accumulator bin and a key, as BeamBinner.accumulate lays them out --
-   bin i in [0, N] with key r^2 for a non-candidate, bin stride + i with key -r^2 for an
-   obstacle candidate (band and r >= min_range), and a dump bin for pixels with no depth.
-2. scalar: acc[bin] = max(acc[bin], key). Consecutive pixels mostly share a bin, so each
-   update would wait for the previous store; alternate pixels go to LANES interleaved
-   copies of the accumulator, merged by ``finish``.
+   Out: per pixel two accumulator bins and keys, laid out as ``BeamBinner`` lays them out --
+   an obstacle candidate (in the height band or a hole, MinRange <= r <= MaxRange) updates
+   bin stride + i with key -r^2 (the nearest obstacle); a floor point (MinHeightNeg <= y <
+   MinHeight, in range) updates bin i with r^2 (the farthest observed floor) and bin
+   2 stride + i with -r^2 (the nearest observed floor); every other pixel (no depth, the
+   robot's body, ceiling, beyond MaxRange) goes to a dump bin, twice.
+2. scalar: acc[bin] = max(acc[bin], key), two updates per pixel. Consecutive pixels mostly
+   share a bin, so each update would wait for the previous store; alternate pixels go to
+   LANES interleaved copies of the accumulator, merged by ``finish``.
 
 Measured on this project's 2-core Xeon, one 640x480 frame: 0.6 ms here, against 2.3 ms for
 a scalar loop that found each pixel's beam by walking cross-product tests against the beam
@@ -87,13 +90,16 @@ def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarr
                   rowx: np.ndarray, rowy: np.ndarray, rowz: np.ndarray, t: np.ndarray, limits: np.ndarray,
                   bins: np.ndarray, acc: np.ndarray) -> None:
     min_h, max_h, min_neg, min_r2, half, inv_w = limits[0], limits[1], limits[2], limits[3], limits[4], limits[5]
+    max_r2 = limits[6]
     n, below, above, stride, dump = bins[0], bins[1], bins[2], bins[3], bins[4]
     tx, ty, tz = t[0], t[1], t[2]
     ncol = colx.shape[0]
     buf = np.empty(ncol, np.uint16)
     idx = np.empty(ncol, np.int32)
     key = np.empty(ncol, np.float32)
+    idx2 = np.empty(ncol, np.int32)
     pairs = _LITTLE_ENDIAN and step == 2 and depth.shape[1] % 2 == 0
+    near_base = 2 * stride
     for v in range(rowx.shape[0]):
         line = depth[v * step]
         if pairs:  # every other pixel: the low halves of the little-endian uint32 pairs (vectorises)
@@ -116,13 +122,19 @@ def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarr
             i = np.int32(math.floor((_atan2_f32(x, z) + half) * inv_w))
             i = below if i < 0 else i
             i = above if i >= n else i
-            candidate = ((y >= min_h) & (y <= max_h) | (y < min_neg)) & (r2 >= min_r2)
-            i = i + stride if candidate else i
-            idx[u] = dump if raw == 0 else i
+            in_range = (r2 >= min_r2) & (r2 <= max_r2) & (raw != 0)
+            candidate = ((y >= min_h) & (y <= max_h) | (y < min_neg)) & in_range
+            floor = (y >= min_neg) & (y < min_h) & in_range
+            i1 = i + stride if candidate else i
+            idx[u] = i1 if candidate | floor else dump
             key[u] = -r2 if candidate else r2
+            idx2[u] = i + near_base if floor else dump
         for u in range(ncol):
-            k = idx[u] * LANES + (u & (LANES - 1))
+            lane = u & (LANES - 1)
+            k = idx[u] * LANES + lane
             acc[k] = max(acc[k], key[u])
+            k2 = idx2[u] * LANES + lane
+            acc[k2] = max(acc[k2], -key[u])
 
 
 def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tuple[np.ndarray, ...],
@@ -132,35 +144,35 @@ def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tu
     depth: (H, W) uint16 C-contiguous raw units (0 = no data); col: (colx, coly, colz) (W',)
     and row: (rowx, rowy, rowz) (H',) float32, the base-frame ray per raw unit of pixel (u, v)
     is col[:][u] + row[:][v]; t: (3,) float32 camera origin in the base frame, mm.
-    limits: float32 (min_height, max_height, min_height_neg, min_range^2, fov/2, N/fov).
-    bins: int32 (N, beam of angles below the FOV, beam of angles at or above N, stride, dump);
+    limits: float32 (min_height, max_height, min_height_neg, min_range^2, fov/2, N/fov, max_range^2).
+    bins: int32 (N, beam of angles below the FOV, beam of angles at or above N, stride, dump = 3 stride);
     acc: ((dump + 1) * LANES,) float32 accumulator, bin b of lane l at b * LANES + l, updated in place.
     """
     _bin_image()(depth, step, *col, *row, t, limits, bins, acc)
 
 
 @jit_cached
-def _finish(acc: np.ndarray, n: int, stride: int, max_r2: np.float32) -> tuple[np.ndarray, np.ndarray]:
+def _finish(acc: np.ndarray, n: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     hit = np.empty(n, np.float32)
-    extent = np.empty(n, np.float32)
+    far = np.empty(n, np.float32)
+    near = np.empty(n, np.float32)
     for b in range(n):
-        e, h = acc[b * LANES], acc[(stride + b) * LANES]
+        f, h, e = acc[b * LANES], acc[(stride + b) * LANES], acc[(2 * stride + b) * LANES]
         for lane in range(1, LANES):
-            e = max(e, acc[b * LANES + lane])
+            f = max(f, acc[b * LANES + lane])
             h = max(h, acc[(stride + b) * LANES + lane])
-        h = -h  # the nearest candidate's r^2; -(-inf) = inf: none
-        if max_r2 < h < np.inf:  # nearest candidate past max_range: no obstacle, but
-            e, h = max_r2, np.inf  # the beam was observed at least that far (the cap)
-        hit[b] = math.sqrt(h)
-        extent[b] = math.sqrt(e) if e >= 0 else -np.inf
-    return hit, extent
+            e = max(e, acc[(2 * stride + b) * LANES + lane])
+        hit[b] = math.sqrt(-h)  # the nearest candidate's r^2; -(-inf) = inf: none
+        far[b] = math.sqrt(f) if f >= 0 else -np.inf
+        near[b] = math.sqrt(-e)  # inf: no floor point
+    return hit, far, near
 
 
-def finish(acc: np.ndarray, *, n: int, stride: int, max_r2: np.float32) -> tuple[np.ndarray, np.ndarray]:
-    """(hit, extent) (n,) float32 mm of an accumulator filled by ``bin_image``: lanes merged,
-    as ``BeamBinner.finish`` reads its accumulator (a nearest candidate beyond max_range
-    makes the beam free to max_range), in one compiled call."""
-    return _finish(acc, n, stride, np.float32(max_r2))
+def finish(acc: np.ndarray, *, n: int, stride: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(hit, far, near) (n,) float32 mm of an accumulator filled by ``bin_image``, lanes merged, in one
+    compiled call: the nearest obstacle (inf: none), the farthest and the nearest observed floor point
+    (-inf / inf: none)."""
+    return _finish(acc, n, stride)
 
 
 def warm_up() -> None:
@@ -168,6 +180,6 @@ def warm_up() -> None:
     f = np.zeros(2, np.float32)
     depth = np.zeros((1, 2), np.uint16)
     depth.setflags(write=False)  # frames decoded from messages are read-only; the signature accepts both
-    bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.zeros(6, np.float32),
-              np.array([1, 0, 0, 2, 4], np.int32), np.zeros(5 * LANES, np.float32))
-    finish(np.zeros(5 * LANES, np.float32), n=1, stride=2, max_r2=np.float32(1))
+    bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.zeros(7, np.float32),
+              np.array([1, 0, 0, 2, 6], np.int32), np.zeros(7 * LANES, np.float32))
+    finish(np.zeros(7 * LANES, np.float32), n=1, stride=2)

@@ -13,11 +13,14 @@ CLASS_COLOURS = np.array([
     (0, 0, 0),        # no data: black
     (0, 0, 255),      # obstacle: red
     (255, 0, 255),    # hole: magenta
-    (0, 160, 0),      # floor/ceiling: green
+    (0, 160, 0),      # floor (observed free): green
+    (160, 120, 0),    # ceiling: dark cyan
     (0, 200, 255),    # out of range: orange
+    (200, 200, 200),  # body (nearer than MinRange): light grey
     (90, 90, 90),     # outside FOV: grey
 ], np.uint8)
-assert len(CLASS_COLOURS) == len(PIXEL_CLASSES)
+if len(CLASS_COLOURS) != len(PIXEL_CLASSES):
+    raise ImportError("overlay colours and PIXEL_CLASSES differ in length")
 
 
 def overlay_image(labels: np.ndarray, *, node_id: str, stamp_ns: int) -> m.TImage:

@@ -41,12 +41,19 @@ PARAMS: tuple[Param, ...] = (
     Param("JointMotorProxy", "proxy", "", "JointMotor component whose pushMotorStates move the InnerModel's joints"),
     Param("UpdateJoint", "bool", False, "update InnerModel joints (and so the cameras' poses) from JointMotorProxy"),
     Param("MaxFrameAge", "int", 200, "a camera whose newest frame is older stops contributing, ms (host clock)",
-          min=1, editable=True),
-    Param("PublishRate", "float", 0.0, "most scans per second (0: one per new frame)", min=0, editable=True),
-    Param("MotionCompensation", "bool", False, "move each camera's points to the scan's time with odometry"),
-    Param("MemoryTime", "int", 0, "keep obstacles seen in the last MemoryTime ms for blind beams (0: off)",
-          min=0, editable=True),
-    Param("OverlayRate", "float", 0.0, "per-camera debugging overlay images per second (0: off)", min=0,
+          min=1, max=2000, editable=True),
+    Param("PublishRate", "float", 0.0, "most scans per second (0: one per new frame)", min=0, max=1000,
+          editable=True),
+    Param("MotionCompensation", "bool", False, "move each camera's points to the scan's time with odometry "
+          "(only sources whose clock is within 10 ms of this host's)"),
+    Param("MemoryTime", "int", 0, "keep obstacles seen in the last MemoryTime ms: they fill unobserved beams and "
+          "blind zones (0: off)", min=0, max=60000, editable=True),
+    Param("FreeSpaceTime", "int", 0, "keep floor seen free in the last FreeSpaceTime ms (a rolling grid in the "
+          "odometry frame): a blind zone seen free before is known free (0: off)", min=0, max=60000, editable=True),
+    Param("StartFreeRadius", "float", 0.0, "at start-up the disc of this radius (mm) around the robot is taken as "
+          "free until seen otherwise (the robot was put down in open space); 0: assume nothing", min=0,
+          max=10000),
+    Param("OverlayRate", "float", 0.0, "per-camera debugging overlay images per second (0: off)", min=0, max=30,
           editable=True),
 )
 

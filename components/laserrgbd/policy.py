@@ -1,17 +1,26 @@
 """laserrgbd's publication policy, pure: when a scan is due, which sources count, and what the scan
-holds -- freshness, the rate cap, motion compensation, the laser memory. No I/O and no clock:
-times come in as arguments (host monotonic seconds for arrivals, ns stamps for captures), so the
-same rules run live, in lockstep and in unit tests, and the shell (``worker.py``) only calls them.
+holds -- freshness, the rate cap, motion compensation, the laser memory, the free-space grid. No
+I/O and no clock: times come in as arguments (this host's monotonic seconds for arrivals, this
+host's wall-clock ns for everything stamped), so the same rules run live, in lockstep and in unit
+tests, and the shell (``worker.py``) only calls them.
 
-- **Freshness.** A source counts while its newest message arrived within ``max_frame_age_s``
-  (this host's clock, so unsynchronised laptops still work).
+- **Freshness.** A source counts while its newest accepted message arrived within
+  ``max_frame_age_s`` (this host's clock, so laptops whose clocks differ still work).
 - **Rate.** At most ``publish_rate`` scans a second (0: one per new message); a scan held back is
   ``pending`` and goes out at the next chance. ``stale_due`` says when compute() must publish
   without a new message (stale sources must turn unknown).
-- **Stamp.** The oldest contributing capture time; with motion compensation the newest, every
-  camera's points moved there with odometry.
-- **Memory.** Obstacles remembered in the odometry frame fill beams with no current observation;
-  learned from one scan with hits per 100 ms at most.
+- **Stamp.** The oldest contributing capture time, in this host's clock (each source's stamps are
+  corrected by its measured clock offset; a stamp that cannot be true never got this far); with
+  motion compensation the newest, every camera's points moved there with odometry -- but only
+  cameras whose clock, and the odometry's, are within 10 ms of this host's (``Source.same_clock``);
+  the others are fused as captured, and ``problems`` says so.
+- **Blind zones.** Each beam says from where it was observed (``near``). The memory reports an
+  obstacle nearer than that (or in a beam observed not at all); the free-space grid shows a blind
+  zone free when the floor there was seen free lately and nothing since.
+- **Memory and grid** learn from one scan per 100 ms at most (the memory's hits from one scan with
+  hits per 100 ms, so an empty scan never blocks the only sighting), on this host's clock.
+- **Isolation.** A source whose recompute fails is left out of this scan and reported in
+  ``problems``; no source's failure stops the others or the publication.
 """
 
 from __future__ import annotations
@@ -25,45 +34,88 @@ from rclaser.components.lib.odometry import OdometryBuffer
 from rclaser.components.lib.pose import Pose, relative
 from rclaser.interfaces import messages as m
 
-from .fusion import ScanSpec, combine
+from .freespace import FreeSpaceGrid
+from .fusion import BeamPartial, ScanSpec, combine
 from .memory import LaserMemory
-from .sources import CameraSource, Source
+from .sources import SAME_CLOCK_NS, CameraSource, Source
 
-#: the laser memory learns from one scan per this many ns at most
+#: a remembered obstacle is reported in an observed beam only when nearer than its near limit by this, mm (the
+#: very obstacle seen now, remembered a scan ago, is not "in the blind zone")
+BLIND_MARGIN = 50.0
+#: the laser memory and the free-space grid learn from one scan per this many ns at most
 MEMORY_LEARN_NS = 100_000_000
 
 
 @dataclass(frozen=True, kw_only=True)
 class Rules:
-    """The editable keys the policy follows: MaxFrameAge (s here), PublishRate (scans/s, 0 = every
-    message), MotionCompensation, MemoryTime (ms, 0 = off)."""
+    """The keys the policy follows: MaxFrameAge (s here), PublishRate (scans/s, 0 = every message),
+    MotionCompensation, MemoryTime (ms, 0 = off), FreeSpaceTime (ms, 0 = off), StartFreeRadius (mm)."""
 
     max_frame_age_s: float = 0.2
     publish_rate: float = 0.0
     motion_compensation: bool = False
     memory_ms: int = 0
+    free_space_ms: int = 0
+    start_free_radius: float = 0.0
+
+
+@dataclass
+class OdometrySource:
+    """The base's odometry stream: its poses by capture time, and its clock's measured offset."""
+
+    buffer: OdometryBuffer
+    offset_ns: int | None = None
+
+    @property
+    def same_clock(self) -> bool:
+        """Within SAME_CLOCK_NS of this host's clock."""
+        return self.offset_ns is not None and abs(self.offset_ns) <= SAME_CLOCK_NS
 
 
 class ScanPolicy:
     """Decides when laserrgbd publishes and builds each scan from its sources' cached partials."""
 
     def __init__(self, *, spec: ScanSpec, base_id: str, rules: Rules) -> None:
-        self.spec, self.base_id, self.rules = spec, base_id, rules
+        self.spec, self.base_id = spec, base_id
         self.angles = spec.angles()
-        self.odometry = OdometryBuffer()
+        self.odometry = OdometrySource(OdometryBuffer())
         self.memory = LaserMemory(spec=spec, memory_ms=rules.memory_ms)
-        self.memory_learned_ns = -MEMORY_LEARN_NS
+        self.grid: FreeSpaceGrid | None = None
+        self.rules = rules
+        self.follow(rules)
+        self._assumed = False
+        self.memory_learned_ns = self.memory_forgot_ns = self.grid_learned_ns = -MEMORY_LEARN_NS
         self.published_at = -np.inf
         self.pending = False
+        #: what went wrong since the shell last looked: (drop reason, detail); the shell counts and logs them
+        self.problems: list[tuple[str, str]] = []
 
     def follow(self, rules: Rules) -> None:
         """Editable parameters changed."""
         self.rules = rules
         self.memory.memory_ns = rules.memory_ms * 1_000_000
+        if rules.free_space_ms or rules.start_free_radius:
+            if self.grid is None:
+                self.grid = FreeSpaceGrid(keep_ms=rules.free_space_ms)
+            self.grid.keep_ns = rules.free_space_ms * 1_000_000
+        else:
+            self.grid = None
 
-    def add_odometry(self, stamp_ns: int, pose: Pose) -> None:
-        """A base pose at a capture-clock stamp (x, z mm, alpha rad, odometry frame)."""
-        self.odometry.add(stamp_ns, pose)
+    def add_odometry(self, stamp_ns: int, pose: Pose, *, offset_ns: int | None = 0) -> None:
+        """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); offset_ns:
+        the base's clock offset as measured (None: unknown)."""
+        first = not len(self.odometry.buffer)
+        self.odometry.buffer.add(stamp_ns, pose)
+        self.odometry.offset_ns = offset_ns
+        if first:
+            self.assume_start(pose)  # the robot's start, in the odometry frame
+
+    def assume_start(self, pose: Pose = (0.0, 0.0, 0.0)) -> None:
+        """Take the StartFreeRadius disc around the robot's start ``pose`` as free (once: at the first
+        odometry, or at start-up for a laserrgbd with no odometry, whose robot stands at the origin)."""
+        if self.grid is not None and self.rules.start_free_radius and not self._assumed:
+            self.grid.assume_free(pose, self.rules.start_free_radius)
+            self._assumed = True
 
     def due(self, now_s: float) -> bool:
         """May a scan go out now (the rate cap)? A scan held back becomes pending."""
@@ -81,33 +133,99 @@ class ScanPolicy:
         """The sources that count now."""
         return [s for s in sources if s.fresh(now_s, self.rules.max_frame_age_s)]
 
+    def _partials(self, fresh: list[Source]) -> tuple[list[BeamPartial], int | None]:
+        """Each fresh source's partial, motion-compensated where allowed, and the scan's stamp."""
+        stamps = [s.capture_ns for s in fresh]
+        if not stamps:
+            return [], None
+        odo = self.odometry
+        if not (self.rules.motion_compensation and len(odo.buffer)):
+            return [s.partial for s in fresh], min(stamps)
+        if not odo.same_clock:
+            self.problems.append(("clock/odometry", "the odometry's clock is not within 10 ms of this host's: "
+                                                    "no motion compensation"))
+            return [s.partial for s in fresh], min(stamps)
+        scan_ns = max(stamps)
+        to_pose = odo.buffer.pose_at(scan_ns)
+        partials = []
+        for s in fresh:
+            moved = None
+            if isinstance(s, CameraSource):
+                if not s.same_clock:
+                    self.problems.append((f"clock/{s.node_id}", f"camera {s.node_id}'s clock is "
+                                          f"{'unmeasured' if s.offset_ns is None else f'{s.offset_ns / 1e6:+.0f} ms'}"
+                                          " off this host's: fused as captured, not motion-compensated"))
+                else:
+                    motion = relative(odo.buffer.pose_at(s.capture_ns), to_pose)
+                    if any(motion):
+                        try:
+                            moved = s.recompute(motion)
+                        except Exception as exc:  # this source only: never the others or the scan
+                            self.problems.append((f"compensation/{s.node_id}", f"{type(exc).__name__}: {exc}"))
+                            continue
+            partials.append(moved or s.partial)
+        return partials, scan_ns
+
     def scan(self, sources: Iterable[Source], *, now_s: float, now_ns: int) -> m.TLaserData:
-        """The scan of the fresh ``sources`` at host time ``now_s``; ``now_ns`` stamps a scan with no
-        source. Marks it published (``published_at``, no longer pending) and teaches the memory."""
+        """The scan of the fresh ``sources`` at this host's time (``now_s`` monotonic, ``now_ns`` wall).
+        Marks it published (``published_at``, no longer pending) and teaches the memory and the grid."""
         rules = self.rules
-        fresh = self.fresh(sources, now_s)
-        stamps = [s.capture_ns for s in fresh if s.capture_ns]
-        partials = [s.partial for s in fresh]
-        scan_ns = min(stamps) if stamps else now_ns
-        if rules.motion_compensation and stamps and len(self.odometry):
-            scan_ns = max(stamps)
-            to_pose = self.odometry.pose_at(scan_ns)
-            partials = []
-            for s in fresh:
-                motion = relative(self.odometry.pose_at(s.capture_ns), to_pose) if s.capture_ns else None
-                moved = s.recompute(motion) if isinstance(s, CameraSource) and motion and any(motion) else None
-                partials.append(moved or s.partial)
-        remembered = None
-        pose = self.odometry.pose_at(scan_ns) or (0.0, 0.0, 0.0)  # the base at the scan's time
+        partials, scan_ns = self._partials(self.fresh(sources, now_s))
+        scan_ns = scan_ns or now_ns
+        dist, state, near = combine(partials, spec=self.spec)
+        pose = self.odometry.buffer.pose_at(scan_ns) or (0.0, 0.0, 0.0)  # the base at the scan's time
+        # each learns from one scan per 100 ms at most (the memory from scans with hits only: an empty
+        # scan between frames must not block the only sighting); at 90 scans/s they would otherwise
+        # hold ~9x the points for the same picture of the world
+        learn = bool(np.any(state == m.BeamState.HIT)) and now_ns - self.memory_learned_ns >= MEMORY_LEARN_NS
+        forget = now_ns - self.memory_forgot_ns >= MEMORY_LEARN_NS
+        if self.grid is not None and now_ns - self.grid_learned_ns >= MEMORY_LEARN_NS:
+            self._observe_free(now_ns, pose, dist, state, near)
+            self.grid_learned_ns = now_ns
+        observed = (dist.copy(), state.copy(), near.copy())  # what the sensors saw, before memory and grid
         if rules.memory_ms:
-            remembered = self.memory.remembered(now_ns=scan_ns, pose=pose)
-        dist, state = combine(partials, spec=self.spec, remembered=remembered)
-        has_hits = bool(np.any(state == m.BeamState.HIT))
-        if rules.memory_ms and has_hits and scan_ns - self.memory_learned_ns >= MEMORY_LEARN_NS:
-            # learn (and clear) from at most 10 scans with hits a second: at 90 scans/s the
-            # memory would otherwise hold ~9x the points for the same picture of the world
-            self.memory.update(now_ns=scan_ns, pose=pose, angle=self.angles, dist=dist, state=state)
-            self.memory_learned_ns = scan_ns
+            remembered = self.memory.remembered(now_ns=now_ns, pose=pose)
+            # in a blind zone: nearer than the beam was observed, by more than the memory's rounding
+            mem = np.isfinite(remembered) & ((state == m.BeamState.UNKNOWN) | (remembered < near - BLIND_MARGIN))
+            state[mem], dist[mem], near[mem] = m.BeamState.REMEMBERED, remembered[mem], remembered[mem]
+        if self.grid is not None:
+            self._fill_blind_zones(now_ns, pose, dist, state, near)
+        if rules.memory_ms and forget:  # what was observed free is forgotten, hits or not
+            self.memory.forget_seen(pose=pose, dist=observed[0], state=observed[1], near=observed[2])
+            self.memory_forgot_ns = now_ns
+        if rules.memory_ms and learn:
+            self.memory.learn(now_ns=now_ns, pose=pose, angle=self.angles, dist=observed[0], state=observed[1])
+            self.memory_learned_ns = now_ns
         self.published_at, self.pending = now_s, False
         return m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles, dist=dist,
-                            state=state)
+                            state=state, near=near)
+
+    def _observe_free(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray, near: np.ndarray) -> None:
+        """Teach the grid what this scan observed: free floor [near, dist] (a hit: up to a cell before it)."""
+        grid = self.grid
+        hit = state == m.BeamState.HIT
+        free = state == m.BeamState.FREE
+        free_to = np.where(free, dist, np.where(hit, dist - grid.cell, -np.inf))
+        grid.observe(now_ns=now_ns, pose=pose, angle=self.angles.astype(np.float64), near=near.astype(np.float64),
+                     free_to=free_to.astype(np.float64), hit=np.where(hit, dist, np.inf).astype(np.float64))
+
+    def _fill_blind_zones(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray,
+                          near: np.ndarray) -> None:
+        """Where the grid knows the floor free from MinRange out: a blind zone becomes observed (near =
+        MinRange) when known free all the way to the beam's near limit; an unknown beam becomes free out
+        to where the grid knows it. Never over a remembered obstacle."""
+        grid, start = self.grid, self.spec.min_range
+        blind = ((state == m.BeamState.FREE) | (state == m.BeamState.HIT)) & (near > start + grid.cell)
+        unknown = state == m.BeamState.UNKNOWN
+        ask = blind | unknown
+        if not ask.any():
+            return
+        end = np.where(unknown, self.spec.max_range, near)[ask].astype(np.float64)
+        reach = grid.free_reach(now_ns=now_ns, pose=pose, angle=self.angles[ask].astype(np.float64), start=start,
+                                end=end)
+        idx = np.flatnonzero(ask)
+        covered = blind[idx] & (reach >= end - grid.cell)
+        near[idx[covered]] = start
+        opened = unknown[idx] & (reach > start + grid.cell)
+        j = idx[opened]
+        state[j], dist[j], near[j] = m.BeamState.FREE, reach[opened], start

@@ -4,18 +4,38 @@ BeamPartial in the LaserBaseID frame and cached until its next message. No I/O h
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from innermodel import InnerModel
+from innermodel import InnerModel, Node
 from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.runtime import Arrival
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.messages import BeamState
 
 from .fusion import BeamPartial, CameraProjector, ScanSpec, points_partial
+
+#: a source whose clock is within this of this host's (measured from each message's transport
+#: timestamp) is on "one clock": its frames are motion-compensated
+SAME_CLOCK_NS = 10_000_000
+#: a capture stamp (in this host's clock) later than its arrival plus this cannot be true: dropped
+FUTURE_NS = 100_000_000
+#: a capture stamp (in this host's clock) older than this at arrival is not a live stream: dropped
+MAX_DELAY_NS = 2_000_000_000
+#: the clock offset of a source is the lowest (arrival - sent) over this many of its latest messages
+OFFSET_WINDOW = 32
+#: depthFactor (mm per depth unit) of real depth cameras: from 0.05 (20 units per mm) to 10 mm per unit
+DEPTH_FACTOR_RANGE = (0.05, 10.0)
+#: a frame's focal length may differ from its InnerModel node's (scaled by decimation) by this factor at most
+FOCAL_FACTOR = 2.0
+#: fx and fy may differ by this fraction at most
+FOCAL_ASPECT = 0.1
+#: a driver may send frames decimated by an integer factor up to this, with intrinsics scaled to match
+MAX_FRAME_DECIMATION = 8
 
 
 class FrameRejected(ValueError):
@@ -28,10 +48,12 @@ class FrameRejected(ValueError):
 
 @dataclass
 class Source:
-    """What every input shares: its component, node, freshness and latest contribution.
+    """What every input shares: its component, node, freshness, clock and latest contribution.
 
-    arrival_s: host monotonic time of the latest accepted message (freshness is judged on
-    this host's clock, so unsynchronised laptops still work). capture_ns: its header stamp.
+    arrival_s: host monotonic time of the latest accepted message (freshness is judged on this
+    host's clock, so unsynchronised laptops still work). capture_ns: its capture stamp in THIS
+    host's clock (the header stamp minus the measured clock offset). offset_ns: how far the
+    source's clock is ahead of this host's (measured, None until measured). gone_s: when it left.
     """
 
     kind: str
@@ -41,6 +63,9 @@ class Source:
     partial: BeamPartial | None = None
     arrival_s: float = -np.inf
     capture_ns: int = 0
+    offset_ns: int | None = None
+    gone_s: float | None = None
+    _deltas: deque = field(default_factory=lambda: deque(maxlen=OFFSET_WINDOW))
 
     def fresh(self, now_s: float, max_age_s: float) -> bool:
         """True if alive and its latest message arrived within max_age_s."""
@@ -50,6 +75,68 @@ class Source:
         """Drop the cached contribution (the source left)."""
         self.partial = None
 
+    @property
+    def same_clock(self) -> bool:
+        """Is the source's clock measured within SAME_CLOCK_NS of this host's (motion compensation)?"""
+        return self.offset_ns is not None and abs(self.offset_ns) <= SAME_CLOCK_NS
+
+    def admit(self, stamp_ns: int, arrival: Arrival) -> int:
+        """Measure the clock offset from a message's transport timestamp and check its capture stamp;
+        the capture time in this host's clock, or FrameRejected('time') for a stamp that cannot be
+        true (from the future, or too old for a live stream). The offset is updated either way: a bad
+        header stamp never moves it (it comes from the transport, not the header)."""
+        if arrival.sent_ns is not None:
+            self._deltas.append(arrival.wall_ns - arrival.sent_ns)
+            self.offset_ns = -min(self._deltas)
+        local = int(stamp_ns) - (self.offset_ns or 0)
+        if not stamp_ns:
+            raise FrameRejected("time", "no capture stamp")
+        if local > arrival.wall_ns + FUTURE_NS:
+            raise FrameRejected("time", f"stamped {(local - arrival.wall_ns) / 1e6:.0f} ms after it arrived "
+                                        f"(this host's clock{self._offset_text()})")
+        if local < arrival.wall_ns - MAX_DELAY_NS:
+            raise FrameRejected("time", f"stamped {(arrival.wall_ns - local) / 1e6:.0f} ms before it arrived: "
+                                        f"not a live stream (this host's clock{self._offset_text()})")
+        return local
+
+    def _offset_text(self) -> str:
+        return f"; its clock measured {self.offset_ns / 1e6:+.1f} ms off" if self.offset_ns else ""
+
+
+def plausible_camera(msg: m.TDepth, node: Node) -> PinholeCamera:
+    """The pinhole camera of a frame, checked against its InnerModel rgbd node; FrameRejected naming what
+    cannot be true: a size that is not the node's (or the node's divided by an integer up to
+    MAX_FRAME_DECIMATION), focal lengths not finite and positive, off the node's (scaled) by more than
+    FOCAL_FACTOR, or fx and fy differing by more than FOCAL_ASPECT, a principal point outside the
+    image, a depthFactor outside DEPTH_FACTOR_RANGE. A focal of 0 means "the node's" (cx, cy the
+    image centre)."""
+    nw, nh, nf = int(node.width), int(node.height), float(node.focal)
+    w, h = int(msg.width), int(msg.height)
+    k = nw // w if w > 0 and nw % w == 0 else 0
+    if not (1 <= k <= MAX_FRAME_DECIMATION and nh == h * k):
+        raise FrameRejected("size", f"{w}x{h} frame, node {node.id} is {nw}x{nh} (or that divided by 2..."
+                                    f"{MAX_FRAME_DECIMATION})")
+    factor = float(msg.depthFactor)
+    lo, hi = DEPTH_FACTOR_RANGE
+    if not (math.isfinite(factor) and lo <= factor <= hi):
+        raise FrameRejected("intrinsics", f"depthFactor {factor} mm per unit: real depth cameras use {lo}..{hi}")
+    expected = nf / k
+    fx = float(msg.focalx) or expected
+    fy = float(msg.focaly) or expected
+    cx = float(msg.cx) if msg.focalx else w / 2
+    cy = float(msg.cy) if msg.focaly else h / 2
+    for name, f in (("focalx", fx), ("focaly", fy)):
+        if not (math.isfinite(f) and expected / FOCAL_FACTOR <= f <= expected * FOCAL_FACTOR):
+            raise FrameRejected("intrinsics", f"{name} {f} px: node {node.id}'s focal is {nf} px"
+                                              f"{f' ({expected:g} px at 1/{k} size)' if k > 1 else ''}; at most "
+                                              f"{FOCAL_FACTOR:g}x off is accepted")
+    if abs(fx / fy - 1.0) > FOCAL_ASPECT:
+        raise FrameRejected("intrinsics", f"focalx {fx} and focaly {fy} px differ by more than "
+                                          f"{FOCAL_ASPECT:.0%}")
+    if not (math.isfinite(cx) and math.isfinite(cy) and 0 <= cx <= w and 0 <= cy <= h):
+        raise FrameRejected("intrinsics", f"principal point ({cx}, {cy}) px is outside the {w}x{h} image")
+    return PinholeCamera(width=w, height=h, fx=fx, fy=fy, cx=cx, cy=cy)
+
 
 @dataclass
 class CameraSource(Source):
@@ -57,34 +144,38 @@ class CameraSource(Source):
 
     projector: CameraProjector | None = None
     projector_key: tuple = ()
+    max_bytes: int | None = None  #: the largest frame message accepted, bytes
     last_depth: m.TDepth | None = None
     overlay_at_s: float = -np.inf
     fuse_ms: deque = field(default_factory=lambda: deque(maxlen=300))  # the latest binning times, ms
 
     def accept(self, msg: m.TDepth, *, spec: ScanSpec, im: InnerModel, base_id: str, decimation: int,
-               arrival_s: float) -> None:
-        """Check a frame against the rgbd node and bin it; FrameRejected if unusable."""
+               arrival: Arrival) -> None:
+        """Check a frame against the rgbd node (size, intrinsics, stamp) and bin it; FrameRejected if it
+        cannot be used. A rejected frame changes nothing: the last good model and partial stay."""
         node = im.node(self.node_id)
         if msg.header.nodeId and msg.header.nodeId != self.node_id:
             raise FrameRejected("node", f"frame of node {msg.header.nodeId!r}, this camera is {self.node_id!r}")
         if msg.compressed:
             raise FrameRejected("compressed", "compressed depth is not supported")
-        if (msg.width, msg.height) != (int(node.width), int(node.height)):
-            raise FrameRejected("size", f"{msg.width}x{msg.height} frame, node {self.node_id} is "
-                                        f"{int(node.width)}x{int(node.height)}")
-        fx, fy = (msg.focalx or node.focal), (msg.focaly or node.focal)
-        cx = msg.cx if msg.focalx else msg.width / 2
-        cy = msg.cy if msg.focaly else msg.height / 2
+        camera = plausible_camera(msg, node)
+        capture_ns = self.admit(msg.header.stampNs, arrival)
         pose = im.transformation_matrix(base_id, self.node_id)
-        key = (msg.width, msg.height, fx, fy, cx, cy, pose.tobytes(), decimation)
+        key = (camera, pose.tobytes(), decimation)
+        projector = self.projector
         if key != self.projector_key:
-            cam = PinholeCamera(width=msg.width, height=msg.height, fx=fx, fy=fy, cx=cx, cy=cy)
-            self.projector = CameraProjector(spec=spec, camera=cam, base_from_camera=pose, decimation=decimation)
-            self.projector_key = key
+            try:
+                projector = CameraProjector(spec=spec, camera=camera, base_from_camera=pose, decimation=decimation)
+            except ValueError as exc:
+                raise FrameRejected("geometry", str(exc)) from None
         t0 = time.perf_counter()
-        self.partial = self.projector.project(msg.array(), depth_factor=msg.depthFactor)
+        try:
+            partial = projector.project(msg.array(), depth_factor=msg.depthFactor)
+        except ValueError as exc:  # a geometry the kernel must not see (points beyond float32)
+            raise FrameRejected("geometry", str(exc)) from None
         self.fuse_ms.append((time.perf_counter() - t0) * 1e3)
-        self.last_depth, self.arrival_s, self.capture_ns = msg, arrival_s, msg.header.stampNs
+        self.projector, self.projector_key = projector, key
+        self.partial, self.last_depth, self.arrival_s, self.capture_ns = partial, msg, arrival.monotonic_s, capture_ns
 
     def recompute(self, motion: tuple[float, float, float]) -> BeamPartial | None:
         """The latest frame binned after a planar motion (motion compensation)."""
@@ -98,26 +189,31 @@ class CameraSource(Source):
 class LaserSource(Source):
     """A 2D laser (or another laserRGBD's scan) at an InnerModel node."""
 
-    def accept(self, msg: m.TLaserData, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival_s: float) -> None:
+    def accept(self, msg: m.TLaserData, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Readings -> points in the laser's node frame (x = d sin a, z = d cos a, y = 0) ->
-        base frame. Hits (and remembered obstacles) may be obstacles; free readings (a
-        no-return at the laser's maximum) only extend the observed extent."""
+        base frame. Hits (and remembered obstacles) may be obstacles; free readings (a no-return at
+        the laser's maximum) show free space out to them; each reading's ray is observed from its
+        ``near`` limit on (a laser's minimum range; another laserRGBD's blind zone), never nearer."""
         state = np.asarray(msg.state)
         use = (state == BeamState.HIT) | (state == BeamState.FREE) | (state == BeamState.REMEMBERED)
         a, d = np.asarray(msg.angle, np.float64)[use], np.asarray(msg.dist, np.float64)[use]
         pts = np.stack([d * np.sin(a), np.zeros_like(d), d * np.cos(a)], axis=1)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
-        self.partial = points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE)
-        self.arrival_s, self.capture_ns = arrival_s, msg.header.stampNs
+        origin = im.transform(base_id, np.zeros(3), self.node_id)
+        capture_ns = self.admit(msg.header.stampNs, arrival)
+        self.partial = points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE, origin=origin,
+                                      near=np.asarray(msg.near, np.float64)[use])
+        self.arrival_s, self.capture_ns = arrival.monotonic_s, capture_ns
 
 
 @dataclass
 class PointsSource(Source):
     """A generic point sensor (sonar, IR, bumper, 3D): points in its node's frame."""
 
-    def accept(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival_s: float) -> None:
+    def accept(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Points -> base frame -> binned with the height filter."""
+        capture_ns = self.admit(msg.header.stampNs, arrival)
         pts = msg.array().astype(np.float64)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
         self.partial = points_partial(pts, spec=spec, height_filter=True)
-        self.arrival_s, self.capture_ns = arrival_s, msg.header.stampNs
+        self.arrival_s, self.capture_ns = arrival.monotonic_s, capture_ns

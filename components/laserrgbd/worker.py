@@ -1,7 +1,10 @@
-"""laserrgbd: the component shell around the fusion core -- subscriptions, discovery,
-freshness, memory, motion compensation, publication. Event-driven: a scan is published
-each time a new frame arrives (at most PublishRate per second), from the cached
-contribution of every fresh source; compute() only publishes when sources go stale.
+"""laserrgbd: the component shell around the fusion core and its publication policy --
+subscriptions (each bounded in size before decoding; one for all the cameras' frames),
+discovery (a departed camera released after RELEASE_AFTER_S), the checks a frame must pass,
+the clocks of its sources, publication.
+Event-driven: a scan is published each time a new frame arrives (at most PublishRate per
+second), from the cached contribution of every fresh source; compute() publishes when sources
+go stale, releases departed cameras, and says loudly when there is nothing to fuse.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rclaser.components.lib.servants import LaserServant
-from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime import Arrival, Config, Param, Worker, run_component
 from rclaser.components.runtime.joints import follow_joints
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
@@ -30,7 +33,18 @@ from . import kernel
 from .overlay import overlay_image
 from .params import PARAMS, LaserRGBDSettings, fov_degrees, load_settings
 from .policy import Rules, ScanPolicy
-from .sources import CameraSource, FrameRejected, LaserSource, PointsSource, Source
+from .sources import MAX_DELAY_NS, CameraSource, FrameRejected, LaserSource, PointsSource, Source
+
+#: a camera that left is released (its subscription and state) after this long, s
+RELEASE_AFTER_S = 5.0
+#: with no source configured or discovered, say so this often, s
+NO_SOURCE_EVERY_S = 10.0
+#: the largest messages accepted (checked before decoding), bytes: a depth frame is its node's W x H x 2
+#: plus this; a scan, points and a base state at most these
+MESSAGE_SLACK = 64 * 1024
+MAX_SCAN_BYTES = 4 * 1024 * 1024
+MAX_POINTS_BYTES = 32 * 1024 * 1024
+MAX_BASE_STATE_BYTES = 64 * 1024
 
 
 class LaserRGBD(Worker):
@@ -58,10 +72,11 @@ class LaserRGBD(Worker):
     def _rules(self) -> Rules:
         cfg = self.cfg
         return Rules(max_frame_age_s=cfg["MaxFrameAge"] / 1000, publish_rate=cfg["PublishRate"],
-                     motion_compensation=cfg["MotionCompensation"], memory_ms=cfg["MemoryTime"])
+                     motion_compensation=cfg["MotionCompensation"], memory_ms=cfg["MemoryTime"],
+                     free_space_ms=cfg["FreeSpaceTime"], start_free_radius=cfg["StartFreeRadius"])
 
     def on_parameters(self, changed: dict) -> None:
-        """MaxFrameAge, PublishRate, MemoryTime changed: the policy follows."""
+        """MaxFrameAge, PublishRate, MemoryTime, FreeSpaceTime changed: the policy follows."""
         self.policy.follow(self._rules())
 
     # ------------------------------------------------------------------ lifecycle
@@ -79,22 +94,33 @@ class LaserRGBD(Worker):
         self.others: list[Source] = []
         self.base_state = m.TBaseState()
         self.latencies: deque[float] = deque(maxlen=2000)
+        self.configured = {cam.component for cam in s.cameras}
+        self.noticed: set[str] = set()  # clock notices logged once each
+        self.no_source_at = -np.inf
+        self.odometry_offset_ns: int | None = None
+        self.odometry_deltas: deque[int] = deque(maxlen=32)
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
+        # one subscription to every camera's frames (configured or discovered: no declaration per camera)
+        self.rt.subscribe_any(CAMERA_RGBD_SIMPLE, "pushDepth", self._on_any_depth, max_bytes=self._depth_limit)
         for spec_in in s.lasers:
             src = LaserSource("laser", spec_in.component, spec_in.node_id)
             self.others.append(src)
-            self.rt.subscribe(spec_in.component, LASER, "pushLaserData", lambda msg, src=src: self._on_other(src, msg))
+            self.rt.subscribe(spec_in.component, LASER, "pushLaserData", lambda msg, a, src=src: self._on_other(
+                src, msg, a), with_meta=True, max_bytes=MAX_SCAN_BYTES)
         for spec_in in s.point_sensors:
             src = PointsSource("points", spec_in.component, spec_in.node_id)
             self.others.append(src)
-            self.rt.subscribe(spec_in.component, POINT_CLOUD, "pushPoints",
-                              lambda msg, src=src: self._on_other(src, msg))
+            self.rt.subscribe(spec_in.component, POINT_CLOUD, "pushPoints", lambda msg, a, src=src: self._on_other(
+                src, msg, a), with_meta=True, max_bytes=MAX_POINTS_BYTES)
         if s.odometry:
-            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state)
-        elif self.cfg["MotionCompensation"] or self.cfg["MemoryTime"]:
-            self.log.warning("MotionCompensation/MemoryTime without DifferentialRobotProxy: the robot is "
-                             "taken as standing still")
+            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state, with_meta=True,
+                              max_bytes=MAX_BASE_STATE_BYTES)
+        else:
+            self.policy.assume_start()  # no odometry: the robot is taken as standing at the origin
+            if self.cfg["MotionCompensation"] or self.cfg["MemoryTime"] or self.cfg["FreeSpaceTime"]:
+                self.log.warning("MotionCompensation/MemoryTime/FreeSpaceTime without DifferentialRobotProxy: "
+                                 "the robot is taken as standing still")
         if self.cfg["UpdateJoint"] and self.cfg["JointMotorProxy"]:
             follow_joints(self, self.im, self.cfg["JointMotorProxy"])  # cameras are re-projected from new poses
             self.log.info("joints follow %s", self.cfg["JointMotorProxy"])
@@ -104,24 +130,59 @@ class LaserRGBD(Worker):
         self.log.info("%d beams over %.1f deg, %d cameras configured%s, %d other inputs", self.spec.laser_size,
                       np.degrees(self.spec.fov), len(self.cameras),
                       f", discovering '{s.auto_pattern}'" if s.auto_pattern else "", len(self.others))
+        self._say_if_nothing_to_fuse(self.rt.clock.monotonic())
 
     def compute(self) -> None:
-        """Publish when a scan is due but no frame came (stale sources must turn unknown)."""
+        """Publish when a scan is due but no frame came (stale sources must turn unknown); release
+        departed cameras; say so when nothing is there to fuse."""
         now = self.rt.clock.monotonic()
         if self.policy.stale_due(now, self.cfg["Period"] / 1000):
             self._publish(now, trigger_s=None)
+        gone = [name for name, src in self.cameras.items() if src.gone_s is not None
+                and now - src.gone_s >= RELEASE_AFTER_S and name not in self.configured]
+        for name in gone:
+            self._release_camera(name)
+        self._say_if_nothing_to_fuse(now)
+
+    def _say_if_nothing_to_fuse(self, now: float) -> None:
+        """No source configured, and none discovered: every beam is unknown. Say it at start and every
+        NO_SOURCE_EVERY_S (a .conf that lost its RGBDProxies must not look like a working laser)."""
+        if self.cameras or self.others or now - self.no_source_at < NO_SOURCE_EVERY_S:
+            return
+        self.no_source_at = now
+        how = (f"none discovered yet (RGBDProxies = {self.settings.auto_pattern}: waiting for a camera whose node "
+               f"is an rgbd node of {self.cfg['InnerModelPath']})" if self.settings.auto_pattern else
+               "set RGBDProxies = auto, or RGBDProxyN/RGBDIDN, LaserProxyN/LaserIDN or PointsProxyN/PointsIDN")
+        self.log.warning("NO SOURCE TO FUSE: every beam of the scan is unknown -- %s", how)
 
     # ------------------------------------------------------------------ discovery
     def _add_camera(self, component: str, node_id: str) -> CameraSource:
         src = CameraSource("camera", component, node_id, alive=True)
+        node = self.im.node(node_id)
+        src.max_bytes = int(node.width) * int(node.height) * 2 + MESSAGE_SLACK  # a frame of the node's size
         self.cameras[component] = src
-        self.rt.subscribe(component, CAMERA_RGBD_SIMPLE, "pushDepth",
-                          lambda msg, arrival, src=src: self._on_depth(src, msg, arrival), with_arrival=True)
         return src
+
+    def _depth_limit(self, component: str) -> int | None:
+        """The largest frame accepted from a camera, checked before decoding; None: not a camera fused."""
+        src = self.cameras.get(component)
+        return None if src is None else src.max_bytes
+
+    def _on_any_depth(self, component: str, msg: m.TDepth, arrival: Arrival) -> None:
+        src = self.cameras.get(component)
+        if src is not None:
+            self._on_depth(src, msg, arrival)
+
+    def _release_camera(self, component: str) -> None:
+        """Forget a departed camera entirely (it is re-added if it comes back)."""
+        src = self.cameras.pop(component)
+        self.rt.stats.count("released/camera")
+        self.log.debug("released camera %s (node %s): gone for %.0f s", component, src.node_id, RELEASE_AFTER_S)
 
     def _on_camera_join(self, peer: keys.Peer) -> None:
         if peer.component in self.cameras:
             self.cameras[peer.component].alive = True
+            self.cameras[peer.component].gone_s = None
             return
         pattern = self.settings.auto_pattern
         if not pattern:
@@ -140,36 +201,55 @@ class LaserRGBD(Worker):
         src = self.cameras.get(peer.component)
         if src is not None:
             src.alive = False
+            src.gone_s = self.rt.clock.monotonic()
             src.forget()
             self._publish(self.rt.clock.monotonic(), trigger_s=None)
 
     # ------------------------------------------------------------------ inputs
-    def _on_depth(self, src: CameraSource, msg: m.TDepth, arrival: float) -> None:
+    def _on_depth(self, src: CameraSource, msg: m.TDepth, arrival: Arrival) -> None:
+        if src.gone_s is not None and not src.alive:
+            return  # a last frame after it left
         try:
             src.accept(msg, spec=self.spec, im=self.im, base_id=self.base_id,
-                       decimation=self.settings.decimation, arrival_s=arrival)
-        except FrameRejected as exc:
+                       decimation=self.settings.decimation, arrival=arrival)
+        except FrameRejected as exc:  # counted against this camera only; nothing of it reaches the scan
             self.rt.drop(f"{exc.reason}/{src.node_id}", exc)
+            return
+        except Exception as exc:  # anything else a frame can cause: still this camera's, never an error
+            self.rt.drop(f"failed/{src.node_id}", f"{type(exc).__name__}: {exc}")
             return
         src.alive = True
         self.rt.stats.count(f"camera/{src.node_id}/frames")
-        self._maybe_overlay(src, arrival)
-        self._publish(arrival, trigger_s=arrival)
+        self._maybe_overlay(src, arrival.monotonic_s)
+        self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
-    def _on_other(self, src: Source, msg: object) -> None:
-        arrival = self.rt.clock.monotonic()
+    def _on_other(self, src: Source, msg: object, arrival: Arrival) -> None:
         try:
-            src.accept(msg, spec=self.spec, im=self.im, base_id=self.base_id, arrival_s=arrival)
+            src.accept(msg, spec=self.spec, im=self.im, base_id=self.base_id, arrival=arrival)
+        except FrameRejected as exc:
+            self.rt.drop(f"{exc.reason}/{src.node_id}", exc)
+            return
         except Exception as exc:  # a malformed reading array, an unknown node
-            self.rt.drop(f"{src.kind}/{src.node_id}", exc)
+            self.rt.drop(f"{src.kind}/{src.node_id}", f"{type(exc).__name__}: {exc}")
             return
         self.rt.stats.count(f"{src.kind}/{src.node_id}/messages")
-        self._publish(arrival, trigger_s=arrival)
+        self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
-    def _on_base_state(self, msg: m.TBaseState) -> None:
+    def _on_base_state(self, msg: m.TBaseState, arrival: Arrival) -> None:
+        """Odometry: its clock measured as a camera's is, its stamp checked, kept in this host's clock."""
+        if arrival.sent_ns is not None:
+            self.odometry_deltas.append(arrival.wall_ns - arrival.sent_ns)
+            self.odometry_offset_ns = -min(self.odometry_deltas)
+        pose = (float(msg.x), float(msg.z), float(msg.alpha))
+        stamp = int(msg.header.stampNs) - (self.odometry_offset_ns or 0) if msg.header.stampNs else arrival.wall_ns
+        if not (arrival.wall_ns - MAX_DELAY_NS <= stamp <= arrival.wall_ns + 100_000_000) \
+                or not all(np.isfinite(pose)):
+            ahead_ms = (stamp - arrival.wall_ns) / 1e6
+            self.rt.drop("time/odometry" if all(np.isfinite(pose)) else "odometry",
+                         f"a base state stamped {ahead_ms:+.0f} ms from its arrival, pose {pose}")
+            return
         self.base_state = msg
-        self.policy.add_odometry(msg.header.stampNs or self.rt.clock.now_ns(),
-                                 (float(msg.x), float(msg.z), float(msg.alpha)))
+        self.policy.add_odometry(stamp, pose, offset_ns=self.odometry_offset_ns)
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
@@ -179,6 +259,14 @@ class LaserRGBD(Worker):
                                             now_ns=self.rt.clock.now_ns()))
         if trigger_s is not None:
             self.latencies.append((self.rt.clock.monotonic() - trigger_s) * 1000)
+        for reason, detail in self.policy.problems:
+            if reason.startswith("clock/"):  # a standing condition: said once, shown in getState
+                if reason not in self.noticed:
+                    self.noticed.add(reason)
+                    self.log.warning("%s (run clock synchronisation, e.g. chrony, between the hosts)", detail)
+            else:
+                self.rt.drop(reason, detail)
+        self.policy.problems.clear()
 
     def _maybe_overlay(self, src: CameraSource, now: float) -> None:
         rate = self.cfg["OverlayRate"]
@@ -202,9 +290,24 @@ class LaserRGBD(Worker):
             lat = np.array(self.latencies)
             self.rt.stats.gauge("scan/latency_ms_p50", float(np.percentile(lat, 50)))
             self.rt.stats.gauge("scan/latency_ms_p99", float(np.percentile(lat, 99)))
-        if self.laser.scan is not None:
+            if src.offset_ns is not None:
+                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/clock_offset_ms", round(src.offset_ns / 1e6, 3))
+                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/same_clock", float(src.same_clock))
+        g = self.rt.stats.gauge
+        g("sources/configured", float(len(self.configured) + len(self.others)))
+        g("sources/cameras", float(len(self.cameras)))
+        g("sources/fresh", float(len(self.policy.fresh((*self.cameras.values(), *self.others), now))))
+        if self.odometry_offset_ns is not None:
+            g("odometry/clock_offset_ms", round(self.odometry_offset_ns / 1e6, 3))
+        g("memory/points", float(len(self.policy.memory)))
+        if self.policy.grid is not None:
+            g("freespace/cells", float(self.policy.grid.free_cells(self.rt.clock.now_ns())))
+        scan = self.laser.scan
+        if scan is not None:
             for st in m.BeamState:
-                self.rt.stats.gauge(f"scan/beams_{st.name.lower()}", float((self.laser.scan.state == st).sum()))
+                g(f"scan/beams_{st.name.lower()}", float((scan.state == st).sum()))
+            seen = (scan.state == m.BeamState.HIT) | (scan.state == m.BeamState.FREE)
+            g("scan/beams_blind", float((seen & (scan.near > self.spec.min_range + 1.0)).sum()))
 
     def _conf(self) -> m.LaserConfData:
         """The scan's geometry: angleIni/angleRes in rad, ranges in mm, maxDegrees in degrees."""

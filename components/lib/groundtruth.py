@@ -12,7 +12,7 @@ from rclaser.interfaces.idsl import SIMULATOR
 from .pose import base_pose_matrix
 
 TRUTH_PARAMS = (
-    Param("SimulatorProxy", "str", "simulator", "the simulator component whose ground truth it follows"),
+    Param("SimulatorProxy", "proxy", "simulator", "the simulator component whose ground truth it follows"),
     Param("MaxTruthAge", "int", 500, "publish nothing when the newest ground truth is older, ms", min=1),
 )
 

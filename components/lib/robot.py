@@ -35,12 +35,14 @@ class RobotState:
 
 @dataclass(frozen=True, kw_only=True)
 class Scan:
-    """A scan in the base frame: angle (N,) rad, dist (N,) mm, state (N,) BeamState; t_s its time (s)."""
+    """A scan in the base frame: angle (N,) rad, dist (N,) mm, state (N,) BeamState, near (N,) mm (each
+    beam observed from there out; nearer is a blind zone); t_s its time (s)."""
 
     t_s: float
     angle: np.ndarray
     dist: np.ndarray
     state: np.ndarray
+    near: np.ndarray
 
 
 class Robot(Protocol):
@@ -97,7 +99,8 @@ class BusRobot:
         if self._scan is None or self.now_s() - self._scan_s > self.max_scan_age_s:
             return None
         s = self._scan
-        return Scan(t_s=self._scan_s, angle=np.asarray(s.angle), dist=np.asarray(s.dist), state=np.asarray(s.state))
+        return Scan(t_s=self._scan_s, angle=np.asarray(s.angle), dist=np.asarray(s.dist), state=np.asarray(s.state),
+                    near=np.asarray(s.near))
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """setSpeedBase; False (dropped and counted) when the base does not answer."""
@@ -167,7 +170,7 @@ class KinematicRobot:
         hit = dist <= self.max_range
         state = np.where(hit, m.BeamState.HIT, m.BeamState.FREE).astype(np.uint8)
         return Scan(t_s=self.t_s, angle=self.angles, dist=np.where(hit, dist, self.max_range).astype(np.float32),
-                    state=state)
+                    state=state, near=np.zeros(self.beams, np.float32))  # a laser at the centre: no blind zone
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """Take the command (clamped)."""

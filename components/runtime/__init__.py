@@ -5,7 +5,7 @@ Import what a worker needs from here; ``zenoh_runtime`` (and ``session``) are th
 modules that import Zenoh, and they are loaded only by ``run_component``.
 """
 
-from .api import Publisher, Runtime, Subscription, Worker
+from .api import Arrival, Publisher, Runtime, Subscription, Worker
 from .conf import Config, ConfigError, Param
 from .proxies import (
     CameraRGBDSimplePrx,
@@ -29,6 +29,6 @@ def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> in
     return run(worker_cls, argv)
 
 
-__all__ = ["CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
+__all__ = ["Arrival", "CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
            "GenericBasePrx", "JointMotorPrx", "LaserPrx", "Param", "PointCloudPrx", "ProxyUnavailable", "Prx",
            "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription", "Worker", "run_component"]

@@ -21,6 +21,7 @@ import dataclasses
 import logging
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar
 
 from rclaser.interfaces import keys
@@ -39,6 +40,8 @@ ZENOH_PARAMS: tuple[Param, ...] = (
     Param("Zenoh.Scouting", "bool", True, "multicast scouting: find peers on the LAN by themselves"),
     Param("Zenoh.LeaseMs", "int", 1000, "link lease, ms: a silent peer is declared dead after it", min=100),
     Param("Zenoh.SharedMemory", "bool", True, "shared-memory transport between processes of one host"),
+    Param("Zenoh.MaxMessageBytes", "int", 16 * 1024 * 1024, "the largest message this session accepts, bytes "
+          "(Zenoh drops larger ones before buffering them)", min=65536, max=1 << 30),
     Param("Zenoh.Config", "path", "", "a Zenoh JSON5 config file applied first (the keys above override it)"),
 )
 
@@ -52,6 +55,21 @@ RUNTIME_PARAMS: tuple[Param, ...] = (
 )
 
 P = TypeVar("P", bound=Prx)
+
+#: a drop reason is logged at most once per this many seconds (counted always)
+DROP_LOG_EVERY_S = 10.0
+
+
+@dataclass(frozen=True)
+class Arrival:
+    """When a message arrived: ``monotonic_s`` and ``wall_ns`` on this host's clocks (taken before
+    decoding and waiting for the lock), and ``sent_ns``, the sender's wall clock when it was sent
+    (Zenoh's timestamp of the sample, ns since the Unix epoch; None where the transport has none).
+    ``wall_ns - sent_ns`` is the transport's latency plus the sender's clock offset."""
+
+    monotonic_s: float
+    wall_ns: int
+    sent_ns: int | None = None
 
 
 class Subscription(Protocol):
@@ -184,6 +202,7 @@ class Runtime(abc.ABC):
         self.state = "Starting"
         self.closing = False
         self.started_at = clock.monotonic()
+        self._drop_logged: dict[str, float] = {}
         self._inbound: list[_Handle] = []  # subscriptions and watches: withdrawn first when closing
         self._outbound: list[_Handle] = []  # publishers, queryables, tokens: withdrawn after stop()
         self.worker = worker_cls(self)
@@ -210,27 +229,59 @@ class Runtime(abc.ABC):
         return cls(self._caller(cls.INTERFACE, keys.check_name(component)))
 
     def subscribe(self, component: str, interface: Interface, stream: str, callback: Callable[..., None], *,
-                  with_arrival: bool = False, max_bytes: int | None = None) -> Subscription:
+                  with_arrival: bool = False, with_meta: bool = False, max_bytes: int | None = None) -> Subscription:
         """Call ``callback(message)`` (under the lock) for each message of ``component``'s stream --
         ``callback(message, arrival_s)`` with ``with_arrival``, arrival_s being the monotonic time the
-        message arrived, before decoding and waiting for the lock. A payload that does not decode, or is
-        larger than ``max_bytes`` (checked before decoding), is dropped, counted and logged. Returns the
-        subscription (``undeclare()`` ends it)."""
+        message arrived, before decoding and waiting for the lock; ``callback(message, arrival)`` with
+        ``with_meta``, an ``Arrival``. A payload that does not decode, or is larger than ``max_bytes``
+        (checked before decoding), is dropped, counted and logged. Returns the subscription
+        (``undeclare()`` ends it)."""
         cls = interface.stream(stream)
         key = keys.member_key(keys.check_name(component), interface.name, stream)
         counter = f"{component}/{interface.name}/{stream}"
 
-        def deliver(msg: object, arrival: float) -> None:
+        def deliver(msg: object, arrival: Arrival, _key: str) -> None:
             with self.lock:
                 if self.closing:
                     return
                 try:
-                    callback(msg, arrival) if with_arrival else callback(msg)
+                    if with_meta:
+                        callback(msg, arrival)
+                    elif with_arrival:
+                        callback(msg, arrival.monotonic_s)
+                    else:
+                        callback(msg)
                 except Exception:
                     self.stats.count(f"errors/{counter}")
                     self.log.exception("callback for %s failed", counter)
 
-        undeclare = self._subscribe(key, cls, counter, deliver, max_bytes)
+        undeclare = self._subscribe(key, cls, counter, deliver, (lambda _key: max_bytes))
+        return _Handle(self._inbound, undeclare, self.log)
+
+    def subscribe_any(self, interface: Interface, stream: str, callback: Callable[[str, object, Arrival], None], *,
+                      max_bytes: Callable[[str], int | None]) -> Subscription:
+        """One subscription to ``stream`` of every component: ``callback(component, message, arrival)``
+        under the lock. ``max_bytes(component)``, asked before decoding: the largest payload accepted from
+        it, or None for a component not wanted now (its messages are dropped undecoded, counted as
+        'ignored/<Interface>/<stream>'). Discovery with one declaration, whatever joins and leaves."""
+        cls = interface.stream(stream)
+        counter = f"{interface.name}/{stream}"
+
+        def deliver(msg: object, arrival: Arrival, key: str) -> None:
+            with self.lock:
+                if self.closing:
+                    return
+                try:
+                    callback(keys.component_of(key), msg, arrival)
+                except Exception:
+                    self.stats.count(f"errors/{counter}")
+                    self.log.exception("callback for %s failed", counter)
+
+        def limit(key: str) -> int | None:
+            return max_bytes(keys.component_of(key))
+
+        undeclare = self._subscribe(keys.member_key("*", interface.name, stream), cls, counter, deliver, limit,
+                                    wanted=True)
         return _Handle(self._inbound, undeclare, self.log)
 
     def watch(self, interface: Interface, *, on_join: Callable[[keys.Peer], None],
@@ -255,11 +306,15 @@ class Runtime(abc.ABC):
         return _Handle(self._inbound, undeclare, self.log)
 
     def drop(self, reason: str, detail: object = "") -> None:
-        """Count a dropped input under 'dropped/<reason>' and log it (first 5, then every 100th)."""
+        """Count a dropped input under 'dropped/<reason>' and log it: the first of each reason at once, then
+        at most one line per reason every DROP_LOG_EVERY_S seconds, with the count so far."""
         name = f"dropped/{reason}"
         self.stats.count(name)
         n = self.stats.get(name)
-        if n <= 5 or n % 100 == 0:
+        now = self.clock.monotonic()
+        last = self._drop_logged.get(reason)
+        if last is None or now - last >= DROP_LOG_EVERY_S:
+            self._drop_logged[reason] = now
             self.log.warning("dropped (%s, %d so far): %s", reason, n, detail)
 
     # ------------------------------------------------------------------ shared by the transports
@@ -291,11 +346,12 @@ class Runtime(abc.ABC):
         """The transport's carrier of proxy calls to ``component``'s ``interface``."""
 
     @abc.abstractmethod
-    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
-                   max_bytes: int | None) -> Callable[[], None]:
-        """Deliver each message of ``key`` (decoded as ``cls``; drops counted as 'decode/<counter>' or
-        'size/<counter>') to ``deliver(msg, arrival_s)``, counting 'received/<counter>'; the undeclare
-        function."""
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, Arrival, str], None],
+                   max_bytes: Callable[[str], int | None], *, wanted: bool = False) -> Callable[[], None]:
+        """Deliver each message of ``key`` (a key or a pattern with ``*`` chunks; decoded as ``cls``; drops
+        counted as 'decode/<counter>' or 'size/<counter>') to ``deliver(msg, arrival, its key)``, counting
+        'received/<counter>'. ``max_bytes(its key)``: the largest payload accepted (None: any; with
+        ``wanted``, None means not wanted: dropped undecoded as 'ignored/<counter>'). The undeclare function."""
 
     @abc.abstractmethod
     def _watch(self, interface: Interface, component: str,

@@ -9,7 +9,8 @@ import numpy as np
 
 from rclaser.interfaces import messages as m
 
-from .conf import ConfigError, convert, load_conf, resolve
+from .component_conf import config_of
+from .conf import ConfigError, convert, load_conf
 
 if TYPE_CHECKING:
     from .api import Runtime
@@ -71,10 +72,11 @@ class CommonBehaviorServant:
     def reloadConfig(self) -> None:
         """Re-read the .conf; editable keys that changed are applied, others need a restart."""
         cfg = self.rt.cfg
-        try:
-            fresh = resolve(load_conf(cfg.conf.path), cfg.params,
-                            endpoints=[f"{a}.Endpoints" for _, a in self.rt.worker.IMPLEMENTS])
-            type(self.rt.worker).check(fresh)
+        try:  # the file again, with what came from elsewhere as at start: shared settings, --set overrides
+            kept = list(cfg.conf.entries.values())
+            conf = load_conf(cfg.conf.path).merged([e for e in kept if e.shared], override=False)
+            conf = conf.merged([e for e in kept if e.origin and not e.shared], override=True)
+            fresh = config_of(type(self.rt.worker), conf)
         except ConfigError as exc:
             raise ValueError(str(exc)) from None
         changed = {k: v for k, v in fresh.values.items() if cfg.values.get(k) != v}

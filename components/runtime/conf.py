@@ -115,12 +115,26 @@ def parse_conf_text(text: str, *, path: str = "<conf>") -> ConfFile:
     return conf
 
 
-def load_conf(path: str | Path) -> ConfFile:
-    """Read and parse a ``.conf`` file; ConfigError if it cannot be read."""
+def read_utf8(path: str | Path) -> tuple[str, int | None, str]:
+    """A UTF-8 text file: (text, None, ''), or ('', line, problem) for bytes that are not UTF-8 (the
+    line of the first bad byte); OSError if it cannot be read."""
+    data = Path(path).read_bytes()
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"cannot read the configuration file: {exc}", path=str(path)) from None
+        return data.decode("utf-8"), None, ""
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        return "", line, f"not UTF-8 text: byte 0x{data[exc.start]:02x} cannot be decoded ({exc.reason})"
+
+
+def load_conf(path: str | Path) -> ConfFile:
+    """Read and parse a ``.conf`` file; ConfigError (with the line, for bytes that are not UTF-8) if it
+    cannot be read."""
+    try:
+        text, line, problem = read_utf8(path)
+    except OSError as exc:
+        raise ConfigError(f"cannot read the configuration file: {exc.strerror or exc}", path=str(path)) from None
+    if problem:
+        raise ConfigError(problem, path=str(path), line=line)
     return parse_conf_text(text, path=str(path))
 
 

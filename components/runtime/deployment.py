@@ -30,7 +30,7 @@ import yaml
 
 from .api import Worker
 from .component_conf import config_of
-from .conf import ConfFile, ConfigError, Entry, load_conf
+from .conf import ConfFile, ConfigError, Entry, load_conf, read_utf8
 
 
 class DeploymentError(ValueError):
@@ -120,11 +120,13 @@ def load_deployment(path: str | Path) -> Deployment:
     """Read and check a deployment file; DeploymentError naming file and key."""
     path = Path(path).resolve()
     try:
-        text = path.read_text(encoding="utf-8")
+        text, line, problem = read_utf8(path)
+        if problem:
+            raise DeploymentError(f"{path}:{line}: {problem}")
         doc = yaml.safe_load(text)
         lines = _lines(text)
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DeploymentError(f"{path}: cannot read: {exc}") from None
+    except OSError as exc:
+        raise DeploymentError(f"{path}: cannot read: {exc.strerror or exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         raise DeploymentError(f"{path}{':' + str(mark.line + 1) if mark else ''}: malformed YAML: "

@@ -16,7 +16,7 @@ from .api import Worker
 from .conf import Param
 
 JOINT_PARAMS = (
-    Param("JointMotorProxy", "str", "", "a JointMotor whose pushMotorStates move the InnerModel's joints (a sensor "
+    Param("JointMotorProxy", "proxy", "", "a JointMotor whose pushMotorStates move the InnerModel's joints (a sensor "
           "on a pan-tilt unit); empty: the joints keep their InnerModel values"),
 )
 

@@ -25,7 +25,7 @@ from typing import Any, TypeVar
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces.idsl import Interface, Method
 
-from .api import Publisher, Runtime, Worker
+from .api import Arrival, Publisher, Runtime, Worker
 from .clock import Clock
 from .conf import Config
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
@@ -58,7 +58,9 @@ class LocalBus:
 
     def __init__(self, *, use_codec: bool = False) -> None:
         self.use_codec = use_codec
-        self.subscribers: dict[str, list[Callable[[Any], None]]] = {}
+        #: key -> callbacks(message, key); patterns (``*`` chunks) apart
+        self.subscribers: dict[str, list[Callable[[Any, str], None]]] = {}
+        self.patterns: dict[str, list[Callable[[Any, str], None]]] = {}
         self.servants: dict[tuple[str, str], tuple[Runtime, object]] = {}
         self.tokens: list[keys.Peer] = []
         self.watchers: list[tuple[str, str, Callable[[keys.Peer], None], Callable[[keys.Peer], None]]] = []
@@ -84,17 +86,27 @@ class LocalBus:
             self._delivering = False
             self._queue.clear()
 
+    def subscribe(self, pattern: str, callback: Callable[[Any, str], None]) -> Callable[[], None]:
+        """Deliver the messages of a key, or of the keys a pattern with ``*`` chunks matches, to
+        ``callback(message, key)``; the function that ends it."""
+        subs = (self.patterns if "*" in pattern else self.subscribers).setdefault(pattern, [])
+        subs.append(callback)
+        return lambda: subs.remove(callback) if callback in subs else None
+
     def _deliver(self, key: str, msg: object) -> None:
-        subs = self.subscribers.get(key)
+        subs = list(self.subscribers.get(key, ()))
+        for pattern, cbs in self.patterns.items():
+            if fnmatch.fnmatchcase(key, pattern):
+                subs += cbs
         if not subs:
             return
         if self.use_codec:
             payload, attachment = codec.encode(msg)
-            for callback in list(subs):
-                callback(codec.decode(payload, attachment, type(msg)))
+            for callback in subs:
+                callback(codec.decode(payload, attachment, type(msg)), key)
         else:
-            for callback in list(subs):
-                callback(msg)
+            for callback in subs:
+                callback(msg, key)
 
     def declare_token(self, peer: keys.Peer) -> None:
         """A component announces an interface; matching watchers are told."""
@@ -172,15 +184,17 @@ class LocalRuntime(Runtime):
     def _caller(self, interface: Interface, component: str) -> Caller:
         return LocalCaller(self.bus, interface, component)
 
-    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
-                   max_bytes: int | None) -> Callable[[], None]:
-        def on_message(msg: object) -> None:
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, Arrival, str], None],
+                   max_bytes: Callable[[str], int | None], *, wanted: bool = False) -> Callable[[], None]:
+        def on_message(msg: object, where: str) -> None:
+            if wanted and max_bytes(where) is None:
+                self.stats.count(f"ignored/{counter}")
+                return
             self.stats.count(f"received/{counter}")
-            deliver(msg, self.clock.monotonic())
+            now_ns = self.clock.now_ns()
+            deliver(msg, Arrival(self.clock.monotonic(), now_ns, now_ns), where)  # one clock: sent as it arrives
 
-        subs = self.bus.subscribers.setdefault(key, [])
-        subs.append(on_message)
-        return lambda: subs.remove(on_message) if on_message in subs else None
+        return self.bus.subscribe(key, on_message)
 
     def _watch(self, interface: Interface, component: str,
                on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:

@@ -51,6 +51,9 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         "scouting/multicast/enabled": cfg["Zenoh.Scouting"],
         "transport/link/tx/lease": cfg["Zenoh.LeaseMs"],
         "transport/shared_memory/enabled": cfg["Zenoh.SharedMemory"],
+        "transport/link/rx/max_message_size": cfg["Zenoh.MaxMessageBytes"],
+        # every sample carries its sender's clock (an HLC timestamp): receivers measure clock offsets
+        "timestamping/enabled": True,
     }
     if cfg["Zenoh.Connect"]:
         settings["connect/endpoints"] = cfg["Zenoh.Connect"]
@@ -62,7 +65,7 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
 def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), scouting: bool = True,
                   mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None) -> zenoh.Config:
     """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise)."""
-    settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting}
+    settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting, "timestamping/enabled": True}
     if connect:
         settings["connect/endpoints"] = list(connect)
     if listen:

@@ -17,7 +17,7 @@ import zenoh
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces.idsl import Interface, Method
 
-from .api import Publisher, Runtime, Worker
+from .api import Arrival, Publisher, Runtime, Worker
 from .clock import Clock, RealClock
 from .conf import Config
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
@@ -56,8 +56,10 @@ class ZenohCaller(Caller):
         key = keys.member_key(self.component, self.interface.name, method.name)
         for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=self.timeout_s):
             if reply.ok is None:
-                raise RemoteError(f"{self.component}.{self.interface.name}.{method.name}: "
-                                  f"{reply.err.payload.to_bytes().decode(errors='replace')}")
+                text = reply.err.payload.to_bytes().decode(errors="replace")
+                if text == "Timeout":  # Zenoh's own reply when the query timed out: nobody answered in time
+                    break
+                raise RemoteError(f"{self.component}.{self.interface.name}.{method.name}: {text}")
             sample = reply.ok
             att = sample.attachment.to_bytes() if sample.attachment is not None else None
             return codec.decode(sample.payload.to_bytes(), att, method.response)
@@ -120,21 +122,29 @@ class ZenohRuntime(Runtime):
     def _caller(self, interface: Interface, component: str) -> Caller:
         return ZenohCaller(self.session, interface, component, timeout_s=self.cfg["ProxyTimeoutMs"] / 1000)
 
-    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, float], None],
-                   max_bytes: int | None) -> Callable[[], None]:
+    def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, Arrival, str], None],
+                   max_bytes: Callable[[str], int | None], *, wanted: bool = False) -> Callable[[], None]:
         def on_sample(sample: zenoh.Sample) -> None:
-            arrival = self.clock.monotonic()
+            stamp = sample.timestamp
+            arrival = Arrival(self.clock.monotonic(), self.clock.now_ns(),
+                              stamp.get_time_as_ntp64().as_nanos() if stamp is not None else None)
+            where = str(sample.key_expr)
+            limit = max_bytes(where)
+            if wanted and limit is None:
+                self.stats.count(f"ignored/{counter}")
+                return
             self.stats.count(f"received/{counter}")
-            if max_bytes is not None and len(sample.payload) > max_bytes:
-                self.drop(f"size/{counter}", f"{len(sample.payload)} bytes, at most {max_bytes} expected")
+            named = f"{keys.component_of(where)}/{counter}" if wanted else counter
+            if limit is not None and len(sample.payload) > limit:
+                self.drop(f"size/{named}", f"{len(sample.payload)} bytes from {where}, at most {limit} expected")
                 return
             try:
                 att = sample.attachment.to_bytes() if sample.attachment is not None else None
                 msg = codec.decode(sample.payload.to_bytes(), att, cls)
             except codec.DecodeError as exc:
-                self.drop(f"decode/{counter}", exc)
+                self.drop(f"decode/{named}", f"{where}: {exc}")
                 return
-            deliver(msg, arrival)
+            deliver(msg, arrival, where)
 
         return self.session.declare_subscriber(key, on_sample).undeclare
 

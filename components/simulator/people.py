@@ -1,7 +1,7 @@
 """Moving people: upright cylinders walking between random waypoints, pausing, turning and
 sometimes stepping into the robot's path (the paper's Fig. 9). Pure and seeded.
 
-Ground plane of ``world.py``: (x, z) mm. A person walks straight to its waypoint at its own
+Ground plane of ``lib/world`` (shapes.py): (x, z) mm. A person walks straight to its waypoint at its own
 speed (drawn from the world's range, mm/s), pauses there, then picks another waypoint: one
 where it fits and whose straight path is clear of the static obstacles; with probability
 ``cross_probability`` a point just ahead of the robot instead. A person never walks through

@@ -1,7 +1,7 @@
 """The simulation core: a world, its people, the differential base, collisions and goals.
 
 Pure: ``step(dt)`` advances simulated time; nothing here reads a clock or touches the bus.
-Frames and units of ``world.py`` (mm, rad; ground plane X right / Z forward).
+Frames and units of ``lib/world`` (shapes.py) (mm, rad; ground plane X right / Z forward).
 
 Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that
 would is undone and the base stops (a bumper; its odometry does not count the step either).

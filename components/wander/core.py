@@ -18,14 +18,20 @@ from rclaser.interfaces import messages as m
 
 def clearance(scan: m.TLaserData | Scan, *, unknown_clearance: float) -> np.ndarray:
     """(N,) mm of free way per beam: hits and remembered at their distance, free up to the observed
-    extent, unknown at ``unknown_clearance``; a distance that is not finite or >= 0, or a state that
-    is none of these, counts as blocked (0). ValueError if angle, dist and state differ in length."""
+    extent, unknown at ``unknown_clearance``; a beam's blind zone (nearer than its ``near`` limit) is
+    unknown too, so a beam observed only from farther than ``unknown_clearance`` is clear to that
+    much only. A distance that is not finite or >= 0, a near limit that is not finite, or a state that
+    is none of these, counts as blocked (0). ValueError if the columns differ in length."""
     dist = np.asarray(scan.dist, dtype=np.float64)
     state = np.asarray(scan.state)
-    if not len(scan.angle) == len(dist) == len(state):
-        raise ValueError(f"scan of {len(scan.angle)} angles, {len(dist)} dists, {len(state)} states")
+    near = np.asarray(scan.near, dtype=np.float64)
+    if not len(scan.angle) == len(dist) == len(state) == len(near):
+        raise ValueError(f"scan of {len(scan.angle)} angles, {len(dist)} dists, {len(state)} states, "
+                         f"{len(near)} near limits")
     known = np.isin(state, [m.BeamState.HIT, m.BeamState.FREE, m.BeamState.REMEMBERED])
-    clear = np.where(known & np.isfinite(dist) & (dist >= 0), dist, 0.0)
+    clear = np.where(known & np.isfinite(dist) & (dist >= 0) & np.isfinite(near), dist, 0.0)
+    blind = (state != m.BeamState.REMEMBERED) & (near > unknown_clearance)
+    clear = np.where(blind, np.minimum(clear, unknown_clearance), clear)
     return np.where(state == m.BeamState.UNKNOWN, np.minimum(np.nan_to_num(dist, nan=0.0), unknown_clearance), clear)
 
 

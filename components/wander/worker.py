@@ -26,8 +26,8 @@ class Wander(Worker):
     HELP = "Scripted reactive wander: drive a DifferentialRobot away from what a Laser sees."
     DEFAULT_PERIOD_MS = 100
     PARAMS = (
-        Param("LaserProxy", "str", "laserrgbd", "the Laser component whose scan stream it follows"),
-        Param("DifferentialRobotProxy", "str", "simulator", "the base it drives"),
+        Param("LaserProxy", "proxy", "laserrgbd", "the Laser component whose scan stream it follows"),
+        Param("DifferentialRobotProxy", "proxy", "simulator", "the base it drives"),
         Param("SafeDistance", "float", 700.0, "turn in place when an obstacle is closer than this ahead, mm", min=1),
         Param("FrontAngle", "float", 0.45, "half-width of the sector counted as ahead, rad", min=0.05, max=math.pi),
         Param("MaxAdvance", "float", 400.0, "advance speed in the open, mm/s", min=1),

@@ -1,7 +1,7 @@
-"""The compiled loops behind ``DepthCaster.cast``: the same geometry as render.py's numpy path,
+"""The compiled loops behind ``DepthCaster.cast``: the same geometry as caster.py's numpy path,
 one pixel at a time in float64, with no temporaries.
 
-Frames as render.py: world mm (X right, Y up, Z forward; floor y = 0); pixel (u, v) looks
+Frames as caster.py: world mm (X right, Y up, Z forward; floor y = 0); pixel (u, v) looks
 along R @ (un[u], vn[v], 1), so the ray parameter is the z-depth. ``background`` fills the
 depth buffer with the floor (the pits cut out of it, a ray into a pit ending on its walls or
 bottom) and, from inside a walled arena, the room's walls; ``prisms`` and ``cylinders`` then

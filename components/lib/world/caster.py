@@ -1,6 +1,6 @@
-"""Depth images ray-cast analytically from a world: pure numpy, exact for the world's shapes.
+"""Depth images ray-cast analytically from a world, exact for its shapes (compiled loops, and a numpy path).
 
-Frames: the world frame of ``world.py`` (mm; X right, Y up, Z forward; the floor is y = 0);
+Frames: the world frame of ``shapes.py`` (mm; X right, Y up, Z forward; the floor is y = 0);
 a camera frame as the InnerModel's (X right, Y up, Z forward). Pixel (u, v) -- centres at
 integers -- looks along ``((u - cx)/fx, -(v - cy)/fy, 1)``, so the ray parameter t of a hit
 IS its z-depth. Every shape is a prism (an oriented box between two heights) or an upright

@@ -31,6 +31,8 @@ from typing import Any
 
 import yaml
 
+from rclaser.components.runtime.conf import read_utf8
+
 from .barn import barn_file, load_barn
 from .model import Arena, GoalRules, People, Pose, World
 from .shapes import Box, Cylinder, Pit, Point, Region, Shape, Table, Wall, WorldError
@@ -205,9 +207,11 @@ def read_world_file(path: str | Path) -> World:
     """Read, parse and check one YAML world file; WorldError for a missing file or malformed YAML (with its line)."""
     where = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
+        text, line, problem = read_utf8(path)
+    except OSError as exc:
         raise WorldError(f"cannot read the world file: {exc.strerror or exc}", path=where) from None
+    if problem:
+        raise WorldError(problem, path=where, line=line)
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
