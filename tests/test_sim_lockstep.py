@@ -148,9 +148,11 @@ def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
     pole = np.argmin(np.abs(angles - math.atan2(-1732, -1000)))
     assert state[pole] == m.BeamState.HIT and dist[pole] == pytest.approx(1900.0, abs=20.0)
     # the gap between the front and right cameras (about 60 degrees) is no camera's: free only as far as
-    # the start-up assumption (StartFreeRadius 2000 mm in deploy/conf/sim-laserrgbd.conf), never beyond
+    # the start-up assumption (StartFreeRadius 2500 mm in deploy/conf/sim-laserrgbd.conf), never beyond
     gap = np.argmin(np.abs(angles - math.radians(60)))
-    assert state[gap] == m.BeamState.FREE and dist[gap] <= 2000.0 and scan.near[gap] == 300.0
+    radius = ls.runtime("laserrgbd").cfg["StartFreeRadius"]
+    assert radius > 0 and state[gap] == m.BeamState.FREE and scan.near[gap] == 300.0
+    assert dist[gap] <= radius + 50.0  # the disc, to its edge cell
     ls.close()
     # without the assumption (and the free-space grid) it is unknown, never free
     ls = sim_robot(tmp_path / "raw", world=str(path), wander=False, laser={"FreeSpaceTime": 0, "StartFreeRadius": 0})

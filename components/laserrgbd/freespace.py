@@ -15,8 +15,11 @@ import math
 
 import numpy as np
 
-from rclaser.components.lib.pose import Pose, to_parent
+from rclaser.components.lib.jit import jit_cached
+from rclaser.components.lib.pose import Pose
 
+#: the free cells read by free_reach are recomputed (expiry applied) at least this often, ns
+REFRESH_NS = 100_000_000
 #: a cell assumed free (at start-up): free until an obstacle is seen in it
 ASSUMED = np.iinfo(np.int64).max
 NEVER = np.iinfo(np.int64).min
@@ -31,6 +34,8 @@ class FreeSpaceGrid:
         self.free_ns = np.full((self.n, self.n), NEVER, np.int64)
         self.hit_ns = np.full((self.n, self.n), NEVER, np.int64)
         self.x0 = self.z0 = -self.n * self.cell / 2  # odometry coordinates of cell (0, 0)'s corner
+        self.known = np.zeros((self.n, self.n), bool)  # free as of the last refresh()
+        self.refreshed_ns: int | None = None
 
     def _follow(self, pose: Pose) -> None:
         """Recentre the window (by whole cells) when the robot leaves its central half."""
@@ -47,18 +52,19 @@ class FreeSpaceGrid:
             arr[...] = shifted
         self.x0 += dx * self.cell
         self.z0 += dz * self.cell
-
-    def _cells(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cell indices (i, j) of odometry points and whether each lies in the window."""
-        i = np.floor((x - self.x0) / self.cell).astype(np.int64)
-        j = np.floor((z - self.z0) / self.cell).astype(np.int64)
-        inside = (i >= 0) & (i < self.n) & (j >= 0) & (j < self.n)
-        return np.where(inside, i, 0), np.where(inside, j, 0), inside
+        self.refreshed_ns = None
 
     def _samples(self, pose: Pose, angle: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cells of base-frame polar samples (angle, r) (any shape) at ``pose``."""
-        bx, bz = r * np.sin(angle), r * np.cos(angle)
-        return self._cells(*to_parent(pose, bx, bz))
+        """Cells of base-frame polar samples at ``pose``: beams angle (M,) rad, ranges r (M, K) or (K,) mm.
+        The trigonometry is per beam; per sample only a multiply-add (float32)."""
+        heading = np.asarray(angle, np.float64) + pose[2]  # a beam's direction in the odometry frame
+        ux = (np.sin(heading) / self.cell).astype(np.float32)[:, None]
+        uz = (np.cos(heading) / self.cell).astype(np.float32)[:, None]
+        r = np.asarray(r, np.float32)
+        gi = np.floor(np.float32((pose[0] - self.x0) / self.cell) + ux * r).astype(np.int32)
+        gj = np.floor(np.float32((pose[1] - self.z0) / self.cell) + uz * r).astype(np.int32)
+        inside = (gi >= 0) & (gi < self.n) & (gj >= 0) & (gj < self.n)
+        return np.where(inside, gi, 0), np.where(inside, gj, 0), inside
 
     def assume_free(self, pose: Pose, radius: float) -> None:
         """Take the disc of ``radius`` mm around ``pose`` as free until an obstacle is seen in it."""
@@ -66,42 +72,42 @@ class FreeSpaceGrid:
         centres = (np.arange(self.n) + 0.5) * self.cell
         x, z = self.x0 + centres[:, None], self.z0 + centres[None, :]
         self.free_ns[(x - pose[0]) ** 2 + (z - pose[1]) ** 2 <= radius * radius] = ASSUMED
+        self.refreshed_ns = None
 
     def observe(self, *, now_ns: int, pose: Pose, angle: np.ndarray, near: np.ndarray, free_to: np.ndarray,
                 hit: np.ndarray) -> None:
         """Learn one scan: per beam (angle (N,) rad) the floor seen free from ``near`` to ``free_to`` mm
         (free_to <= near: nothing), and an obstacle at ``hit`` mm (inf: none)."""
         self._follow(pose)
-        step = self.cell / 2
-        span = np.maximum(free_to - near, 0.0)
-        k = int(np.ceil(span.max(initial=0.0) / step)) + 1
-        t = np.arange(k) * step
-        r = near[:, None] + t[None, :]
-        ok = r <= free_to[:, None]
-        i, j, inside = self._samples(pose, np.broadcast_to(angle[:, None], r.shape), r)
-        m = ok & inside
-        self.free_ns[i[m], j[m]] = now_ns  # seen now: an assumption becomes an observation
+        heading = np.asarray(angle, np.float64) + pose[2]
+        _mark(self.free_ns, (pose[0] - self.x0) / self.cell, (pose[1] - self.z0) / self.cell,
+              np.sin(heading) / self.cell, np.cos(heading) / self.cell, np.asarray(near, np.float64),
+              np.asarray(free_to, np.float64), self.cell / 2, now_ns)
         seen = np.isfinite(hit)
         if seen.any():
-            i, j, inside = self._samples(pose, angle[seen], hit[seen] + self.cell / 4)  # just inside the surface
+            i, j, inside = self._samples(pose, angle[seen], (hit[seen] + self.cell / 4)[:, None])  # inside the surface
             self.hit_ns[i[inside], j[inside]] = now_ns
+        self.refresh(now_ns)
+
+    def refresh(self, now_ns: int) -> None:
+        """Which cells are free now (what ``free_reach`` reads: expiry is applied at each refresh)."""
+        self.known = self._free(self.free_ns, self.hit_ns, now_ns)
+        self.refreshed_ns = now_ns
 
     def free_reach(self, *, now_ns: int, pose: Pose, angle: np.ndarray, start: float,
                    end: np.ndarray) -> np.ndarray:
         """Per beam (angle (M,) rad), how far (mm) the floor is known free from ``start`` outwards, up to
-        ``end`` (M,): ``start`` when the first cell is not known free."""
+        ``end`` (M,): ``start`` when the first cell is not known free. Reads the cells as of the last
+        ``refresh`` (at most REFRESH_NS old: refreshed here otherwise), two samples per cell, marching
+        each beam outwards until its first cell not known free (a compiled loop)."""
         if not len(angle):
             return np.zeros(0)
-        step = self.cell / 2
-        k = int(np.ceil(max(float(end.max()) - start, 0.0) / step)) + 1
-        r = start + np.arange(k)[None, :] * step + np.zeros((len(angle), 1))
-        i, j, inside = self._samples(pose, np.broadcast_to(angle[:, None], r.shape), r)
-        free = inside & self._free(self.free_ns[i, j], self.hit_ns[i, j], now_ns)
-        free |= r > end[:, None]  # past the end: not asked
-        blocked = ~free
-        first = np.where(blocked.any(axis=1), blocked.argmax(axis=1), k)
-        reach = start + np.maximum(first - 1, 0) * step
-        return np.where(first == 0, start, np.minimum(reach, end))
+        if self.refreshed_ns is None or now_ns - self.refreshed_ns >= REFRESH_NS:
+            self.refresh(now_ns)
+        heading = np.asarray(angle, np.float64) + pose[2]
+        return _march(self.known, (pose[0] - self.x0) / self.cell, (pose[1] - self.z0) / self.cell,
+                      np.sin(heading) / self.cell, np.cos(heading) / self.cell, float(start),
+                      np.asarray(end, np.float64), self.cell / 2)
 
     def _free(self, free_t: np.ndarray, hit_t: np.ndarray, now_ns: int) -> np.ndarray:
         """Cells known free now: assumed, or seen free within keep_ns; and no obstacle seen since (in an
@@ -114,3 +120,41 @@ class FreeSpaceGrid:
     def free_cells(self, now_ns: int) -> int:
         """How many cells are known free now (a gauge)."""
         return int(self._free(self.free_ns, self.hit_ns, now_ns).sum())
+
+
+@jit_cached
+def _march(known: np.ndarray, gx: float, gz: float, ux: np.ndarray, uz: np.ndarray, start: float,
+           end: np.ndarray, step: float) -> np.ndarray:
+    """For each beam, the range (mm) of the last sample, from ``start`` in ``step`` mm, whose cell is known
+    free before the first that is not (or ``end``); ``start`` if the first is not. Grid coordinates: the
+    robot at cell (gx, gz) (fractional), the beam along (ux, uz) cells per mm."""
+    n = known.shape[0]
+    out = np.empty(end.shape[0])
+    for b in range(end.shape[0]):
+        reach = start
+        r = start
+        while r <= end[b]:
+            i = int(math.floor(gx + ux[b] * r))
+            j = int(math.floor(gz + uz[b] * r))
+            if i < 0 or i >= n or j < 0 or j >= n or not known[i, j]:
+                break
+            reach = r
+            r += step
+        out[b] = min(reach, end[b])
+    return out
+
+
+@jit_cached
+def _mark(cells: np.ndarray, gx: float, gz: float, ux: np.ndarray, uz: np.ndarray, start: np.ndarray,
+          end: np.ndarray, step: float, value: int) -> None:
+    """Set every cell a beam passes from start[b] to end[b] mm (in ``step`` mm samples) to ``value``; the robot
+    at cell (gx, gz), each beam along (ux, uz) cells per mm; samples outside the grid are skipped."""
+    n = cells.shape[0]
+    for b in range(start.shape[0]):
+        r = start[b]
+        while r <= end[b]:
+            i = int(math.floor(gx + ux[b] * r))
+            j = int(math.floor(gz + uz[b] * r))
+            if 0 <= i < n and 0 <= j < n:
+                cells[i, j] = value
+            r += step
