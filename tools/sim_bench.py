@@ -5,7 +5,9 @@ The simulated robot of the deployment file (default ``deploy/local.yaml``, the o
 simulator (20 ms physics steps), its three cameras at WIDTH x HEIGHT and RATE Hz, laserrgbd
 fusing them into 360 beams, and the scripted wander driving the base at 10 Hz -- with the
 benchmark's own settings over the file's (no camera noise or colour images, no motion
-compensation or laser memory), so figures stay comparable across versions. Prints a summary,
+compensation or laser memory; the free-space grid and the start-up free disc as the file has
+them, without which the wander cannot leave the cameras' blind zone), so figures stay
+comparable across versions. ``--codec`` hands every message over through the CDR codec. Prints a summary,
 or one JSON object with ``--json``: ``realtime_factor`` (simulated seconds per wall second),
 the settings it used, and the wall time per simulated second spent in each component (what it
 published is delivered inside its compute, so a camera's figure includes the fusion of its
@@ -35,7 +37,8 @@ DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "local.yam
 
 
 def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYMENT, width: int = 160,
-                height: int = 120, rate: float = 10.0, world: str = "arena5x5", seed: int = 0) -> Lockstep:
+                height: int = 120, rate: float = 10.0, world: str = "arena5x5", seed: int = 0,
+                use_codec: bool = False) -> Lockstep:
     """The deployment's robot in lockstep with the benchmark's settings (see the module docstring)."""
     period = max(1, int(round(1000 / rate)))
     return Lockstep.from_deployment(
@@ -43,16 +46,16 @@ def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYME
         components={"simulator": {"Seed": seed, "Period": 20, "PicturePath": ""},
                     "camera-*": {"Period": period, "Noise": False, "PublishImage": False},
                     "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period)},
-                    "wander": {"Period": 100}})
+                    "wander": {"Period": 100}}, use_codec=use_codec)
 
 
 def bench_sim(*, width: int = 160, height: int = 120, rate: float = 10.0, seconds: float = 60.0,
               world: str = "arena5x5", seed: int = 0, warmup: float = 2.0,
-              deployment: str | Path = DEFAULT_DEPLOYMENT) -> dict:
+              deployment: str | Path = DEFAULT_DEPLOYMENT, use_codec: bool = False) -> dict:
     """Run the lockstep robot for ``seconds`` simulated s after ``warmup`` s; the figures as a dict."""
     with tempfile.TemporaryDirectory(prefix="rc-sim-bench-") as folder:
         ls = bench_robot(folder=folder, deployment=deployment, width=width, height=height, rate=rate, world=world,
-                         seed=seed)
+                         seed=seed, use_codec=use_codec)
         ls.start()
         ls.run(warmup)
         ls.spent_s.clear()
@@ -69,7 +72,7 @@ def bench_sim(*, width: int = 160, height: int = 120, rate: float = 10.0, second
             "settings": {"deployment": str(deployment), "width": width, "height": height, "rate_hz": rate,
                          "cameras": 3, "world": world, "seed": seed, "sim_seconds": seconds, "physics_step_ms": 20,
                          "wander_hz": 10, "laser_beams": 360, "camera_noise": False, "motion_compensation": False,
-                         "laser_memory": False},
+                         "laser_memory": False, "through_the_codec": use_codec},
             "wall_seconds": round(wall, 3),
             "cpu_seconds": round(cpu, 3),
             "ms_per_sim_second": {k: round(v / seconds * 1000, 2) for k, v in ls.spent_s.items()},
@@ -92,6 +95,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--world", default="arena5x5", help="world: shipped name, YAML file or barn:N")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--deployment", default=str(DEFAULT_DEPLOYMENT), help="the deployment file of the robot")
+    parser.add_argument("--codec", action="store_true",
+                        help="hand every message over through the CDR codec, as on the wire (slower)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON object")
     args = parser.parse_args(argv)
     if args.width <= 0 or args.height <= 0 or args.rate <= 0 or args.seconds <= 0:
@@ -99,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
     try:
         out = bench_sim(width=args.width, height=args.height, rate=args.rate, seconds=args.seconds,
-                        world=args.world, seed=args.seed, deployment=args.deployment)
+                        world=args.world, seed=args.seed, deployment=args.deployment, use_codec=args.codec)
     except (WorldError, ConfigError, DeploymentError, ValueError) as exc:
         print(f"rc-sim-bench: {exc}", file=sys.stderr)
         return 2
