@@ -540,3 +540,31 @@ def test_help_lists_every_table_i_key():
             missing.append(key)
     assert not missing, f"--help does not list {missing}:\n{out}"
 
+
+
+def test_a_start_up_backlog_is_not_taken_for_a_clock_offset():
+    """The clock offset is the lowest (arrival - sent) over a window of messages: one fast message proves
+    the clocks close; slow ones (a receiver busy starting up) say nothing until a full window of them
+    has been seen over SETTLE_S s, so a camera on this host is not declared off by the delay of its
+    first frames (nor by a start-up stall longer than a window: its JIT compiling)."""
+    from rclaser.components.laserrgbd.sources import OFFSET_WINDOW, SAME_CLOCK_NS, SETTLE_S
+
+    t = 1_700_000_000 * 10**9
+    src = CameraSource("camera", "cam", "level")
+    for k in range(OFFSET_WINDOW - 1):  # frames sent 400 ms before their arrival: a backlog or a clock ahead
+        src.admit(t + k, Arrival(0.0, t + k + 400_000_000, t + k))
+    assert not src.same_clock and not src.clock_settled  # not compensated, not yet reported
+    src.admit(t, Arrival(0.0, t + 1_000_000, t))  # then one arrives in 1 ms: one clock
+    assert src.same_clock and abs(src.offset_ns) <= SAME_CLOCK_NS
+    ahead = CameraSource("camera", "far", "level")
+    for k in range(OFFSET_WINDOW):  # a whole window 400 ms late, within SETTLE_S: a stall, or a clock?
+        ahead.admit(t + k, Arrival(k * 0.01, t + k + 400_000_000, t + k))
+    assert not ahead.clock_settled
+    for k in range(OFFSET_WINDOW):  # ... still late after SETTLE_S: a clock 400 ms behind (or a stalled link)
+        ahead.admit(t + k, Arrival(SETTLE_S + k * 0.01, t + k + 400_000_000, t + k))
+    assert ahead.clock_settled and not ahead.same_clock and ahead.offset_ns == -400_000_000
+    bare = CameraSource("camera", "bare", "level")  # a sender that stamps nothing: unmeasured, said after a window
+    for k in range(OFFSET_WINDOW):
+        assert not bare.clock_settled
+        bare.admit(t + k, Arrival(k * SETTLE_S / (OFFSET_WINDOW - 1), t + k, None))
+    assert bare.clock_settled and bare.offset_ns is None and not bare.same_clock

@@ -5,8 +5,10 @@ dropped and counted against its source only, nothing of it may reach the scan, a
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -273,6 +275,12 @@ def test_operators_typos_are_refused_and_a_laser_with_no_source_says_so(tmp_path
         assert wait_for(lambda: "NO SOURCE TO FUSE" in (tmp_path / "lonely.log").read_text(), timeout=30)
         st = wait_for(lambda: _state(behavior), timeout=10)
         assert st.gauge_values()["sources/configured"] == 0.0 and st.gauge_values()["sources/cameras"] == 0.0
+        # what an operator sees: rc-status prints the gauges beside the counters, as text and as JSON
+        status = [sys.executable, "-m", "rclaser.tools.status", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting"]
+        text = subprocess.run(status, capture_output=True, text=True, timeout=60)
+        assert text.returncode == 0 and re.search(r"sources/configured\s+0\n", text.stdout), text.stdout + text.stderr
+        report = json.loads(subprocess.run([*status, "--json"], capture_output=True, text=True, timeout=60).stdout)
+        assert report["lonely"]["gauges"]["sources/cameras"] == 0.0, report
         for value in ("600000", "0", "-5"):
             with pytest.raises(RemoteError, match="MaxFrameAge"):
                 behavior.setParameterList({"MaxFrameAge": value})
@@ -311,12 +319,17 @@ def test_a_camera_on_a_laptop_whose_clock_is_ahead(tmp_path):
         proc = subprocess.Popen([sys.executable, "-m", "rclaser.components.camerargbd_replay", str(cam)],
                                 stdout=log, stderr=subprocess.STDOUT, env=env)
         pub = rig.session.declare_publisher(keys.member_key("base", "GenericBase", "pushBaseState"))
+        stamp_id = rig.session.new_timestamp().get_id()
         try:
             def fused() -> bool:
-                state = m.TBaseState(header=m.THeader(stampNs=time.time_ns()), alpha=0.0)
+                now = time.time_ns()  # a base on laserrgbd's clock, its samples stamped as the runtime does
+                state = m.TBaseState(header=m.THeader(stampNs=now), alpha=0.0)
                 payload, attachment = codec.encode(state)
-                pub.put(payload, attachment=attachment)
-                return rig.counters().get("camera/rgbd_front/frames", 0) > 20
+                pub.put(payload, attachment=attachment,
+                        timestamp=zenoh.Timestamp(zenoh.NTP64(now // 10**9, now % 10**9), stamp_id))
+                # a full clock window over SETTLE_S (the log says so once it has held CLOCK_WARN_S)
+                return rig.counters().get("camera/rgbd_front/frames", 0) > 40 and rig.gauges().get(
+                    "camera/rgbd_front/clock_offset_ms", 0) > 350
             assert wait_for(fused, timeout=30, step=0.05), rig.log() + (tmp_path / "cam.log").read_text()
             gauges = rig.gauges()
             assert 350 < gauges["camera/rgbd_front/clock_offset_ms"] < 450, gauges
@@ -325,7 +338,6 @@ def test_a_camera_on_a_laptop_whose_clock_is_ahead(tmp_path):
             scan = rig.scans[-1]
             assert scan.state[beam(scan, 0.0)] == m.BeamState.HIT
             assert scan.header.stampNs <= time.time_ns()  # in laserrgbd's clock, not 400 ms ahead
-            assert "not motion-compensated" in rig.log()
         finally:
             proc.send_signal(signal.SIGTERM)
             proc.wait(10)

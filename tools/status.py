@@ -1,4 +1,4 @@
-"""rc-status: list the components on the bus and show each one's counters (CommonBehavior.getState)."""
+"""rc-status: list the components on the bus and show each one's counters and gauges (CommonBehavior.getState)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from .bus import add_session_args, discover, open_tool_session, remote
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print each component, its interfaces and its counters (JSON with --json)."""
+    """Print each component, its interfaces, its counters (count, rate) and its gauges (JSON with --json)."""
     parser = argparse.ArgumentParser(prog="rc-status", description=__doc__)
     add_session_args(parser)
     parser.add_argument("--json", action="store_true", help="print JSON")
@@ -40,6 +40,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 entry["state"] = st.state
                 entry["uptime_s"] = round(float(st.uptimeS), 1)
                 entry["counters"] = {n: {"count": c, "rate": round(r, 2)} for n, (c, r) in st.counters().items()}
+                entry["gauges"] = {n: round(v, 3) for n, v in st.gauge_values().items()}
             except (ProxyUnavailable, RemoteError, DecodeError) as exc:
                 entry["state"] = f"unreachable: {exc}"
     if args.json:
@@ -53,6 +54,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{name}: {entry['state']}  [{ifaces}]  up {entry.get('uptime_s', '?')} s")
         for counter, v in entry.get("counters", {}).items():
             print(f"    {counter:<50} {v['count']:>8}  {v['rate']:>7.2f}/s")
+        for gauge, value in entry.get("gauges", {}).items():
+            print(f"    {gauge:<50} {value:>12g}")
     return 0
 
 

@@ -65,6 +65,8 @@ class OdometrySource:
 
     buffer: OdometryBuffer
     offset_ns: int | None = None
+    #: measured over a full window (a large offset before that may be a start-up backlog)
+    settled: bool = True
 
     @property
     def same_clock(self) -> bool:
@@ -101,12 +103,13 @@ class ScanPolicy:
         else:
             self.grid = None
 
-    def add_odometry(self, stamp_ns: int, pose: Pose, *, offset_ns: int | None = 0) -> None:
+    def add_odometry(self, stamp_ns: int, pose: Pose, *, offset_ns: int | None = 0, settled: bool = True) -> None:
         """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); offset_ns:
-        the base's clock offset as measured (None: unknown)."""
+        the base's clock offset as measured (None: unknown); settled: measured over a full window."""
         first = not len(self.odometry.buffer)
         self.odometry.buffer.add(stamp_ns, pose)
         self.odometry.offset_ns = offset_ns
+        self.odometry.settled = settled
         if first:
             self.assume_start(pose)  # the robot's start, in the odometry frame
 
@@ -142,8 +145,10 @@ class ScanPolicy:
         if not (self.rules.motion_compensation and len(odo.buffer)):
             return [s.partial for s in fresh], min(stamps)
         if not odo.same_clock:
-            self.problems.append(("clock/odometry", "the odometry's clock is not within 10 ms of this host's: "
-                                                    "no motion compensation"))
+            if odo.settled:  # else not compensated yet, silently: a start-up backlog looks like an offset
+                why = ("is unmeasured (its messages carry no timestamp)" if odo.offset_ns is None else
+                       f"is {odo.offset_ns / 1e6:+.0f} ms off this host's (or its messages are delayed that long)")
+                self.problems.append(("clock/odometry", f"the odometry's clock {why}: no motion compensation"))
             return [s.partial for s in fresh], min(stamps)
         scan_ns = max(stamps)
         to_pose = odo.buffer.pose_at(scan_ns)
@@ -152,9 +157,12 @@ class ScanPolicy:
             moved = None
             if isinstance(s, CameraSource):
                 if not s.same_clock:
-                    self.problems.append((f"clock/{s.node_id}", f"camera {s.node_id}'s clock is "
-                                          f"{'unmeasured' if s.offset_ns is None else f'{s.offset_ns / 1e6:+.0f} ms'}"
-                                          " off this host's: fused as captured, not motion-compensated"))
+                    if s.clock_settled:
+                        why = ("is unmeasured (its frames carry no timestamp)" if s.offset_ns is None else
+                               f"is {s.offset_ns / 1e6:+.0f} ms off this host's (or its frames are delayed "
+                               "that long)")
+                        self.problems.append((f"clock/{s.node_id}", f"camera {s.node_id}'s clock {why}: fused "
+                                              "as captured, not motion-compensated"))
                 else:
                     motion = relative(odo.buffer.pose_at(s.capture_ns), to_pose)
                     if any(motion):

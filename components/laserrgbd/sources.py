@@ -28,6 +28,14 @@ FUTURE_NS = 100_000_000
 MAX_DELAY_NS = 2_000_000_000
 #: the clock offset of a source is the lowest (arrival - sent) over this many of its latest messages
 OFFSET_WINDOW = 32
+#: ... and not before this many seconds of a stream (a receiver's start-up stall, its JIT compiling,
+#: delays every message of a window and looks like an offset)
+SETTLE_S = 3.0
+
+
+def settled(seen: int, first_s: float | None, last_s: float) -> bool:
+    """Is a stream's clock offset measured: OFFSET_WINDOW messages seen, over SETTLE_S s at least?"""
+    return seen >= OFFSET_WINDOW and first_s is not None and last_s - first_s >= SETTLE_S
 #: depthFactor (mm per depth unit) of real depth cameras: from 0.05 (20 units per mm) to 10 mm per unit
 DEPTH_FACTOR_RANGE = (0.05, 10.0)
 #: a frame's focal length may differ from its InnerModel node's (scaled by decimation) by this factor at most
@@ -66,6 +74,9 @@ class Source:
     offset_ns: int | None = None
     gone_s: float | None = None
     _deltas: deque = field(default_factory=lambda: deque(maxlen=OFFSET_WINDOW))
+    _seen: int = 0
+    _first_s: float | None = None
+    _last_s: float = 0.0
 
     def fresh(self, now_s: float, max_age_s: float) -> bool:
         """True if alive and its latest message arrived within max_age_s."""
@@ -77,14 +88,25 @@ class Source:
 
     @property
     def same_clock(self) -> bool:
-        """Is the source's clock measured within SAME_CLOCK_NS of this host's (motion compensation)?"""
+        """Is the source's clock measured within SAME_CLOCK_NS of this host's (motion compensation)? One
+        message that arrived fast proves it; a clock ahead or behind is told from a backlog of delayed
+        messages (a receiver starting up) only over a full window (``clock_settled``)."""
         return self.offset_ns is not None and abs(self.offset_ns) <= SAME_CLOCK_NS
+
+    @property
+    def clock_settled(self) -> bool:
+        """Have OFFSET_WINDOW messages been seen over SETTLE_S s at least (the offset measured over a full
+        window, or found unmeasurable: messages without a timestamp), or was the offset set?"""
+        return settled(self._seen, self._first_s, self._last_s) or (self.offset_ns is not None and not self._deltas)
 
     def admit(self, stamp_ns: int, arrival: Arrival) -> int:
         """Measure the clock offset from a message's transport timestamp and check its capture stamp;
         the capture time in this host's clock, or FrameRejected('time') for a stamp that cannot be
         true (from the future, or too old for a live stream). The offset is updated either way: a bad
         header stamp never moves it (it comes from the transport, not the header)."""
+        self._seen += 1
+        self._first_s = arrival.monotonic_s if self._first_s is None else self._first_s
+        self._last_s = arrival.monotonic_s
         if arrival.sent_ns is not None:
             self._deltas.append(arrival.wall_ns - arrival.sent_ns)
             self.offset_ns = -min(self._deltas)

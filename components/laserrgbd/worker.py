@@ -33,7 +33,16 @@ from . import kernel
 from .overlay import overlay_image
 from .params import PARAMS, LaserRGBDSettings, fov_degrees, load_settings
 from .policy import Rules, ScanPolicy
-from .sources import MAX_DELAY_NS, CameraSource, FrameRejected, LaserSource, PointsSource, Source
+from .sources import (
+    MAX_DELAY_NS,
+    OFFSET_WINDOW,
+    CameraSource,
+    FrameRejected,
+    LaserSource,
+    PointsSource,
+    Source,
+    settled,
+)
 
 #: a camera that left is released (its subscription and state) after this long, s
 RELEASE_AFTER_S = 5.0
@@ -45,6 +54,11 @@ MESSAGE_SLACK = 64 * 1024
 MAX_SCAN_BYTES = 4 * 1024 * 1024
 MAX_POINTS_BYTES = 32 * 1024 * 1024
 MAX_BASE_STATE_BYTES = 64 * 1024
+
+
+#: a clock condition (off, unmeasured) is logged once it has held this long, s: a loaded host's
+#: first seconds (processes starting, kernels compiling) delay whole windows of messages
+CLOCK_WARN_S = 10.0
 
 
 class LaserRGBD(Worker):
@@ -96,9 +110,12 @@ class LaserRGBD(Worker):
         self.latencies: deque[float] = deque(maxlen=2000)
         self.configured = {cam.component for cam in s.cameras}
         self.noticed: set[str] = set()  # clock notices logged once each
+        self.standing_since: dict[str, float] = {}  # clock condition -> since when it holds (monotonic s)
         self.no_source_at = -np.inf
         self.odometry_offset_ns: int | None = None
-        self.odometry_deltas: deque[int] = deque(maxlen=32)
+        self.odometry_deltas: deque[int] = deque(maxlen=OFFSET_WINDOW)
+        self.odometry_seen = 0
+        self.odometry_first_s: float | None = None
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
         # one subscription to every camera's frames (configured or discovered: no declaration per camera)
@@ -237,6 +254,8 @@ class LaserRGBD(Worker):
 
     def _on_base_state(self, msg: m.TBaseState, arrival: Arrival) -> None:
         """Odometry: its clock measured as a camera's is, its stamp checked, kept in this host's clock."""
+        self.odometry_seen += 1
+        self.odometry_first_s = arrival.monotonic_s if self.odometry_first_s is None else self.odometry_first_s
         if arrival.sent_ns is not None:
             self.odometry_deltas.append(arrival.wall_ns - arrival.sent_ns)
             self.odometry_offset_ns = -min(self.odometry_deltas)
@@ -249,7 +268,9 @@ class LaserRGBD(Worker):
                          f"a base state stamped {ahead_ms:+.0f} ms from its arrival, pose {pose}")
             return
         self.base_state = msg
-        self.policy.add_odometry(stamp, pose, offset_ns=self.odometry_offset_ns)
+        self.policy.add_odometry(stamp, pose, offset_ns=self.odometry_offset_ns,
+                                 settled=settled(self.odometry_seen, self.odometry_first_s,
+                                                         arrival.monotonic_s))
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
@@ -259,13 +280,18 @@ class LaserRGBD(Worker):
                                             now_ns=self.rt.clock.now_ns()))
         if trigger_s is not None:
             self.latencies.append((self.rt.clock.monotonic() - trigger_s) * 1000)
+        standing = set()
         for reason, detail in self.policy.problems:
-            if reason.startswith("clock/"):  # a standing condition: said once, shown in getState
-                if reason not in self.noticed:
+            if reason.startswith("clock/"):  # a standing condition: said once when it lasts, shown in getState
+                standing.add(reason)
+                since = self.standing_since.setdefault(reason, now)
+                if reason not in self.noticed and now - since >= CLOCK_WARN_S:
                     self.noticed.add(reason)
                     self.log.warning("%s (run clock synchronisation, e.g. chrony, between the hosts)", detail)
             else:
                 self.rt.drop(reason, detail)
+        for reason in set(self.standing_since) - standing:
+            del self.standing_since[reason]
         self.policy.problems.clear()
 
     def _maybe_overlay(self, src: CameraSource, now: float) -> None:
@@ -286,13 +312,13 @@ class LaserRGBD(Worker):
             self.rt.stats.gauge(f"{src.kind}/{src.node_id}/fresh", float(src.fresh(now, max_age)))
             if isinstance(src, CameraSource) and src.fuse_ms:
                 self.rt.stats.gauge(f"camera/{src.node_id}/fuse_ms_p50", float(np.median(src.fuse_ms)))
+            if src.offset_ns is not None:
+                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/clock_offset_ms", round(src.offset_ns / 1e6, 3))
+                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/same_clock", float(src.same_clock))
         if self.latencies:
             lat = np.array(self.latencies)
             self.rt.stats.gauge("scan/latency_ms_p50", float(np.percentile(lat, 50)))
             self.rt.stats.gauge("scan/latency_ms_p99", float(np.percentile(lat, 99)))
-            if src.offset_ns is not None:
-                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/clock_offset_ms", round(src.offset_ns / 1e6, 3))
-                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/same_clock", float(src.same_clock))
         g = self.rt.stats.gauge
         g("sources/configured", float(len(self.configured) + len(self.others)))
         g("sources/cameras", float(len(self.cameras)))

@@ -241,19 +241,12 @@ class Runtime(abc.ABC):
         counter = f"{component}/{interface.name}/{stream}"
 
         def deliver(msg: object, arrival: Arrival, _key: str) -> None:
-            with self.lock:
-                if self.closing:
-                    return
-                try:
-                    if with_meta:
-                        callback(msg, arrival)
-                    elif with_arrival:
-                        callback(msg, arrival.monotonic_s)
-                    else:
-                        callback(msg)
-                except Exception:
-                    self.stats.count(f"errors/{counter}")
-                    self.log.exception("callback for %s failed", counter)
+            if with_meta:
+                self._enter(f"errors/{counter}", callback, msg, arrival)
+            elif with_arrival:
+                self._enter(f"errors/{counter}", callback, msg, arrival.monotonic_s)
+            else:
+                self._enter(f"errors/{counter}", callback, msg)
 
         undeclare = self._subscribe(key, cls, counter, deliver, (lambda _key: max_bytes))
         return _Handle(self._inbound, undeclare, self.log)
@@ -268,14 +261,7 @@ class Runtime(abc.ABC):
         counter = f"{interface.name}/{stream}"
 
         def deliver(msg: object, arrival: Arrival, key: str) -> None:
-            with self.lock:
-                if self.closing:
-                    return
-                try:
-                    callback(keys.component_of(key), msg, arrival)
-                except Exception:
-                    self.stats.count(f"errors/{counter}")
-                    self.log.exception("callback for %s failed", counter)
+            self._enter(f"errors/{counter}", callback, keys.component_of(key), msg, arrival)
 
         def limit(key: str) -> int | None:
             return max_bytes(keys.component_of(key))
@@ -293,17 +279,22 @@ class Runtime(abc.ABC):
         def on_token(peer: keys.Peer, joined: bool) -> None:
             self.log.info("%s %s %s (node %s)", interface.name, peer.component, "joined" if joined else "left",
                           peer.node_id or "-")
-            with self.lock:
-                if self.closing:
-                    return
-                try:
-                    (on_join if joined else on_leave)(peer)
-                except Exception:
-                    self.stats.count("errors/discovery")
-                    self.log.exception("discovery callback failed")
+            self._enter("errors/discovery", on_join if joined else on_leave, peer)
 
         undeclare = self._watch(interface, component, on_token)
         return _Handle(self._inbound, undeclare, self.log)
+
+    def _enter(self, error_counter: str, callback: Callable[..., None], *args: object) -> None:
+        """Run a callback in the worker: under the lock, not once the runtime is closing; a failure is
+        counted under ``error_counter`` and logged with its traceback, never raised."""
+        with self.lock:
+            if self.closing:
+                return
+            try:
+                callback(*args)
+            except Exception:
+                self.stats.count(error_counter)
+                self.log.exception("callback failed (%s)", error_counter)
 
     def drop(self, reason: str, detail: object = "") -> None:
         """Count a dropped input under 'dropped/<reason>' and log it: the first of each reason at once, then

@@ -52,8 +52,10 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         "transport/link/tx/lease": cfg["Zenoh.LeaseMs"],
         "transport/shared_memory/enabled": cfg["Zenoh.SharedMemory"],
         "transport/link/rx/max_message_size": cfg["Zenoh.MaxMessageBytes"],
-        # every sample carries its sender's clock (an HLC timestamp): receivers measure clock offsets
-        "timestamping/enabled": True,
+        # publishers stamp each sample with their host's wall clock (zenoh_runtime.ZenohPublisher): no
+        # session or router may re-stamp it (an HLC adopts a faster peer's clock and re-stamps samples
+        # more than 500 ms ahead), so receivers measure each sender's clock offset from it
+        "timestamping/enabled": False,
     }
     if cfg["Zenoh.Connect"]:
         settings["connect/endpoints"] = cfg["Zenoh.Connect"]
@@ -65,7 +67,8 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
 def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), scouting: bool = True,
                   mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None) -> zenoh.Config:
     """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise)."""
-    settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting, "timestamping/enabled": True}
+    settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting,
+                                "timestamping/enabled": False}  # as zenoh_config says
     if connect:
         settings["connect/endpoints"] = list(connect)
     if listen:

@@ -31,11 +31,16 @@ class ZenohPublisher(Publisher):
     def __init__(self, rt: ZenohRuntime, interface: Interface, stream: str) -> None:
         super().__init__(rt, interface, stream)
         self._pub = rt.session.declare_publisher(self.key)
+        self._clock = rt.clock
+        self._stamp_id = rt.session.new_timestamp().get_id()
 
     def send(self, msg: object) -> None:
-        """Encode and put."""
+        """Encode and put, stamped with this host's wall clock now (the sample's Zenoh timestamp, from
+        which receivers measure this host's clock offset: ``Arrival.sent_ns``)."""
         payload, attachment = codec.encode(msg)
-        self._pub.put(payload, attachment=attachment)
+        now = self._clock.now_ns()
+        stamp = zenoh.Timestamp(zenoh.NTP64(now // 1_000_000_000, now % 1_000_000_000), self._stamp_id)
+        self._pub.put(payload, attachment=attachment, timestamp=stamp)
 
     def undeclare(self) -> None:
         """Undeclare the Zenoh publisher."""
