@@ -119,6 +119,26 @@ SIMULATOR = Interface(
     streams=(("pushGroundTruth", m.TGroundTruth), ("pushCollision", m.TCollision)),
 )
 
+TRAJECTORY_ROBOT_2D = Interface(
+    "TrajectoryRobot2D",
+    methods=(  # RoboComp's TrajectoryRobot2D.idsl, its methods in its order
+        Method("go", m.TargetPose, m.TFloatResult),
+        Method("goReferenced", m.TGoReferenced, m.TFloatResult),
+        Method("goBackwards", m.TargetPose, m.TFloatResult),
+        Method("changeTarget", m.TargetPose, m.TFloatResult),
+        Method("getState", m.Empty, m.NavState),
+        Method("stop", m.Empty, m.Empty),
+        Method("mapBasedTarget", m.NavigationParameterMap, m.Empty),
+    ),
+)
+
+NAVIGATION_CONTROL = Interface(
+    "NavigationControl",
+    methods=(Method("setMaxSpeed", m.TMaxSpeed, m.Empty),),
+    # this project's own: what RoboComp's TrajectoryRobot2D lacks (speed limits, a state stream)
+    streams=(("pushNavState", m.TNavStatus),),
+)
+
 COMMON_BEHAVIOR = Interface(
     "CommonBehavior",
     methods=(
@@ -136,5 +156,6 @@ COMMON_BEHAVIOR = Interface(
 #: every interface, by name.
 INTERFACES: dict[str, Interface] = {
     i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
-                        LASER_RGBD_DIAGNOSTICS, JOINT_MOTOR, SIMULATOR, COMMON_BEHAVIOR)
+                        LASER_RGBD_DIAGNOSTICS, JOINT_MOTOR, SIMULATOR, TRAJECTORY_ROBOT_2D, NAVIGATION_CONTROL,
+                        COMMON_BEHAVIOR)
 }

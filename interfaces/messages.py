@@ -93,17 +93,22 @@ class Empty:
 # --------------------------------------------------------------------------- Laser
 
 
-@message("RoboCompLaser", version=2)
+@message("RoboCompLaser", version=3)
 @dataclass(kw_only=True)
 class TLaserData:
     """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns, plus each beam's
-    state and near limit.
+    state, near limit and known-free reach.
 
     angle: (N,) float32 rad, 0 = forward (+Z), positive towards +X (clockwise from above).
     dist: (N,) float32 mm. state: (N,) uint8 BeamState. Beam i is (angle[i], dist[i]).
     near: (N,) float32 mm, the nearest range the beam was observed at: nearer than it the beam is
-    unobserved (a blind zone; hit: free from near to dist; free: free from near to dist; unknown
-    and remembered: near = dist). A 2D laser's near is its minimum range.
+    unobserved (a blind zone; hit: free from near to dist; free: free from near to dist; unknown:
+    near = dist; remembered: near = dist, or nearer where the floor up to the remembered obstacle
+    is known free, then free from near to dist). A 2D laser's near is its minimum range.
+    freeNear: (N,) float32 mm, or empty (nothing known): how far the floor is known free along the
+    beam from the scan's minimum range out, by memory rather than by this scan (laserrgbd's
+    free-space grid: floor seen lately, or assumed at start-up), so a blind zone known free only in
+    part is not lost; 0 where nothing is known.
     """
 
     header: THeader = field(default_factory=THeader)
@@ -111,12 +116,15 @@ class TLaserData:
     dist: Float32Array = field(default_factory=_f32)
     state: UInt8Array = field(default_factory=_u8)
     near: Float32Array = field(default_factory=_f32)
+    freeNear: Float32Array = field(default_factory=_f32)
 
     def validate(self) -> None:
-        """Raise ValueError unless the four columns have one length."""
+        """Raise ValueError unless the four columns have one length (and freeNear it too, or none)."""
         if not (len(self.angle) == len(self.dist) == len(self.state) == len(self.near)):
             raise ValueError(f"angle/dist/state/near lengths differ: {len(self.angle)}/{len(self.dist)}/"
                              f"{len(self.state)}/{len(self.near)}")
+        if len(self.freeNear) not in (0, len(self.angle)):
+            raise ValueError(f"{len(self.freeNear)} freeNear for {len(self.angle)} beams")
 
     @classmethod
     def laser(cls, *, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, min_range: float = 0.0,
@@ -448,6 +456,111 @@ class TCollision:
     z: Float32 = 0.0
     alpha: Float32 = 0.0
     moving: Bool = False
+
+
+# --------------------------------------------------------------------------- TrajectoryRobot2D
+
+
+@message("RoboCompTrajectoryRobot2D")
+@dataclass(kw_only=True)
+class TargetPose:
+    """RoboComp's TargetPose, verbatim: a target in the odometry frame (x, y, z mm; rx, ry, rz rad).
+    A ground robot uses x, z (and ry, the final heading, when doRotation)."""
+
+    doRotation: Bool = False
+    x: Float32 = 0.0
+    y: Float32 = 0.0
+    z: Float32 = 0.0
+    rx: Float32 = 0.0
+    ry: Float32 = 0.0
+    rz: Float32 = 0.0
+
+
+@message("RoboCompTrajectoryRobot2D")
+@dataclass(kw_only=True)
+class NavState:
+    """RoboComp's NavState, verbatim: the robot's pose (x, z mm, ang rad, odometry frame), its
+    commanded speeds (advV mm/s, rotV rad/s), distanceToTarget mm, elapsedTime, estimatedTime and
+    planningTime ms, and state (IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED)."""
+
+    x: Float32 = 0.0
+    z: Float32 = 0.0
+    ang: Float32 = 0.0
+    advV: Float32 = 0.0
+    rotV: Float32 = 0.0
+    distanceToTarget: Float32 = 0.0
+    elapsedTime: Int64 = 0
+    estimatedTime: Int64 = 0
+    planningTime: Int64 = 0
+    state: String = "IDLE"
+
+
+@message("RoboCompTrajectoryRobot2D")
+@dataclass(kw_only=True)
+class TGoReferenced:
+    """goReferenced's arguments (target, xRef, zRef mm: a point of the robot, threshold mm)."""
+
+    target: TargetPose = field(default_factory=TargetPose)
+    xRef: Float32 = 0.0
+    zRef: Float32 = 0.0
+    threshold: Float32 = 0.0
+
+
+@message("RoboCompTrajectoryRobot2D")
+@dataclass(kw_only=True)
+class TFloatResult:
+    """A method's float result (go, changeTarget: the distance to the target, mm)."""
+
+    value: Float32 = 0.0
+
+
+@message("RoboCompTrajectoryRobot2D")
+@dataclass(kw_only=True)
+class NavigationParameterMap:
+    """RoboComp's NavigationParameterMap (dictionary<string, string>) as parallel columns."""
+
+    names: StringList = field(default_factory=list)
+    values: StringList = field(default_factory=list)
+
+    def validate(self) -> None:
+        """Raise ValueError unless names and values have one length."""
+        if len(self.names) != len(self.values):
+            raise ValueError("names/values lengths differ")
+
+
+@message("RclaserNavigation")
+@dataclass(kw_only=True)
+class TMaxSpeed:
+    """setMaxSpeed: the navigator's speed limits from now on, adv mm/s and rot rad/s (0: its .conf's)."""
+
+    adv: Float32 = 0.0
+    rot: Float32 = 0.0
+
+
+@message("RclaserNavigation")
+@dataclass(kw_only=True)
+class TNavStatus:
+    """pushNavState, once per navigator cycle: the RoboComp NavState, the algorithm, the target
+    (targetX/Z mm, odometry frame; hasTarget), the sub-goal it steers to (subgoalX/Z mm, odometry
+    frame; hasSubgoal), the chosen direction (rad, base frame, 0 ahead, + towards +X), the speeds it
+    wanted (wantedAdv mm/s, wantedRot rad/s) and the speed the safety rule allowed (allowedAdv
+    mm/s), and why it did what it did (reason: e.g. 'goal-reachable', 'subgoal', 'patience-spin',
+    'no-scan', 'blocked')."""
+
+    header: THeader = field(default_factory=THeader)
+    nav: NavState = field(default_factory=NavState)
+    algorithm: String = ""
+    hasTarget: Bool = False
+    targetX: Float32 = 0.0
+    targetZ: Float32 = 0.0
+    hasSubgoal: Bool = False
+    subgoalX: Float32 = 0.0
+    subgoalZ: Float32 = 0.0
+    direction: Float32 = 0.0
+    wantedAdv: Float32 = 0.0
+    wantedRot: Float32 = 0.0
+    allowedAdv: Float32 = 0.0
+    reason: String = ""
 
 
 # --------------------------------------------------------------------------- CommonBehavior

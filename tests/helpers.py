@@ -21,6 +21,8 @@ REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 #: the simulated robot: the deployment `bash deploy/main` starts, also run in lockstep by the tests
 LOCAL = REPO / "deploy" / "local.yaml"
+#: deploy/local.yaml with the scripted wander in the navigator's place
+WANDER = REPO / "deploy" / "wander.yaml"
 
 
 def shared(*parts: str) -> Path:
@@ -77,7 +79,8 @@ def stop_processes(procs, *, timeout: float = 10.0) -> None:
 def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: int = 160, height: int = 120,
               rate_hz: float = 10.0, wander: bool = True, noise: bool = False, use_codec: bool = False,
               laser: dict | None = None, simulator: dict | None = None) -> Lockstep:
-    """The simulated robot of deploy/local.yaml in lockstep, with a test's settings: its cameras at
+    """The simulated robot of deploy/wander.yaml (deploy/local.yaml's, the wander driving) in lockstep, with a
+    test's settings: its cameras at
     width x height and rate_hz (noise and colour images off unless ``noise``), laserrgbd without motion
     compensation or memory unless ``laser`` says otherwise; without ``wander`` nothing drives the base."""
     period = max(1, int(round(1000 / rate_hz)))
@@ -85,7 +88,7 @@ def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: in
                   "camera-*": {"Period": period, "Noise": noise, "PublishImage": False},
                   "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period),
                                 **(laser or {})}}
-    return Lockstep.from_deployment(LOCAL, folder=folder, settings={"World": world}, camera_size=(width, height),
+    return Lockstep.from_deployment(WANDER, folder=folder, settings={"World": world}, camera_size=(width, height),
                                     components=components, exclude=() if wander else ("wander",),
                                     use_codec=use_codec)
 

@@ -95,7 +95,7 @@ def test_scan_columns_and_tdata_view():
     assert td["dist"].tolist() == [100, 200]
     assert td.dtype.names == ("angle", "dist")
     assert out.near.tolist() == [50, 200]  # a laser observes a hit from its minimum range; an unknown beam: nothing
-    assert codec.envelope(m.TLaserData) == b"RoboCompLaser/TLaserData@2"
+    assert codec.envelope(m.TLaserData) == b"RoboCompLaser/TLaserData@3"
 
 
 def test_wrong_type_is_refused_naming_both():

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from helpers import LOCAL, REPO, sim_robot
+from helpers import LOCAL, REPO, WANDER, sim_robot
 from innermodel import InnerModel
 from rclaser.components.lib.robot import KinematicRobot
 from rclaser.components.lib.world import parse_world
@@ -77,8 +77,9 @@ def test_the_deployment_states_shared_settings_once(tmp_path):
     conf = dep.conf_of(dep.components[1])
     assert conf.entries["World"].value == "arena5x5" and conf.entries["Zenoh.Connect"].value == dep.router
     assert conf.folder_of("InnerModelPath") == LOCAL.parent  # relative to the deployment file
-    wander = next(c for c in dep.components if c.command == "wander")
-    assert worker_class("wander").NAME == "wander"
+    assert [c.command for c in dep.components][-3:] == ["navigator", "mission", "sim-viewer"]
+    wander = next(c for c in load_deployment(WANDER).components if c.command == "wander")
+    assert worker_class("wander").NAME == "wander" and worker_class("navigator").NAME == "navigator"
     with pytest.raises(DeploymentError, match="is a tool, not a component"):
         worker_class("rc-status")
     # a component run by hand with --deployment and --set
@@ -100,7 +101,8 @@ def test_a_conf_and_the_deployment_disagreeing_is_an_error_naming_both(tmp_path)
 
 def test_lockstep_builds_the_robot_of_the_deployment_with_a_runs_overrides(tmp_path):
     ls = Lockstep.from_deployment(LOCAL, folder=tmp_path, settings={"World": "people", "Seed": 4},
-                                  components={"camera-*": {"Period": 100}}, camera_size=(80, 60), exclude=["wander"])
+                                  components={"camera-*": {"Period": 100}}, camera_size=(80, 60),
+                                  exclude=["navigator", "mission"])
     assert list(ls.names()) == ["simulator", "camera-front", "camera-right", "camera-left", "laserrgbd"]
     cams = [ls.runtime(f"camera-{k}") for k in ("front", "right", "left")]
     assert all(rt.cfg["Period"] == 100 and rt.cfg["World"] == "people" for rt in cams)

@@ -11,7 +11,9 @@
                        frame arrival -> scan publication p50/p99 (target p99 <= 10 ms),
                        resident memory start/end and growth per minute (--seconds 600:
                        the 10-minute run)
-    rc-bench all       codec + latency + fuse (the default; live is run on its own)
+    rc-bench navigator one navigator cycle with 360 beams, per algorithm (target median
+                       <= 1 ms for R-ORM, <= 5 ms for VFH* at n_g = 3)
+    rc-bench all       codec + latency + fuse (the default; live and navigator run on their own)
 """
 
 from __future__ import annotations
@@ -134,7 +136,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("what", nargs="?", default="all", choices=["all", "codec", "latency", "fuse", "live"])
+    parser.add_argument("what", nargs="?", default="all",
+                        choices=["all", "codec", "latency", "fuse", "live", "navigator"])
     parser.add_argument("--repeat", type=int, default=10, help="fuse: fusions per side and round (21 rounds)")
     parser.add_argument("--decimation", type=int, default=1,
                         help="fuse / live: DecimationLevel (the C loop runs only at 1)")
@@ -158,6 +161,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .bench_live import bench_live
 
         out["live"] = bench_live(seconds=args.seconds or 30.0, decimation=args.decimation, rate=args.rate)
+    if args.what == "navigator":
+        from .bench_navigator import bench_navigator
+
+        out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)))
     print(json.dumps(out, indent=2))
     return 0
 

@@ -1,7 +1,8 @@
 """rc-sim-bench: how much faster than real time the lockstep simulation runs.
 
-The simulated robot of the deployment file (default ``deploy/local.yaml``, the one
-``bash deploy/main`` starts as processes) in one process on the simulated clock: the
+The simulated robot of the deployment file (default ``deploy/wander.yaml``: the robot
+``bash deploy/main`` starts as processes, the scripted wander in the navigator's place, so the
+figures compare across versions) in one process on the simulated clock: the
 simulator (20 ms physics steps), its three cameras at WIDTH x HEIGHT and RATE Hz, laserrgbd
 fusing them into 360 beams, and the scripted wander driving the base at 10 Hz -- with the
 benchmark's own settings over the file's (no camera noise or colour images, no motion
@@ -32,8 +33,8 @@ from rclaser.components.runtime import ConfigError
 from rclaser.components.runtime.deployment import DeploymentError
 from rclaser.components.runtime.lockstep import Lockstep
 
-#: the simulated robot: the deployment ``bash deploy/main`` starts
-DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "local.yaml"
+#: the simulated robot of ``bash deploy/main``, the wander driving
+DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "wander.yaml"
 
 
 def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYMENT, width: int = 160,

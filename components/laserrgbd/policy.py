@@ -100,6 +100,7 @@ class ScanPolicy:
             if self.grid is None:
                 self.grid = FreeSpaceGrid(keep_ms=rules.free_space_ms)
             self.grid.keep_ns = rules.free_space_ms * 1_000_000
+            self.grid.hit_keep_ns = rules.memory_ms * 1_000_000
         else:
             self.grid = None
 
@@ -196,8 +197,7 @@ class ScanPolicy:
             # in a blind zone: nearer than the beam was observed, by more than the memory's rounding
             mem = np.isfinite(remembered) & ((state == m.BeamState.UNKNOWN) | (remembered < near - BLIND_MARGIN))
             state[mem], dist[mem], near[mem] = m.BeamState.REMEMBERED, remembered[mem], remembered[mem]
-        if self.grid is not None:
-            self._fill_blind_zones(now_ns, pose, dist, state, near)
+        free_near = self._fill_blind_zones(now_ns, pose, dist, state, near) if self.grid is not None else None
         if rules.memory_ms and forget:  # what was observed free is forgotten, hits or not
             self.memory.forget_seen(pose=pose, dist=observed[0], state=observed[1], near=observed[2])
             self.memory_forgot_ns = now_ns
@@ -206,7 +206,8 @@ class ScanPolicy:
             self.memory_learned_ns = now_ns
         self.published_at, self.pending = now_s, False
         return m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles, dist=dist,
-                            state=state, near=near)
+                            state=state, near=near,
+                            freeNear=free_near if free_near is not None else np.zeros(0, np.float32))
 
     def _observe_free(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray, near: np.ndarray) -> None:
         """Teach the grid what this scan observed: free floor [near, dist] (a hit: up to a cell before it)."""
@@ -218,22 +219,28 @@ class ScanPolicy:
                      free_to=free_to.astype(np.float64), hit=np.where(hit, dist, np.inf).astype(np.float64))
 
     def _fill_blind_zones(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray,
-                          near: np.ndarray) -> None:
+                          near: np.ndarray) -> np.ndarray:
         """Where the grid knows the floor free from MinRange out: a blind zone becomes observed (near =
-        MinRange) when known free all the way to the beam's near limit; an unknown beam becomes free out
-        to where the grid knows it. Never over a remembered obstacle."""
+        MinRange) when known free all the way to the beam's near limit (a remembered beam's: its
+        remembered obstacle, which stays); an unknown beam becomes free out to where the grid knows it.
+        Returns freeNear (N,): how far the grid knows each beam free from MinRange (0: not at all), up
+        to its near limit (hit, free), its remembered obstacle, or MaxRange (unknown)."""
         grid, start = self.grid, self.spec.min_range
-        blind = ((state == m.BeamState.FREE) | (state == m.BeamState.HIT)) & (near > start + grid.cell)
+        free_near = np.zeros(len(dist), np.float32)
+        blind = ((state == m.BeamState.FREE) | (state == m.BeamState.HIT) | (state == m.BeamState.REMEMBERED)) \
+            & (near > start + grid.cell)
         unknown = state == m.BeamState.UNKNOWN
         ask = blind | unknown
         if not ask.any():
-            return
+            return free_near
         end = np.where(unknown, self.spec.max_range, near)[ask].astype(np.float64)
         reach = grid.free_reach(now_ns=now_ns, pose=pose, angle=self.angles[ask].astype(np.float64), start=start,
                                 end=end)
         idx = np.flatnonzero(ask)
-        covered = blind[idx] & (reach >= end - grid.cell)
+        free_near[idx] = np.where(reach > start + grid.cell / 2, reach, 0.0)
+        covered = blind[idx] & (reach >= end - 2 * grid.cell)  # the sliver just before a hit: its rays crossed it
         near[idx[covered]] = start
         opened = unknown[idx] & (reach > start + grid.cell)
         j = idx[opened]
         state[j], dist[j], near[j] = m.BeamState.FREE, reach[opened], start
+        return free_near

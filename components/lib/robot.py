@@ -36,13 +36,15 @@ class RobotState:
 @dataclass(frozen=True, kw_only=True)
 class Scan:
     """A scan in the base frame: angle (N,) rad, dist (N,) mm, state (N,) BeamState, near (N,) mm (each
-    beam observed from there out; nearer is a blind zone); t_s its time (s)."""
+    beam observed from there out; nearer is a blind zone), free_near (N,) mm or empty (known free from
+    the minimum range out by memory: ``TLaserData.freeNear``); t_s its time (s)."""
 
     t_s: float
     angle: np.ndarray
     dist: np.ndarray
     state: np.ndarray
     near: np.ndarray
+    free_near: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
 
 
 class Robot(Protocol):
@@ -67,10 +69,13 @@ class Robot(Protocol):
 class BusRobot:
     """A ``Robot`` over the bus, for a worker: the scan from a Laser's ``pushLaserData``, the odometry
     from a base's ``GenericBase/pushBaseState`` (with ``odometry``), commands to its DifferentialRobot.
-    A scan older than ``max_scan_age_s`` (on this host's clock at arrival) is not given out."""
+    A scan older than ``max_scan_age_s`` (on this host's clock at arrival) is not given out. With
+    ``corrected`` the pose is the base's corrected one (``correctedX/Z/Alpha``: the odometry moved by
+    a localiser's ``correctOdometer``; the odometry itself until corrected)."""
 
-    def __init__(self, rt: Runtime, *, laser: str, base: str, max_scan_age_s: float, odometry: bool = True) -> None:
-        self.rt, self.max_scan_age_s = rt, max_scan_age_s
+    def __init__(self, rt: Runtime, *, laser: str, base: str, max_scan_age_s: float, odometry: bool = True,
+                 corrected: bool = False) -> None:
+        self.rt, self.max_scan_age_s, self.corrected = rt, max_scan_age_s, corrected
         self.base = rt.proxy(DifferentialRobotPrx, base)
         self._scan: m.TLaserData | None = None
         self._scan_s = -math.inf
@@ -83,8 +88,12 @@ class BusRobot:
         self._scan, self._scan_s = msg, arrival_s
 
     def _on_base(self, msg: m.TBaseState, arrival_s: float) -> None:
-        self._state = RobotState(t_s=arrival_s, pose=(float(msg.x), float(msg.z), float(msg.alpha)),
-                                 adv=float(msg.advVz), rot=float(msg.rotV))
+        pose = (float(msg.correctedX), float(msg.correctedZ), float(msg.correctedAlpha)) if self.corrected else \
+            (float(msg.x), float(msg.z), float(msg.alpha))
+        if not all(math.isfinite(v) for v in (*pose, msg.advVz, msg.rotV)):
+            self.rt.drop("odometry", f"a base state that is not finite: {pose}")
+            return
+        self._state = RobotState(t_s=arrival_s, pose=pose, adv=float(msg.advVz), rot=float(msg.rotV))
 
     def now_s(self) -> float:
         """The runtime's monotonic clock."""
@@ -100,7 +109,7 @@ class BusRobot:
             return None
         s = self._scan
         return Scan(t_s=self._scan_s, angle=np.asarray(s.angle), dist=np.asarray(s.dist), state=np.asarray(s.state),
-                    near=np.asarray(s.near))
+                    near=np.asarray(s.near), free_near=np.asarray(s.freeNear))
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """setSpeedBase; False (dropped and counted) when the base does not answer."""

@@ -14,11 +14,13 @@ from .proxies import (
     GenericBasePrx,
     JointMotorPrx,
     LaserPrx,
+    NavigationControlPrx,
     PointCloudPrx,
     ProxyUnavailable,
     Prx,
     RemoteError,
     SimulatorPrx,
+    TrajectoryRobot2DPrx,
 )
 
 
@@ -30,5 +32,6 @@ def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> in
 
 
 __all__ = ["Arrival", "CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
-           "GenericBasePrx", "JointMotorPrx", "LaserPrx", "Param", "PointCloudPrx", "ProxyUnavailable", "Prx",
-           "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription", "Worker", "run_component"]
+           "GenericBasePrx", "JointMotorPrx", "LaserPrx", "NavigationControlPrx", "Param", "PointCloudPrx",
+           "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription",
+           "TrajectoryRobot2DPrx", "Worker", "run_component"]

@@ -22,8 +22,10 @@ from rclaser.interfaces.idsl import (
     GENERIC_BASE,
     JOINT_MOTOR,
     LASER,
+    NAVIGATION_CONTROL,
     POINT_CLOUD,
     SIMULATOR,
+    TRAJECTORY_ROBOT_2D,
     Interface,
     Method,
 )
@@ -194,6 +196,51 @@ class SimulatorPrx(Prx):
         return self.call("getGroundTruth")
 
 
+class TrajectoryRobot2DPrx(Prx):
+    """RoboCompTrajectoryRobot2D::TrajectoryRobot2D (a navigator)."""
+
+    INTERFACE = TRAJECTORY_ROBOT_2D
+
+    def go(self, target: m.TargetPose) -> float:
+        """Navigate to target (x, z mm in the odometry frame); the distance to it, mm."""
+        return float(self.call("go", target).value)
+
+    def goReferenced(self, target: m.TargetPose, xRef: float, zRef: float, threshold: float) -> float:  # noqa: N803
+        """Bring the robot point (xRef, zRef) mm within threshold mm of target."""
+        return float(self.call("goReferenced", m.TGoReferenced(target=target, xRef=xRef, zRef=zRef,
+                                                                 threshold=threshold)).value)
+
+    def goBackwards(self, target: m.TargetPose) -> float:
+        """Navigate to target driving backwards."""
+        return float(self.call("goBackwards", target).value)
+
+    def changeTarget(self, target: m.TargetPose) -> float:
+        """Replace the current target."""
+        return float(self.call("changeTarget", target).value)
+
+    def getState(self) -> m.NavState:
+        """Pose, speeds, distance to the target, times, state."""
+        return self.call("getState")
+
+    def stop(self) -> None:
+        """Abandon the target and stop the base."""
+        self.call("stop")
+
+    def mapBasedTarget(self, parameters: dict[str, str]) -> None:
+        """A target named in a map (RoboComp's NavigationParameterMap)."""
+        self.call("mapBasedTarget", m.NavigationParameterMap(names=list(parameters), values=list(parameters.values())))
+
+
+class NavigationControlPrx(Prx):
+    """This project's NavigationControl: what TrajectoryRobot2D lacks."""
+
+    INTERFACE = NAVIGATION_CONTROL
+
+    def setMaxSpeed(self, adv: float, rot: float) -> None:
+        """Speed limits from now on, mm/s and rad/s (0: the .conf's)."""
+        self.call("setMaxSpeed", m.TMaxSpeed(adv=adv, rot=rot))
+
+
 class CommonBehaviorPrx(Prx):
     """RoboCompCommonBehavior::CommonBehavior, served by every component."""
 
@@ -237,4 +284,4 @@ class CommonBehaviorPrx(Prx):
 #: the typed proxy of every interface that has methods, by interface name
 PROXIES: dict[str, type[Prx]] = {cls.INTERFACE.name: cls for cls in (
     LaserPrx, GenericBasePrx, DifferentialRobotPrx, CameraRGBDSimplePrx, PointCloudPrx, JointMotorPrx, SimulatorPrx,
-    CommonBehaviorPrx)}
+    TrajectoryRobot2DPrx, NavigationControlPrx, CommonBehaviorPrx)}

@@ -1,0 +1,1 @@
+"""navigator: R-ORM and VFH* local navigation (RoboComp TrajectoryRobot2D)."""

@@ -1,0 +1,231 @@
+"""The navigator's core: a target, one algorithm, the safety rule and the speed ramps, against any
+``Robot`` (the bus, lockstep, or a fake in a test). Pure: the time is the robot's clock.
+
+Each ``step``: with no target it keeps the base stopped; with no scan newer than MaxScanAge (the
+``Robot`` gives none) or no odometry it stops the base; a target not reached within the timeout
+fails; within GoalTolerance (the paper's d_g) it is reached (and with doRotation the robot then
+turns in place to the target's heading, when turning is allowed). Otherwise the algorithm decides
+(``decision.Algorithm``), the safety rule (``safety.govern``) caps the command, the command is
+ramped (it never speeds up faster than the accelerations), and the capped, ramped command is
+checked again and sent. A cut deeper than the deceleration allows is an emergency brake (counted).
+
+Frames and units: the target and poses in the odometry frame (the base's corrected pose: a
+localiser's correction moves it), mm, rad, s; speeds mm/s and rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from rclaser.components.lib.pose import wrap
+from rclaser.components.lib.robot import Robot
+
+from .decision import Algorithm, Decision, Observation
+from .geometry import Footprint, ScanView
+from .moving import MovingObstacles, YieldParams
+from .rest import RestMemory
+from .safety import SafetyLimits, govern, ramp, turn_clear
+
+#: NavState.state values
+IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED = "IDLE", "EXECUTING", "BLOCKED", "REACHED", "FAILED", "STOPPED"
+#: doRotation: aligned within this, rad
+ALIGNED_RAD = 0.1
+
+
+@dataclass(frozen=True, kw_only=True)
+class NavParams:
+    """The navigator's limits. footprint; safety_distance mm; max_adv mm/s, max_rot rad/s;
+    acceleration, deceleration mm/s^2 and rot_acceleration rad/s^2 (it never commands more);
+    base_deceleration mm/s^2, base_rot_deceleration rad/s^2 (the base's own: the safety rule takes the
+    weaker); goal_tolerance mm;
+    timeout_s (0: none); period_s (the execution period); transport_s (bus latency counted by the
+    safety rule); horizon mm (the longest arc it checks); yield_to_moving: stop for what moves near and
+    ahead (``moving.py``), with yield_params."""
+
+    footprint: Footprint = field(default_factory=Footprint)
+    safety_distance: float = 100.0
+    max_adv: float = 500.0
+    max_rot: float = 0.8
+    acceleration: float = 500.0
+    deceleration: float = 700.0
+    rot_acceleration: float = 2.0
+    base_deceleration: float = 800.0
+    base_rot_deceleration: float = 3.0
+    goal_tolerance: float = 300.0
+    timeout_s: float = 120.0
+    period_s: float = 0.1
+    transport_s: float = 0.05
+    horizon: float = 2500.0
+    yield_to_moving: bool = True
+    yield_params: YieldParams = field(default_factory=YieldParams)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Status:
+    """What a step did: state, the commanded speeds, the decision (None when it did not decide), the
+    speed the safety rule allowed, the distance to the target, the elapsed time, why."""
+
+    state: str
+    adv: float
+    rot: float
+    decision: Decision | None
+    allowed_adv: float
+    distance: float
+    elapsed_s: float
+    reason: str
+
+
+class Navigator:
+    """Targets, the algorithm, the safety rule and the ramps."""
+
+    def __init__(self, algorithm: Algorithm, params: NavParams = NavParams()) -> None:
+        self.algorithm, self.p = algorithm, params
+        self.state = IDLE
+        self.target: tuple[float, float] | None = None
+        self.target_heading: float | None = None
+        self.started_s = 0.0
+        self.adv = self.rot = 0.0
+        self.last_s: float | None = None
+        self.max_adv, self.max_rot = params.max_adv, params.max_rot
+        self.counts: dict[str, int] = {}
+        self.moving = MovingObstacles(params.yield_params)
+        self.rest = RestMemory()
+        self.last = Status(state=IDLE, adv=0.0, rot=0.0, decision=None, allowed_adv=0.0, distance=0.0, elapsed_s=0.0,
+                           reason="idle")
+        self._stopped = True
+
+    # ------------------------------------------------------------------ the interface's verbs
+    def go(self, x: float, z: float, *, now_s: float, heading: float | None = None, keep_state: bool = False) -> None:
+        """A new target (x, z mm, odometry frame; heading rad to turn to when reached, or None).
+        ValueError for non-finite numbers. keep_state: changeTarget (the algorithm keeps its memory)."""
+        if not all(math.isfinite(v) for v in (x, z, 0.0 if heading is None else heading)):
+            raise ValueError(f"target ({x}, {z}, {heading}) is not finite")
+        self.target, self.target_heading = (float(x), float(z)), heading
+        self.started_s, self.state = now_s, EXECUTING
+        if not keep_state:
+            self.algorithm.reset()
+
+    def abandon(self) -> None:
+        """stop(): no target; the next step stops the base."""
+        self.target, self.state = None, STOPPED
+        self._stopped = False
+
+    def set_max_speed(self, adv: float, rot: float) -> None:
+        """Speed limits from now on (mm/s, rad/s); 0 restores the .conf's; never above the .conf's."""
+        if not (math.isfinite(adv) and math.isfinite(rot)) or adv < 0 or rot < 0:
+            raise ValueError(f"max speed ({adv}, {rot}) must be finite and >= 0")
+        self.max_adv = min(adv, self.p.max_adv) if adv > 0 else self.p.max_adv
+        self.max_rot = min(rot, self.p.max_rot) if rot > 0 else self.p.max_rot
+
+    def _count(self, what: str) -> None:
+        self.counts[what] = self.counts.get(what, 0) + 1
+
+    # ------------------------------------------------------------------ one cycle
+    def step(self, robot: Robot) -> Status:
+        """One cycle against ``robot``; the status (also kept as ``last``)."""
+        now = robot.now_s()
+        dt = self.p.period_s if self.last_s is None else min(max(now - self.last_s, 0.0), 1.0)
+        self.last_s = now
+        state, scan = robot.state(), robot.scan()
+        distance = math.nan
+        if self.target is not None and state is not None:
+            distance = math.hypot(self.target[0] - state.pose[0], self.target[1] - state.pose[1])
+        elapsed = now - self.started_s if self.target is not None else 0.0
+        if self.target is None:
+            return self._halt(robot, self.state, "no-target", distance, elapsed)
+        if self.p.timeout_s > 0 and elapsed > self.p.timeout_s:
+            self.target, self.state = None, FAILED
+            self._count("failed")
+            return self._halt(robot, FAILED, "timeout", distance, elapsed)
+        if scan is None or state is None:
+            self._count("no-scan" if scan is None else "no-odometry")
+            return self._halt(robot, EXECUTING, "no-scan" if scan is None else "no-odometry", distance, elapsed)
+        try:
+            view = ScanView.of(scan, footprint=self.p.footprint)
+        except ValueError:
+            self._count("bad-scan")
+            return self._halt(robot, EXECUTING, "bad-scan", distance, elapsed)
+        self.rest.apply(view, state.pose)  # what was known where it stopped, while it stays (rest.py)
+        self.view = view
+        fp = self.p.footprint
+        limits = SafetyLimits(safety_distance=self.p.safety_distance,
+                              deceleration=min(self.p.deceleration, self.p.base_deceleration),
+                              rot_deceleration=min(self.p.rot_acceleration, self.p.base_rot_deceleration),
+                              latency_s=max(0.0, now - scan.t_s) + self.p.period_s + self.p.transport_s,
+                              horizon=self.p.horizon)
+        right = turn_clear(view, fp, rot=self.max_rot, limits=limits)
+        left = turn_clear(view, fp, rot=-self.max_rot, limits=limits)
+        can_rotate = right or left
+        yielding = self.moving.update(view, state.pose, fp)[0] and self.p.yield_to_moving
+        if distance <= self.p.goal_tolerance:
+            return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, view, limits)
+        obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=self.target,
+                          footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, can_rotate=can_rotate,
+                          can_turn_right=right, can_turn_left=left)
+        decision = self._other_way(self.algorithm.decide(obs), right=right, left=left)
+        if yielding:  # something moves near and ahead: stop now and let it pass (the algorithm keeps its state)
+            self._count("yields")
+            self.state = EXECUTING
+            return self._send(robot, EXECUTING, 0.0, 0.0, decision, 0.0, distance, elapsed, "yield-to-moving")
+        allowed = govern(view, fp, min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot)),
+                         limits=limits)
+        adv = ramp(self.adv, allowed.adv, dt=dt, accel=self.p.acceleration, decel=self.p.deceleration)
+        rot = ramp(self.rot, allowed.rot, dt=dt, accel=self.p.rot_acceleration, decel=self.p.rot_acceleration)
+        if allowed.adv < adv - 1e-6:  # the rule needs a harder brake than the ramp: brake (the base limits it)
+            adv = allowed.adv
+            self._count("emergency-brakes")
+        if allowed.rotation_refused:
+            rot = 0.0
+        final = govern(view, fp, adv, rot, limits=limits)  # the ramped arc, checked again
+        if final.limited:
+            self._count("limited")
+        st = EXECUTING if decision.direction is not None or final.adv > 0 or final.rot != 0 else BLOCKED
+        self.state = st
+        return self._send(robot, st, final.adv, final.rot, decision, allowed.adv, distance, elapsed, decision.reason)
+
+    @staticmethod
+    def _other_way(d: Decision, *, right: bool, left: bool) -> Decision:
+        """A turn in place the safety rule forbids on its side but allows on the other, towards a direction
+        behind the robot (or a spin with none): made the other way round."""
+        if d.adv >= 1.0 or d.rot == 0.0 or (d.direction is not None and abs(d.direction) < math.pi / 2):
+            return d
+        if (d.rot > 0 and not right and left) or (d.rot < 0 and not left and right):
+            return Decision(adv=d.adv, rot=-d.rot, direction=d.direction, subgoal=d.subgoal,
+                            reason=f"{d.reason}/other-way")
+        return d
+
+    def _arrive(self, robot: Robot, heading: float, can_rotate: bool, distance: float, elapsed: float,
+                dt: float, view: ScanView, limits: SafetyLimits) -> Status:
+        if self.target_heading is not None:
+            err = wrap(self.target_heading - heading)
+            if abs(err) > ALIGNED_RAD and can_rotate:
+                rot = ramp(self.rot, math.copysign(min(self.max_rot, 1.5 * abs(err)), err), dt=dt,
+                           accel=self.p.rot_acceleration, decel=self.p.rot_acceleration)
+                if not turn_clear(view, self.p.footprint, rot=rot, limits=limits):
+                    rot = 0.0
+                return self._send(robot, EXECUTING, 0.0, rot, None, 0.0, distance, elapsed, "aligning")
+        self.target, self.state = None, REACHED
+        self._count("reached")
+        return self._halt(robot, REACHED, "reached", distance, elapsed)
+
+    def _send(self, robot: Robot, state: str, adv: float, rot: float, decision: Decision | None, allowed: float,
+              distance: float, elapsed: float, reason: str) -> Status:
+        if robot.change_speeds(adv, rot):
+            self.adv, self.rot = adv, rot
+            self._stopped = adv == 0 and rot == 0
+        else:
+            self._count("base-unavailable")
+        self.last = Status(state=state, adv=self.adv, rot=self.rot, decision=decision, allowed_adv=allowed,
+                           distance=distance, elapsed_s=elapsed, reason=reason)
+        return self.last
+
+    def _halt(self, robot: Robot, state: str, reason: str, distance: float, elapsed: float) -> Status:
+        """Stop the base (once; again each cycle while it does not answer)."""
+        if not self._stopped:
+            self._stopped = robot.stop()
+            if self._stopped:
+                self.adv = self.rot = 0.0
+        self.last = Status(state=state, adv=self.adv, rot=self.rot, decision=None, allowed_adv=0.0, distance=distance,
+                           elapsed_s=elapsed, reason=reason)
+        return self.last

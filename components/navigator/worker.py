@@ -1,0 +1,273 @@
+"""navigator: R-ORM or VFH* driving a DifferentialRobot by a Laser scan, as RoboComp's TrajectoryRobot2D.
+
+A thin shell over the pure cores (``core.py``: targets, the safety rule, the ramps; ``rorm.py``,
+``vfhstar.py``: the algorithms). Every Period ms it takes the newest scan from ``LaserProxy``'s
+``pushLaserData`` (none newer than MaxScanAge: the base is stopped) and the odometry from the
+base's ``GenericBase/pushBaseState``, decides, commands ``setSpeedBase`` and publishes
+``NavigationControl/pushNavState``. It serves TrajectoryRobot2D (``go``, ``changeTarget``,
+``getState``, ``stop``; ``goReferenced``, ``goBackwards`` and ``mapBasedTarget`` answer with an
+error saying why a reactive navigator does not do them) and NavigationControl (``setMaxSpeed``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+from collections.abc import Sequence
+
+from rclaser.components.lib.robot import BusRobot
+from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
+
+from .core import EXECUTING, Navigator, NavParams
+from .geometry import Footprint
+from .rorm import Rorm, RormParams
+from .vfhstar import VfhParams, VfhStar
+
+ALGORITHMS = ("rorm", "vfhstar")
+
+PARAMS = (
+    Param("LaserProxy", "proxy", "laserrgbd", "the Laser component whose scan stream it follows"),
+    Param("DifferentialRobotProxy", "proxy", "simulator", "the base it drives (and whose odometry it reads)"),
+    Param("Algorithm", "str", "rorm", "the navigation core", choices=ALGORITHMS),
+    Param("FootprintWidth", "float", 500.0, "robot footprint across (X), mm", min=1),
+    Param("FootprintDepth", "float", 500.0, "robot footprint along (Z), mm", min=1),
+    Param("FootprintRadius", "float", 0.0, "a round robot's radius, mm (0: the width x depth rectangle)", min=0),
+    Param("SafetyDistance", "float", 100.0, "never stop closer than this to anything not known free, mm", min=0,
+          max=2000),
+    Param("MaxAdvance", "float", 500.0, "advance speed limit, mm/s", min=1, editable=True),
+    Param("MaxRotation", "float", 0.8, "rotation speed limit, rad/s", min=0.01, editable=True),
+    Param("MaxAcceleration", "float", 500.0, "it never speeds up faster, mm/s^2", min=1),
+    Param("MaxDeceleration", "float", 700.0, "its braking ramp and, with BaseDeceleration, the safety rule's "
+          "deceleration, mm/s^2", min=1),
+    Param("MaxRotAcceleration", "float", 2.0, "rotation acceleration limit, rad/s^2", min=0.01),
+    Param("BaseDeceleration", "float", 800.0, "the base's own braking, mm/s^2 (the safety rule takes the weaker)",
+          min=1),
+    Param("GoalTolerance", "float", 300.0, "a target is reached within this distance of the robot's centre, mm "
+          "(the paper's d_g)", min=1),
+    Param("Timeout", "float", 120.0, "a target not reached within this fails, s (the paper's t_out; 0: never)",
+          min=0),
+    Param("MaxScanAge", "int", 500, "stop the base when the newest scan is older, ms", min=1),
+    Param("TransportLatency", "int", 50, "bus latency the safety rule counts, ms", min=0),
+    Param("CorrectedPose", "bool", True, "use the base's corrected pose (a localiser's correctOdometer), not the "
+          "raw odometry"),
+    Param("UnknownRange", "float", 800.0, "the algorithms steer away from unknown beams as from an obstacle this "
+          "far, mm (the safety rule never lets the robot into unknown space)", min=0),
+    # R-ORM
+    Param("SecurityDistance", "float", 300.0, "R-ORM: ORM's security distance Ds, mm", min=1),
+    Param("Relax", "bool", True, "R-ORM: relax the security distance in narrow passages (false: plain ORM)"),
+    Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm",
+          min=0),
+    Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
+    Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
+    Param("Patience", "int", 4000, "R-ORM: not moved for this long, spin until a new sub-goal, ms (0: off)", min=0),
+    # VFH*
+    Param("VfhSectors", "int", 72, "VFH*: sectors of the polar histogram", min=8, max=720),
+    Param("VfhWindow", "float", 2000.0, "VFH*: obstacles within this count, mm", min=100),
+    Param("VfhSafety", "float", 200.0, "VFH*: enlargement beyond the half width, mm", min=0),
+    Param("VfhLow", "float", 0.4, "VFH*: binary histogram's low threshold", min=0, max=1),
+    Param("VfhHigh", "float", 0.6, "VFH*: binary histogram's high threshold", min=0, max=1),
+    Param("VfhWide", "int", 16, "VFH*: a valley of more sectors is wide", min=1),
+    Param("VfhDepth", "int", 3, "VFH*: look-ahead depth n_g (0: plain VFH+)", min=0, max=6),
+    Param("VfhStep", "float", 500.0, "VFH*: projection step, mm", min=50),
+    Param("VfhDiscount", "float", 0.8, "VFH*: cost discount per level", min=0.01, max=1),
+)
+
+
+def footprint_of(cfg: Config) -> Footprint:
+    """The .conf's footprint."""
+    return Footprint(width=cfg["FootprintWidth"], depth=cfg["FootprintDepth"], radius=cfg["FootprintRadius"])
+
+
+def navigator_of(cfg: Config) -> Navigator:
+    """The core a .conf describes (its algorithm with its parameters, the limits)."""
+    if cfg["Algorithm"] == "vfhstar":
+        algorithm: Rorm | VfhStar = VfhStar(VfhParams(
+            sectors=cfg["VfhSectors"], window=cfg["VfhWindow"], safety=cfg["VfhSafety"], t_low=cfg["VfhLow"],
+            t_high=cfg["VfhHigh"], wide=cfg["VfhWide"], depth=cfg["VfhDepth"], step=cfg["VfhStep"],
+            discount=cfg["VfhDiscount"], unknown_range=cfg["UnknownRange"]))
+    else:
+        algorithm = Rorm(RormParams(
+            security_distance=cfg["SecurityDistance"], relax=cfg["Relax"], min_clearance=cfg["MinClearance"],
+            unknown_range=cfg["UnknownRange"], forget_subgoal=cfg["ForgetSubgoal"], inertia_ms=cfg["Inertia"],
+            patience_ms=cfg["Patience"]))
+    return Navigator(algorithm, NavParams(
+        footprint=footprint_of(cfg), safety_distance=cfg["SafetyDistance"], max_adv=cfg["MaxAdvance"],
+        max_rot=cfg["MaxRotation"], acceleration=cfg["MaxAcceleration"], deceleration=cfg["MaxDeceleration"],
+        rot_acceleration=cfg["MaxRotAcceleration"], base_deceleration=cfg["BaseDeceleration"],
+        goal_tolerance=cfg["GoalTolerance"], timeout_s=cfg["Timeout"], period_s=max(cfg["Period"], 1) / 1000,
+        transport_s=cfg["TransportLatency"] / 1000))
+
+
+class TrajectoryServant:
+    """RoboComp's TrajectoryRobot2D over the navigator core."""
+
+    def __init__(self, worker: NavigatorWorker) -> None:
+        self.w = worker
+
+    def _target(self, target: m.TargetPose, *, keep_state: bool) -> m.TFloatResult:
+        w = self.w
+        heading = float(target.ry) if target.doRotation else None
+        w.nav.go(float(target.x), float(target.z), now_s=w.robot.now_s(), heading=heading, keep_state=keep_state)
+        w.log.info("target (%.0f, %.0f)%s", target.x, target.z,
+                   f", heading {heading:.2f} rad" if heading is not None else "")
+        state = w.robot.state()
+        dist = -1.0 if state is None else math.hypot(target.x - state.pose[0], target.z - state.pose[1])
+        return m.TFloatResult(value=dist)
+
+    def go(self, request: m.TargetPose) -> m.TFloatResult:
+        """Navigate to the target (x, z mm, odometry frame; ry rad with doRotation); the distance to it,
+        mm (-1: no odometry yet)."""
+        return self._target(request, keep_state=False)
+
+    def changeTarget(self, request: m.TargetPose) -> m.TFloatResult:
+        """Replace the target; while executing, the algorithm keeps its memory (sub-goal, hysteresis)."""
+        return self._target(request, keep_state=self.w.nav.state == EXECUTING)
+
+    def goReferenced(self, request: m.TGoReferenced) -> m.TFloatResult:
+        """Not done by a reactive navigator."""
+        raise NotImplementedError("goReferenced is not supported: placing a point of the robot other than its centre "
+                                  "needs a planned final pose; use go() with the target of the robot's centre")
+
+    def goBackwards(self, request: m.TargetPose) -> m.TFloatResult:
+        """Not done: the navigator never reverses."""
+        raise NotImplementedError("goBackwards is not supported: the navigator never drives backwards (its safety "
+                                  "rule needs the space it drives into seen, and reversing blind is not safe)")
+
+    def mapBasedTarget(self, request: m.NavigationParameterMap) -> None:
+        """Not done: no map."""
+        raise NotImplementedError("mapBasedTarget is not supported: a reactive navigator has no map; send the "
+                                  "target's coordinates with go()")
+
+    def getState(self) -> m.NavState:
+        """The robot's pose, the commanded speeds, distance to the target, times, state."""
+        return self.w.nav_state()
+
+    def stop(self) -> None:
+        """Abandon the target; the base is stopped at the next cycle."""
+        self.w.nav.abandon()
+        self.w.log.info("stopped by request")
+
+
+class ControlServant:
+    """This project's NavigationControl."""
+
+    def __init__(self, worker: NavigatorWorker) -> None:
+        self.w = worker
+
+    def setMaxSpeed(self, request: m.TMaxSpeed) -> None:
+        """Speed limits from now on (mm/s, rad/s; 0: the .conf's; never above the .conf's)."""
+        self.w.nav.set_max_speed(float(request.adv), float(request.rot))
+
+
+class NavigatorWorker(Worker):
+    """R-ORM / VFH* local navigation on a Laser scan, driving a DifferentialRobot."""
+
+    NAME = "navigator"
+    HELP = "Local navigation (R-ORM or VFH*) by a Laser scan, driving a DifferentialRobot: RoboComp TrajectoryRobot2D."
+    DEFAULT_PERIOD_MS = 100
+    IMPLEMENTS = ((TRAJECTORY_ROBOT_2D, "TrajectoryRobot2D"), (NAVIGATION_CONTROL, "NavigationControl"))
+    PARAMS = PARAMS
+
+    @classmethod
+    def check(cls, cfg: Config) -> None:
+        """The hysteresis thresholds are ordered."""
+        if cfg["VfhLow"] > cfg["VfhHigh"]:
+            raise cfg.error("VfhLow", f"{cfg['VfhLow']} is above VfhHigh = {cfg['VfhHigh']}")
+
+    def start(self) -> None:
+        """The robot on the bus, the core, the servants and the stream."""
+        cfg = self.cfg
+        self.robot = BusRobot(self.rt, laser=cfg["LaserProxy"], base=cfg["DifferentialRobotProxy"],
+                              max_scan_age_s=cfg["MaxScanAge"] / 1000, corrected=cfg["CorrectedPose"])
+        self.nav = navigator_of(cfg)
+        self.trajectory, self.control = TrajectoryServant(self), ControlServant(self)
+        self.pub = self.rt.publisher(NAVIGATION_CONTROL, "pushNavState")
+        self.planning_ms = 0.0
+        self.said = ""
+        self.log.info("%s on %s's scan, driving %s", cfg["Algorithm"], cfg["LaserProxy"], cfg["DifferentialRobotProxy"])
+
+    def servant(self, interface: Interface) -> object:
+        """The TrajectoryRobot2D and NavigationControl servants."""
+        return self.trajectory if interface is TRAJECTORY_ROBOT_2D else self.control
+
+    def on_parameters(self, changed: dict) -> None:
+        """MaxAdvance / MaxRotation edited: the new limits (a setMaxSpeed in force is dropped)."""
+        if {"MaxAdvance", "MaxRotation"} & set(changed):
+            self.nav.p = dataclasses.replace(self.nav.p, max_adv=self.cfg["MaxAdvance"],
+                                             max_rot=self.cfg["MaxRotation"])
+            self.nav.set_max_speed(0.0, 0.0)
+
+    def compute(self) -> None:
+        """One cycle: decide, command, publish."""
+        t0 = time.perf_counter()
+        before = dict(self.nav.counts)
+        status = self.nav.step(self.robot)
+        self.planning_ms = (time.perf_counter() - t0) * 1000
+        for k, v in self.nav.counts.items():
+            for _ in range(v - before.get(k, 0)):
+                self.rt.stats.count(f"nav/{k}")
+        if status.reason in ("no-scan", "no-odometry", "bad-scan") and self.said != status.reason:
+            self.log.warning("%s: the base is stopped", {"no-scan": f"no scan from {self.cfg['LaserProxy']} newer "
+                                                          f"than {self.cfg['MaxScanAge']} ms",
+                                                          "no-odometry": "no odometry yet",
+                                                          "bad-scan": "a malformed scan"}[status.reason])
+        if status.reason in ("reached", "timeout") and self.said != status.reason:
+            self.log.info("target %s after %.1f s", "reached" if status.reason == "reached" else "FAILED (timeout)",
+                          status.elapsed_s)
+        self.said = status.reason
+        self.pub.put(self.nav_status())
+
+    def nav_state(self) -> m.NavState:
+        """RoboComp's NavState now."""
+        nav, st = self.nav, self.robot.state()
+        s = nav.last
+        x, z, a = st.pose if st is not None else (0.0, 0.0, 0.0)
+        dist = s.distance if math.isfinite(s.distance) else 0.0
+        return m.NavState(x=x, z=z, ang=a, advV=s.adv, rotV=s.rot, distanceToTarget=dist,
+                          elapsedTime=int(s.elapsed_s * 1000), planningTime=int(round(self.planning_ms)),
+                          estimatedTime=int(dist / max(nav.max_adv, 1.0) * 1000) if nav.target else 0,
+                          state=nav.state)
+
+    def nav_status(self) -> m.TNavStatus:
+        """The pushNavState message of the last cycle."""
+        nav, s = self.nav, self.nav.last
+        d = s.decision
+        target, sub = nav.target, d.subgoal if d is not None else None
+        return m.TNavStatus(nav=self.nav_state(), algorithm=self.cfg["Algorithm"], hasTarget=target is not None,
+                            targetX=target[0] if target else 0.0, targetZ=target[1] if target else 0.0,
+                            hasSubgoal=sub is not None, subgoalX=sub[0] if sub else 0.0,
+                            subgoalZ=sub[1] if sub else 0.0,
+                            direction=d.direction if d is not None and d.direction is not None else math.nan,
+                            wantedAdv=d.adv if d is not None else 0.0, wantedRot=d.rot if d is not None else 0.0,
+                            allowedAdv=s.allowed_adv, reason=s.reason)
+
+    def update_gauges(self) -> None:
+        """State, speeds, planning time."""
+        g = self.rt.stats.gauge
+        s = self.nav.last
+        g("nav/adv", s.adv)
+        g("nav/rot", s.rot)
+        g("nav/planning_ms", self.planning_ms)
+        g("nav/distance_mm", s.distance if math.isfinite(s.distance) else -1.0)
+        g("nav/executing", float(self.nav.state == EXECUTING))
+
+    def stop(self) -> None:
+        """Leave the base stopped (best effort: the base's watchdog stops it anyway)."""
+        if not self.robot.stop():
+            self.log.info("could not stop the base on exit (%s did not answer)", self.cfg["DifferentialRobotProxy"])
+
+
+WORKER = NavigatorWorker
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    return run_component(NavigatorWorker, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

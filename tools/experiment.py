@@ -1,0 +1,250 @@
+"""rc-experiment: the whole simulated robot in lockstep towards random goals; the paper's figures.
+
+    rc-experiment WORLD [--navigator rorm|vfhstar|wander] [--sensor rgbd|laser]
+                  [--goals N | --hours H] [--seed S] [--conf NAV.conf] [--out DIR] [--json]
+
+The robot of ``deploy/local.yaml`` (the simulator, its three cameras at 160x120 and 10 Hz,
+laserrgbd, the navigator, the mission) in one process on a simulated clock, with odometry noise
+on. The mission (``components/mission``) plays mission planner and localiser: it corrects the
+odometer from the ground truth once a second and draws each goal uniformly over the arena where
+the footprint fits and can get to (``lib/world/goals.py``), at least 1.5 m from the robot; a goal
+is reached when the robot's true centre comes within GoalTolerance (300 mm, the paper's d_g)
+before Timeout (60 s, t_out), else it fails; an at-fault collision (the robot moving) fails it
+too, the simulator having put the robot back at its last collision-free pose; the run goes on
+from where the robot is. ``--sensor laser`` replaces the cameras with one 2D laser (laser-sim,
+180 degrees, 300 mm above the floor, fused by laserrgbd without memory): the conventional sensor.
+``--navigator wander`` runs the scripted wander (no goals: it only roams; the figures then
+count its collisions). WORLD: a world file, a shipped name (arena5x5, people, office).
+
+Prints a summary, or with ``--json`` one JSON object: goals, reached, failed, collisions (at
+fault), people_bumps (a person walking into the stopped robot), success_rate, mean_time_s,
+path_length_ratio, nodding_per_m (sign changes of the commanded rotation, |rot| >= 0.05 rad/s,
+per metre), min_clearance_mm (footprint edge to the nearest obstacle or person, sampled every
+0.5 s), sim_seconds, wall_seconds, and the settings. A progress bar on stderr; with ``--out`` a
+trajectory picture (goals reached green, failed red) and a per-goal CSV.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import math
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from rclaser.components.lib.world import WorldError, load_world
+from rclaser.components.lib.world.caster import Scene, cast_rays
+from rclaser.components.lib.world.picture import top_down_png
+from rclaser.components.runtime import ConfigError
+from rclaser.components.runtime.conf import load_conf
+from rclaser.components.runtime.deployment import DeploymentError
+from rclaser.components.runtime.lockstep import Lockstep
+
+REPO = Path(__file__).resolve().parents[1]
+DEPLOYMENT = REPO / "deploy" / "local.yaml"
+WANDER = REPO / "deploy" / "wander.yaml"
+LASER_INNERMODEL = REPO / "deploy" / "innermodel" / "robot3cams.xml"
+#: footprint edge distances are sampled this often, simulated s
+CLEARANCE_EVERY_S = 0.5
+
+
+def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, goals: int, nav_conf: str | None,
+          width: int = 160, height: int = 120, rate: float = 10.0) -> Lockstep:
+    """The lockstep robot of an experiment."""
+    period = max(1, int(round(1000 / rate)))
+    comps: dict[str, dict] = {
+        "simulator": {"Seed": seed, "PicturePath": "", "OdometryNoise": 0.01, "OdometryRotNoise": 0.01,
+                      "GoalTimeout": 1e6},
+        "camera-*": {"Period": period, "Noise": False, "PublishImage": False},
+        "mission": {"Seed": seed, "Goals": goals},
+    }
+    if navigator in ("rorm", "vfhstar"):
+        extra = {k: e.value for k, e in load_conf(nav_conf).entries.items()} if nav_conf else {}
+        comps["navigator"] = {**extra, "Algorithm": navigator}
+    exclude: list[str] = []
+    settings: dict[str, object] = {"World": world}
+    deployment = WANDER if navigator == "wander" else DEPLOYMENT
+    if sensor == "laser":
+        exclude = ["camera-*"]
+        settings["InnerModelPath"] = str(LASER_INNERMODEL)
+        comps["laserrgbd"] = {"RGBDProxies": "", "LaserProxy1": "laser-sim", "LaserID1": "laser", "MemoryTime": 0,
+                              "FreeSpaceTime": 0, "StartFreeRadius": 0, "MinRange": 100}
+    ls = Lockstep.from_deployment(deployment, folder=folder, settings=settings,
+                                  camera_size=(width, height) if sensor == "rgbd" else None, components=comps,
+                                  exclude=exclude)
+    if sensor == "laser":
+        from rclaser.components.laser_sim.worker import LaserSim
+
+        laser = ls.add(LaserSim, {"World": world, "InnerModelPath": str(LASER_INNERMODEL), "LaserID": "laser",
+                                  "Period": 100}, name="laser-sim")
+        ls.runtimes.remove(laser)
+        ls.runtimes.insert(1, laser)  # after the simulator, before the fuser
+    return ls
+
+
+def clearance_mm(scene: Scene, world_pose: tuple[float, float, float], people: np.ndarray,
+                 footprint: tuple[float, float]) -> float:
+    """The smallest distance (mm) from the footprint's edge to an obstacle or a person, by 72 rays at three
+    heights (100, 400, 750 mm) from the robot's true pose."""
+    x, z, a = world_pose
+    ang = np.linspace(-math.pi, math.pi, 72, endpoint=False)
+    wa = ang + a
+    dirs = np.stack([np.sin(wa), np.zeros_like(wa), np.cos(wa)], axis=1)
+    s, c = np.abs(np.sin(ang)), np.abs(np.cos(ang))
+    with np.errstate(divide="ignore"):
+        edge = np.minimum(np.where(s > 1e-9, footprint[0] / 2 / s, np.inf), np.where(c > 1e-9, footprint[1] / 2 / c,
+                                                                                      np.inf))
+    best = math.inf
+    for h in (100.0, 400.0, 750.0):
+        d = cast_rays(scene, np.array([x, h, z]), dirs, people=people if len(people) else None)
+        best = min(best, float(np.min(d - edge)))
+    return best
+
+
+def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd", goals: int = 20,
+        hours: float | None = None, seed: int = 0, nav_conf: str | None = None, out: str | None = None,
+        progress: bool = True) -> dict:
+    """Run one experiment; the figures as a dict."""
+    w = load_world(world)
+    scene = Scene(w)
+    with tempfile.TemporaryDirectory(prefix="rc-experiment-") as tmp:
+        ls = build(world=world, navigator=navigator, sensor=sensor, seed=seed, folder=Path(tmp),
+                   goals=0 if hours else goals, nav_conf=nav_conf)
+        ls.start()
+        sim = ls.runtime("simulator").worker.sim
+        mission = ls.runtime("mission").worker if navigator != "wander" else None
+        limit_s = hours * 3600 if hours else goals * 60.0 + 30.0  # goals: at most t_out each, and a margin
+        t0 = time.perf_counter()
+        nod_sign, nods, min_clear = 0, 0, math.inf
+        next_clear = 0.0
+        step = 0.1
+        bar = _Bar(limit_s, enabled=progress)
+        while sim.time_s < limit_s:
+            ls.run(step)
+            rot = sim.base.target_rot
+            if abs(rot) >= 0.05:
+                sign = 1 if rot > 0 else -1
+                nods += int(nod_sign != 0 and sign != nod_sign)
+                nod_sign = sign
+            if sim.time_s >= next_clear:
+                min_clear = min(min_clear, clearance_mm(scene, sim.base.pose, sim.people_xz(), sim.footprint))
+                next_clear = sim.time_s + CLEARANCE_EVERY_S
+            bar.update(sim.time_s, mission)
+            if mission is not None and not hours and mission.done:
+                break
+        bar.close()
+        wall = time.perf_counter() - t0
+        results = mission.results if mission is not None else []
+        traj = np.array(sim.trajectory)
+        metres = float(np.sum(np.hypot(*np.diff(traj[:, :2], axis=0).T))) / 1000 if len(traj) > 1 else 0.0
+        reached = [r for r in results if r.reached]
+        out_dict = {
+            "world": world, "navigator": navigator, "sensor": sensor, "seed": seed,
+            "goals": len(results), "reached": len(reached), "failed": len(results) - len(reached),
+            "collisions": sim.counters.collisions, "people_bumps": sim.counters.person_contacts,
+            "success_rate": round(len(reached) / len(results), 4) if results else None,
+            "mean_time_s": round(float(np.mean([r.time_s for r in reached])), 2) if reached else None,
+            "path_length_ratio": round(float(np.mean([r.path_mm / max(r.straight_mm, 1.0) for r in reached])), 3)
+            if reached else None,
+            "nodding_per_m": round(nods / metres, 3) if metres > 0 else None,
+            "min_clearance_mm": round(min_clear, 1) if math.isfinite(min_clear) else None,
+            "distance_m": round(metres, 2),
+            "failures": {k: sum(1 for r in results if r.reason == k)
+                         for k in sorted({r.reason for r in results if not r.reached})},
+            "sim_seconds": round(sim.time_s, 1), "wall_seconds": round(wall, 1),
+            "settings": {"cameras": 0 if sensor == "laser" else 3, "camera_size": "160x120", "camera_hz": 10,
+                         "goal_tolerance_mm": 300, "timeout_s": 60, "odometry_noise": 0.01,
+                         "localised_every_s": 1.0, "nav_conf": nav_conf or "deploy/conf/sim-navigator.conf"},
+        }
+        if out:
+            folder = Path(out)
+            folder.mkdir(parents=True, exist_ok=True)
+            top_down_png(w, folder / "trajectory.png", trajectory=traj,
+                         goals_reached=[(r.x, r.z) for r in reached],
+                         goals_failed=[(r.x, r.z) for r in results if not r.reached], final_pose=sim.base.pose,
+                         people_end=sim.people_xz(), footprint=sim.footprint)
+            with open(folder / "goals.csv", "w", newline="") as f:
+                wr = csv.writer(f)
+                wr.writerow(["index", "x_mm", "z_mm", "start_x_mm", "start_z_mm", "reached", "reason", "time_s",
+                             "path_mm", "straight_mm"])
+                for r in results:
+                    wr.writerow([r.index, round(r.x), round(r.z), round(r.start_x), round(r.start_z), int(r.reached),
+                                 r.reason, round(r.time_s, 2), round(r.path_mm), round(r.straight_mm)])
+            out_dict["out"] = str(folder)
+        ls.close()
+    return out_dict
+
+
+class _Bar:
+    """A one-line progress bar on stderr (simulated time, goals so far)."""
+
+    def __init__(self, total_s: float, *, enabled: bool) -> None:
+        self.total, self.enabled, self.shown = total_s, enabled, -1
+        self.t0 = time.perf_counter()
+
+    def update(self, t: float, mission: object | None) -> None:
+        pct = int(100 * min(t / self.total, 1.0))
+        if not self.enabled or pct == self.shown:
+            return
+        self.shown = pct
+        res = getattr(mission, "results", [])
+        done = sum(r.reached for r in res)
+        bar = "#" * (pct // 4) + "." * (25 - pct // 4)
+        print(f"\rrc-experiment [{bar}] {pct:3d}%  {t:7.0f} sim s  {len(res)} goals, {done} reached  "
+              f"{time.perf_counter() - self.t0:6.0f} s", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.enabled:
+            print(file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point."""
+    parser = argparse.ArgumentParser(prog="rc-experiment", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("world", help="a world file or a shipped name (arena5x5, people, office)")
+    parser.add_argument("--navigator", default="rorm", choices=["rorm", "vfhstar", "wander"], help="(default rorm)")
+    parser.add_argument("--sensor", default="rgbd", choices=["rgbd", "laser"],
+                        help="three RGBD cameras through laserrgbd (default), or one 180-degree 2D laser")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--goals", type=int, default=20, help="goals to give (default 20)")
+    group.add_argument("--hours", type=float, help="simulated hours to run instead")
+    parser.add_argument("--seed", type=int, default=0, help="(default 0)")
+    parser.add_argument("--conf", help="a navigator .conf over deploy/conf/sim-navigator.conf's keys")
+    parser.add_argument("--out", help="write trajectory.png and goals.csv here")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+    if args.world.startswith("barn:"):
+        print("rc-experiment: barn: worlds are not supported yet (BARN's rules and a Jackal-sized robot are "
+              "still to come; run `simulator --check barn:N` to inspect one)", file=sys.stderr)
+        return 2
+    if (args.goals is not None and args.goals <= 0) or (args.hours is not None and args.hours <= 0):
+        parser.error("--goals and --hours must be > 0")
+    logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
+    try:
+        out = run(world=args.world, navigator=args.navigator, sensor=args.sensor, goals=args.goals,
+                  hours=args.hours, seed=args.seed, nav_conf=args.conf, out=args.out, progress=not args.quiet)
+    except (WorldError, ConfigError, DeploymentError, OSError, ValueError) as exc:
+        print(f"rc-experiment: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(f"{out['world']}, {out['navigator']} on {out['sensor']}: {out['reached']}/{out['goals']} goals reached "
+          f"({out['success_rate']}), {out['collisions']} at-fault collisions, {out['people_bumps']} people bumps, "
+          f"{out['distance_m']} m in {out['sim_seconds']} simulated s ({out['wall_seconds']} wall s)")
+    print(f"  mean time {out['mean_time_s']} s, path ratio {out['path_length_ratio']}, nodding "
+          f"{out['nodding_per_m']}/m, min clearance {out['min_clearance_mm']} mm, failures {out['failures']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
