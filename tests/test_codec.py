@@ -164,4 +164,4 @@ def test_unregistered_class_cannot_be_encoded():
 def test_msg_definitions_are_derived_from_the_dataclasses():
     text = codec.msg_definition(m.TLaserData)
     assert text.splitlines() == ["robocompcommon/msg/THeader header", "float32[] angle", "float32[] dist",
-                                 "uint8[] state", "float32[] near"]
+                                 "uint8[] state", "float32[] near", "float32[] freeNear"]

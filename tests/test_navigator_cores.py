@@ -23,8 +23,15 @@ from rclaser.components.navigator.safety import (
     stopping_distance,
     turn_clear,
 )
-from rclaser.components.navigator.vfhstar import VfhParams, VfhStar, candidates, cost, masked_histogram
-from rclaser.components.navigator.vfhstar import binary_histogram, primary_histogram
+from rclaser.components.navigator.vfhstar import (
+    VfhParams,
+    VfhStar,
+    binary_histogram,
+    candidates,
+    cost,
+    masked_histogram,
+    primary_histogram,
+)
 from rclaser.interfaces import messages as m
 
 HIT, FREE, UNKNOWN, REMEMBERED = (int(s) for s in m.BeamState)
@@ -72,7 +79,8 @@ def test_only_observed_floor_is_free():
     assert (v.known_free(1800 * np.sin(mid), 1800 * np.cos(mid)) == (k % 4 == 0)).all()
     x, z = 1800 * np.sin(ANGLES), 1800 * np.cos(ANGLES)
     all_free = scan(dist=2000.0, state=FREE, near=1500.0)
-    assert all_free.known_free(x, z).all() and not all_free.known_free(2100 * np.sin(ANGLES), 2100 * np.cos(ANGLES)).any()
+    assert all_free.known_free(x, z).all()
+    assert not all_free.known_free(2100 * np.sin(ANGLES), 2100 * np.cos(ANGLES)).any()
 
 
 def test_the_grid_reach_and_the_body_band():
@@ -179,7 +187,6 @@ def _trap() -> ScanView:
     """A U open towards the robot around the way to a goal straight ahead: the goal is not reachable."""
     d = np.full(N, 4000.0)
     s = np.full(N, FREE)
-    x, z = d * np.sin(ANGLES), d * np.cos(ANGLES)
     back = wall_ahead(1800.0, 700.0)
     hit = np.isfinite(back) & (back < 4000)
     d[hit], s[hit] = back[hit], HIT

@@ -5,11 +5,10 @@ A rolling square grid of ``cell`` mm cells in the odometry frame (x, z mm), rece
 robot as it moves. Each cell keeps the time its floor was last seen free and the time an obstacle
 was last seen in it. A cell is free while it was seen free within ``keep_ns`` and no obstacle was
 seen in it since; cells assumed free at start-up (``assume_free``) stay free until an obstacle is
-seen in them. An obstacle's mark lasts ``hit_keep_ns`` (the laser memory's MemoryTime: what the
-memory, the authority on obstacles in blind zones, has forgotten, the grid forgets with it, so a
-person who walked through a blind zone does not block it for ever; 0: for ever). Only what a
-scan observed is learnt (a beam's interval from its near limit to its
-free extent, or to just before its hit), never what the grid itself filled in.
+seen in them. An obstacle's mark stays until the cell is seen free again (a mark that expired would
+turn an assumed cell free again under a low box the robot stands beside, seen once from afar).
+Only what a scan observed is learnt (a beam's interval from its near limit to its free extent, or
+to just before its hit), never what the grid itself filled in.
 """
 
 from __future__ import annotations
@@ -31,9 +30,8 @@ NEVER = np.iinfo(np.int64).min
 class FreeSpaceGrid:
     """Recently observed free floor around the robot (see the module docstring)."""
 
-    def __init__(self, *, keep_ms: int, cell: float = 50.0, size: float = 12000.0, hit_keep_ms: int = 0) -> None:
+    def __init__(self, *, keep_ms: int, cell: float = 50.0, size: float = 12000.0) -> None:
         self.keep_ns, self.cell = int(keep_ms) * 1_000_000, float(cell)
-        self.hit_keep_ns = int(hit_keep_ms) * 1_000_000
         self.n = int(math.ceil(size / cell))
         self.free_ns = np.full((self.n, self.n), NEVER, np.int64)
         self.hit_ns = np.full((self.n, self.n), NEVER, np.int64)
@@ -115,13 +113,10 @@ class FreeSpaceGrid:
 
     def _free(self, free_t: np.ndarray, hit_t: np.ndarray, now_ns: int) -> np.ndarray:
         """Cells known free now: assumed, or seen free within keep_ns; and no obstacle seen since (in an
-        assumed cell: ever) that is still remembered (within hit_keep_ns; 0: for ever)."""
+        assumed cell: ever)."""
         assumed = free_t == ASSUMED
         recent = assumed | ((free_t != NEVER) & (free_t >= now_ns - self.keep_ns))
-        marked = hit_t != NEVER
-        if self.hit_keep_ns:
-            marked &= hit_t >= now_ns - self.hit_keep_ns
-        blocked = marked & (assumed | (hit_t >= free_t))
+        blocked = (hit_t != NEVER) & (assumed | (hit_t >= free_t))
         return recent & ~blocked
 
     def free_cells(self, now_ns: int) -> int:

@@ -100,7 +100,6 @@ class ScanPolicy:
             if self.grid is None:
                 self.grid = FreeSpaceGrid(keep_ms=rules.free_space_ms)
             self.grid.keep_ns = rules.free_space_ms * 1_000_000
-            self.grid.hit_keep_ns = rules.memory_ms * 1_000_000
         else:
             self.grid = None
 

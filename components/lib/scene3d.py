@@ -60,6 +60,9 @@ ARENA_WALL_COLOUR: RGB = (200, 200, 210)
 OBSTACLE_COLOUR: RGB = (215, 175, 110)
 KIND_COLOURS: dict[str, RGB] = {"wall": ARENA_WALL_COLOUR, "table_top": (165, 110, 60), "table_leg": (165, 110, 60),
                                 "pit": (5, 5, 5)}
+TARGET_COLOUR: RGB = (40, 200, 60)
+SUBGOAL_COLOUR: RGB = (250, 210, 40)
+DIRECTION_COLOUR: RGB = (0, 200, 230)
 #: Beam ends are drawn this high (mm) so they sit on the floor, above its grid.
 SCAN_HEIGHT = 30.0
 #: Robot body height (mm) when the caller gives none.
@@ -290,6 +293,49 @@ class RobotScene:
             return self.server.gui.add_html(legend_html(self.cameras))
 
 
+class NavMarkers:
+    """A navigator's target (green disc), sub-goal (yellow disc) and chosen direction (a cyan line from the
+    robot, 1 m), from its ``TNavStatus``; targets are drawn in the world frame (the navigator's corrected
+    odometry frame is the world's once a localiser corrects it, as the mission does)."""
+
+    def __init__(self, scene: viser.SceneApi, *, name: str = "/nav") -> None:
+        self.scene, self.name = scene, name
+
+    def _disc(self, part: str, x: float, z: float, colour: RGB, radius: float) -> None:
+        self.scene.add_icosphere(f"{self.name}/{part}", radius=radius / 1000, color=colour,
+                                 position=tuple(float(v) for v in to_viser(np.array([x, 60.0, z]))))
+
+    def show(self, status: m.TNavStatus, robot_pose: tuple[float, float, float]) -> None:
+        """Draw (or remove) each marker of ``status``, the direction from the robot's true pose (mm, rad)."""
+        for part, has, x, z, colour, r in (("target", status.hasTarget, status.targetX, status.targetZ,
+                                            TARGET_COLOUR, 150.0),
+                                           ("subgoal", status.hasSubgoal, status.subgoalX, status.subgoalZ,
+                                            SUBGOAL_COLOUR, 100.0)):
+            if has:
+                self._disc(part, x, z, colour, r)
+            else:
+                self.scene.remove_by_name(f"{self.name}/{part}")
+        if math.isfinite(status.direction):
+            x, z, a = robot_pose
+            h = a + float(status.direction)
+            line = np.array([[x, 80.0, z], [x + 1000 * math.sin(h), 80.0, z + 1000 * math.cos(h)]])
+            self.scene.add_line_segments(f"{self.name}/direction", points=to_viser(line)[None], colors=DIRECTION_COLOUR,
+                                         line_width=4.0)
+        else:
+            self.scene.remove_by_name(f"{self.name}/direction")
+
+
+def floor_point(ray_origin: Sequence[float], ray_direction: Sequence[float]) -> tuple[float, float] | None:
+    """Where a viewer click's ray (viser frame, metres) meets the floor: (x, z) mm in our frame, or None."""
+    ox, oy, oz = (float(v) for v in ray_origin)
+    dx, dy, dz = (float(v) for v in ray_direction)
+    if dz >= -1e-9:
+        return None  # towards the sky
+    t = -oz / dz
+    vx, vy = ox + t * dx, oy + t * dy
+    return -vy * 1000.0, vx * 1000.0
+
+
 # --------------------------------------------------------------------------- the legend
 
 
@@ -306,7 +352,10 @@ def legend_entries(cameras: Sequence[str] = ()) -> list[tuple[RGB, str, str]]:
             (KIND_COLOURS["table_top"], "tables", ""),
             (ARENA_WALL_COLOUR, "walls", "arena and inner walls"),
             (KIND_COLOURS["pit"], "pits", "drops in the floor"),
-            (FLOOR_COLOUR, "floor", "1 m grid")]
+            (FLOOR_COLOUR, "floor", "1 m grid; a click on it sends the navigator a goal"),
+            (TARGET_COLOUR, "target", "the navigator's goal"),
+            (SUBGOAL_COLOUR, "sub-goal", "where R-ORM steers meanwhile"),
+            (DIRECTION_COLOUR, "direction", "the direction chosen, 1 m")]
     return out
 
 

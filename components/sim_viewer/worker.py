@@ -20,13 +20,21 @@ from collections.abc import Sequence
 
 import viser
 
-from rclaser.components.lib.scene3d import RobotScene
+from rclaser.components.lib.scene3d import NavMarkers, RobotScene, floor_point
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT
 from rclaser.components.lib.world.conf import robot_of, world_of
-from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime import (
+    Config,
+    Param,
+    ProxyUnavailable,
+    RemoteError,
+    TrajectoryRobot2DPrx,
+    Worker,
+    run_component,
+)
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, SIMULATOR
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, NAVIGATION_CONTROL, SIMULATOR
 
 
 class SimViewer(Worker):
@@ -41,6 +49,8 @@ class SimViewer(Worker):
         Param("RobotID", "str", "", "the differentialrobot node (default: the first one)"),
         Param("SimulatorProxy", "proxy", "simulator", "whose ground truth places the robot and people"),
         Param("LaserProxy", "proxy", "laserrgbd", "whose scan is drawn"),
+        Param("NavigatorProxy", "proxy", "navigator", "whose target, sub-goal and direction are drawn, and to whom a "
+              "click on the floor sends a goal (empty: none)"),
         Param("Host", "str", "127.0.0.1", "address the web page is served on"),
         Param("Port", "int", 8080, "port the web page is served on", min=1, max=65535),
         Param("PointStride", "int", 3, "draw every N-th pixel row and column of each camera", min=1),
@@ -72,6 +82,16 @@ class SimViewer(Worker):
         self.subscribed: set[str] = set()
         self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
+        self.nav_status: m.TNavStatus | None = None
+        self.clicked: tuple[float, float] | None = None
+        self.nav_markers = NavMarkers(self.server.scene)
+        if cfg["NavigatorProxy"]:
+            self.navigator = self.rt.proxy(TrajectoryRobot2DPrx, cfg["NavigatorProxy"])
+            self.rt.subscribe(cfg["NavigatorProxy"], NAVIGATION_CONTROL, "pushNavState", self._on_nav)
+
+            @self.server.scene.on_click()
+            def _clicked(event) -> None:  # noqa: ANN001 - viser's SceneClickEvent; sent from compute()
+                self.clicked = floor_point(event.ray_origin, event.ray_direction)
         self.rt.watch(CAMERA_RGBD_SIMPLE, on_join=self._on_camera, on_leave=lambda peer: None)
         self.log.info("scene at %s", self.url)
         print(f"sim-viewer: open {self.url}", flush=True)
@@ -86,6 +106,9 @@ class SimViewer(Worker):
 
     def _on_scan(self, msg: m.TLaserData) -> None:
         self.scan = msg
+
+    def _on_nav(self, msg: m.TNavStatus) -> None:
+        self.nav_status = msg
 
     def _on_camera(self, peer: keys.Peer) -> None:
         if peer.node_id not in self.view.cameras or peer.component in self.subscribed:
@@ -114,6 +137,17 @@ class SimViewer(Worker):
         if scan is not None and self.drawn.get("scan") is not scan:
             self.drawn["scan"] = scan
             self.view.show_scan(scan, self.world_from_robot)
+        status = self.nav_status
+        if status is not None and self.drawn.get("nav") is not status:
+            self.drawn["nav"] = status
+            self.nav_markers.show(status, (truth.robotX, truth.robotZ, truth.robotAlpha))
+        clicked, self.clicked = self.clicked, None
+        if clicked is not None:
+            try:
+                self.navigator.go(m.TargetPose(x=clicked[0], z=clicked[1]))
+                self.log.info("goal (%.0f, %.0f) sent to %s", *clicked, self.cfg["NavigatorProxy"])
+            except (ProxyUnavailable, RemoteError) as exc:
+                self.rt.drop("navigator-unavailable", exc)
 
 
 WORKER = SimViewer
