@@ -90,8 +90,8 @@ def bench_navigator(*, world: str = "arena5x5", repeat: int = 3) -> dict:
                 obs = Observation(t_s=t, pose=st.pose, adv=st.adv, rot=st.rot, view=view, target=goal,
                                   footprint=nav_params.footprint, max_adv=nav_params.max_adv,
                                   max_rot=nav_params.max_rot,
-                                  can_rotate=turn_clear(view, nav_params.footprint, rot=nav_params.max_rot,
-                                                        limits=SafetyLimits()))
+                                  turn_ok=lambda rot, v=view: turn_clear(v, nav_params.footprint, rot=rot,
+                                                                         limits=SafetyLimits()))
                 t0 = time.perf_counter()
                 alg.decide(obs)
                 alone.append(time.perf_counter() - t0)

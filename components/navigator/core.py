@@ -154,16 +154,20 @@ class Navigator:
                               rot_deceleration=min(self.p.rot_acceleration, self.p.base_rot_deceleration),
                               latency_s=max(0.0, now - scan.t_s) + self.p.period_s + self.p.transport_s,
                               horizon=self.p.horizon)
-        right = turn_clear(view, fp, rot=self.max_rot, limits=limits)
-        left = turn_clear(view, fp, rot=-self.max_rot, limits=limits)
-        can_rotate = right or left
+        verdicts: dict[float, bool] = {}
+
+        def turn_ok(rot: float) -> bool:  # the rule's verdict on a turn in place, computed once when asked
+            if rot not in verdicts:
+                verdicts[rot] = turn_clear(view, fp, rot=rot, limits=limits)
+            return verdicts[rot]
+
         yielding = self.moving.update(view, state.pose, fp)[0] and self.p.yield_to_moving
         if distance <= self.p.goal_tolerance:
+            can_rotate = turn_ok(self.max_rot) or turn_ok(-self.max_rot)
             return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, view, limits)
         obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=self.target,
-                          footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, can_rotate=can_rotate,
-                          can_turn_right=right, can_turn_left=left)
-        decision = self._other_way(self.algorithm.decide(obs), right=right, left=left)
+                          footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, turn_ok=turn_ok)
+        decision = self._other_way(self.algorithm.decide(obs), obs)
         if yielding:  # something moves near and ahead: stop now and let it pass (the algorithm keeps its state)
             self._count("yields")
             self.state = EXECUTING
@@ -185,11 +189,12 @@ class Navigator:
         return self._send(robot, st, final.adv, final.rot, decision, allowed.adv, distance, elapsed, decision.reason)
 
     @staticmethod
-    def _other_way(d: Decision, *, right: bool, left: bool) -> Decision:
+    def _other_way(d: Decision, obs: Observation) -> Decision:
         """A turn in place the safety rule forbids on its side but allows on the other, towards a direction
         behind the robot (or a spin with none): made the other way round."""
         if d.adv >= 1.0 or d.rot == 0.0 or (d.direction is not None and abs(d.direction) < math.pi / 2):
             return d
+        right, left = obs.can_turn_right, obs.can_turn_left
         if (d.rot > 0 and not right and left) or (d.rot < 0 and not left and right):
             return Decision(adv=d.adv, rot=-d.rot, direction=d.direction, subgoal=d.subgoal,
                             reason=f"{d.reason}/other-way")

@@ -8,7 +8,8 @@ frame (rad, 0 ahead, + towards +X); speeds adv mm/s, rot rad/s (positive turns t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Protocol
 
 from rclaser.components.lib.pose import Pose, to_base, to_parent
@@ -20,7 +21,7 @@ from .geometry import Footprint, ScanView
 class Observation:
     """One cycle's input: the time (s, the robot's clock), the pose and speeds, the scan (base frame),
     the target (odometry frame), the footprint, the speed limits in force and whether turning in
-    place is allowed now (the safety rule's verdict: either way, towards +X (right), towards -X)."""
+    place is allowed now (``turn_ok(rot)``: the safety rule's verdict for a turn at rot rad/s)."""
 
     t_s: float
     pose: Pose
@@ -31,9 +32,22 @@ class Observation:
     footprint: Footprint
     max_adv: float
     max_rot: float
-    can_rotate: bool = True
-    can_turn_right: bool = True
-    can_turn_left: bool = True
+    turn_ok: Callable[[float], bool] = field(default=lambda rot: True)
+
+    @property
+    def can_turn_right(self) -> bool:
+        """May it turn in place towards +X at max_rot (the safety rule's verdict, computed when asked)."""
+        return self.turn_ok(self.max_rot)
+
+    @property
+    def can_turn_left(self) -> bool:
+        """May it turn in place towards -X at max_rot."""
+        return self.turn_ok(-self.max_rot)
+
+    @property
+    def can_rotate(self) -> bool:
+        """May it turn in place either way."""
+        return self.can_turn_right or self.can_turn_left
 
     def to_base(self, x: float, z: float) -> tuple[float, float]:
         """An odometry-frame point in the base frame, mm."""

@@ -21,6 +21,7 @@ The beam states are used honestly (``messages.BeamState``):
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -59,17 +60,9 @@ class Footprint:
         return self.radius if self.radius > 0 else self.depth / 2
 
     def outline(self, *, margin: float = 0.0, step: float = 40.0) -> np.ndarray:
-        """(P, 2) points (x, z) mm on the footprint's edge grown by ``margin`` mm, at most ``step`` mm apart."""
-        if self.radius > 0:
-            r = self.radius + margin
-            n = max(12, int(math.ceil(2 * math.pi * r / step)))
-            a = np.arange(n) * (2 * math.pi / n)
-            return np.stack([r * np.sin(a), r * np.cos(a)], axis=1)
-        hx, hz = self.width / 2 + margin, self.depth / 2 + margin
-        nx, nz = max(2, int(math.ceil(2 * hx / step)) + 1), max(2, int(math.ceil(2 * hz / step)) + 1)
-        xs, zs = np.linspace(-hx, hx, nx), np.linspace(-hz, hz, nz)
-        return np.concatenate([np.stack([xs, np.full(nx, hz)], 1), np.stack([xs, np.full(nx, -hz)], 1),
-                               np.stack([np.full(nz, hx), zs], 1), np.stack([np.full(nz, -hx), zs], 1)])
+        """(P, 2) points (x, z) mm on the footprint's edge grown by ``margin`` mm, at most ``step`` mm apart
+        (computed once per footprint and margin; read-only)."""
+        return _outline(self.width, self.depth, self.radius, float(margin), float(step))
 
     def contains(self, x: np.ndarray, z: np.ndarray, *, margin: float = 0.0) -> np.ndarray:
         """(N,) bool: points (x, z) mm inside the footprint grown by ``margin`` mm (base frame)."""
@@ -85,6 +78,23 @@ class Footprint:
         with np.errstate(divide="ignore"):
             return np.minimum(np.where(s > 1e-9, self.width / 2 / s, np.inf),
                               np.where(c > 1e-9, self.depth / 2 / c, np.inf))
+
+
+@functools.lru_cache(maxsize=64)
+def _outline(width: float, depth: float, radius: float, margin: float, step: float) -> np.ndarray:
+    if radius > 0:
+        r = radius + margin
+        n = max(12, int(math.ceil(2 * math.pi * r / step)))
+        a = np.arange(n) * (2 * math.pi / n)
+        out = np.stack([r * np.sin(a), r * np.cos(a)], axis=1)
+    else:
+        hx, hz = width / 2 + margin, depth / 2 + margin
+        nx, nz = max(2, int(math.ceil(2 * hx / step)) + 1), max(2, int(math.ceil(2 * hz / step)) + 1)
+        xs, zs = np.linspace(-hx, hx, nx), np.linspace(-hz, hz, nz)
+        out = np.concatenate([np.stack([xs, np.full(nx, hz)], 1), np.stack([xs, np.full(nx, -hz)], 1),
+                              np.stack([np.full(nz, hx), zs], 1), np.stack([np.full(nz, -hx), zs], 1)])
+    out.setflags(write=False)
+    return out
 
 
 class ScanView:
