@@ -42,6 +42,7 @@ import numpy as np
 from rclaser.components.lib.world import WorldError, load_world
 from rclaser.components.lib.world.caster import Scene, cast_rays
 from rclaser.components.lib.world.picture import top_down_png
+from rclaser.components.navigator.geometry import Footprint
 from rclaser.components.runtime import ConfigError
 from rclaser.components.runtime.conf import load_conf
 from rclaser.components.runtime.deployment import DeploymentError
@@ -97,10 +98,7 @@ def clearance_mm(scene: Scene, world_pose: tuple[float, float, float], people: n
     ang = np.linspace(-math.pi, math.pi, 72, endpoint=False)
     wa = ang + a
     dirs = np.stack([np.sin(wa), np.zeros_like(wa), np.cos(wa)], axis=1)
-    s, c = np.abs(np.sin(ang)), np.abs(np.cos(ang))
-    with np.errstate(divide="ignore"):
-        edge = np.minimum(np.where(s > 1e-9, footprint[0] / 2 / s, np.inf), np.where(c > 1e-9, footprint[1] / 2 / c,
-                                                                                      np.inf))
+    edge = Footprint(width=footprint[0], depth=footprint[1]).edge_distance(ang)
     best = math.inf
     for h in (100.0, 400.0, 750.0):
         d = cast_rays(scene, np.array([x, h, z]), dirs, people=people if len(people) else None)

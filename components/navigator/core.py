@@ -147,7 +147,6 @@ class Navigator:
             self._count("bad-scan")
             return self._halt(robot, EXECUTING, "bad-scan", distance, elapsed)
         self.rest.apply(view, state.pose)  # what was known where it stopped, while it stays (rest.py)
-        self.view = view
         fp = self.p.footprint
         limits = SafetyLimits(safety_distance=self.p.safety_distance,
                               deceleration=min(self.p.deceleration, self.p.base_deceleration),

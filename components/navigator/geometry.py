@@ -70,6 +70,12 @@ class Footprint:
             return np.hypot(x, z) <= self.radius + margin
         return (np.abs(x) <= self.width / 2 + margin) & (np.abs(z) <= self.depth / 2 + margin)
 
+    def clearance(self, x: np.ndarray, z: np.ndarray) -> float:
+        """mm from the footprint's edge to the nearest of the base-frame points (x, z) mm (inf: none)."""
+        if not np.size(x):
+            return math.inf
+        return float(np.min(np.hypot(x, z) - self.edge_distance(np.arctan2(x, z))))
+
     def edge_distance(self, angle: np.ndarray) -> np.ndarray:
         """(N,) mm from the centre to the footprint's edge along each angle (rad, laser convention)."""
         if self.radius > 0:
@@ -195,13 +201,17 @@ class ScanView:
             ok |= footprint.contains(x, z, margin=margin)
         return ok
 
-    def obstacle_points(self, *, unknown_range: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-        """(x, z) mm of the scan's obstacles (hit and remembered beams at their dist), plus, with
-        ``unknown_range`` > 0, a virtual obstacle that far along every unknown beam (what a direction
-        planner must steer away from; the safety rule keeps the robot out of unknown space anyway)."""
-        d = self.obstacle.copy()
+    def obstacle_ranges(self, *, unknown_range: float = 0.0) -> np.ndarray:
+        """(N,) mm per beam: its obstacle (hit, remembered), with ``unknown_range`` > 0 a virtual obstacle
+        that far along every unknown beam (what a direction planner must steer away from; the safety
+        rule keeps the robot out of unknown space anyway); inf where there is none."""
         if unknown_range > 0:
-            d = np.where(self.state == UNKNOWN, np.minimum(d, unknown_range), d)
+            return np.where(self.state == UNKNOWN, np.minimum(self.obstacle, unknown_range), self.obstacle)
+        return self.obstacle
+
+    def obstacle_points(self, *, unknown_range: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(x, z) mm of the beams' ``obstacle_ranges``."""
+        d = self.obstacle_ranges(unknown_range=unknown_range)
         keep = np.isfinite(d)
         a = self.angle[keep]
         return d[keep] * np.sin(a), d[keep] * np.cos(a)

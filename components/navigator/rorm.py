@@ -231,11 +231,8 @@ class Rorm:
         elif goal_ok:
             self.subgoal, steer, reason = None, (gx, gz), "goal-reachable"
         else:
-            ranges = np.where(np.isfinite(view.obstacle), view.obstacle, np.inf)
-            if p.unknown_range > 0:
-                ranges = np.where(view.state == 2, np.minimum(ranges, p.unknown_range), ranges)
-            cands = candidate_subgoals(view.angle, ranges, half_width=radius, security=p.security_distance,
-                                       full_circle=view.full_circle)
+            cands = candidate_subgoals(view.angle, view.obstacle_ranges(unknown_range=p.unknown_range),
+                                       half_width=radius, security=p.security_distance, full_circle=view.full_circle)
             best = None
             if len(cands):
                 to_goal = np.hypot(cands[:, 0] - gx, cands[:, 1] - gz)
@@ -262,10 +259,9 @@ class Rorm:
                                         min_clearance=p.min_clearance)
         if direction is None:
             return self._spin_or_stop(obs, reason="halted")
-        clearance = float(np.min(np.hypot(px, pz) - fp.edge_distance(np.arctan2(px, pz)))) if px.size else math.inf
-        adv, rot = heading_command(direction, distance=obs.target_distance, clearance=clearance, max_adv=obs.max_adv,
-                                   max_rot=obs.max_rot, rot_gain=p.rot_gain, turn_in_place=p.turn_in_place,
-                                   slow_distance=p.slow_distance, goal_slow=p.goal_slow)
+        adv, rot = heading_command(direction, distance=obs.target_distance, clearance=fp.clearance(px, pz),
+                                   max_adv=obs.max_adv, max_rot=obs.max_rot, rot_gain=p.rot_gain,
+                                   turn_in_place=p.turn_in_place, slow_distance=p.slow_distance, goal_slow=p.goal_slow)
         return Decision(adv=adv, rot=rot, direction=direction, subgoal=self.subgoal, reason=f"{reason}/{case}")
 
     def _spin_or_stop(self, obs: Observation, *, reason: str) -> Decision:

@@ -233,9 +233,8 @@ class VfhStar:
             return Decision(adv=0.0, rot=0.0, direction=None, subgoal=None, reason="no-valley")
         self.previous_dir = direction
         k = int(np.argmin(_delta(sector_centres(p.sectors), direction)))
-        clearance = float(np.min(np.hypot(px, pz) - fp.edge_distance(np.arctan2(px, pz)))) if px.size else math.inf
-        adv, rot = heading_command(direction, distance=obs.target_distance, clearance=clearance, max_adv=obs.max_adv,
-                                   max_rot=obs.max_rot, rot_gain=p.rot_gain, turn_in_place=p.turn_in_place,
-                                   slow_distance=p.slow_distance, goal_slow=p.goal_slow)
+        adv, rot = heading_command(direction, distance=obs.target_distance, clearance=fp.clearance(px, pz),
+                                   max_adv=obs.max_adv, max_rot=obs.max_rot, rot_gain=p.rot_gain,
+                                   turn_in_place=p.turn_in_place, slow_distance=p.slow_distance, goal_slow=p.goal_slow)
         adv *= max(0.2, 1.0 - min(float(hist[k]), p.t_high) / p.t_high)
         return Decision(adv=adv, rot=rot, direction=direction, subgoal=None, reason=f"vfh*-depth{p.depth}")
