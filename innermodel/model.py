@@ -27,7 +27,7 @@ import numpy as np
 
 from . import geometry, reader, writer
 from .errors import InnerModelError
-from .nodes import TRANSFORM_TYPES, Node
+from .nodes import SCHEMA, TRANSFORM_TYPES, Node, TransformNode
 
 _POSE_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz")
 _ALLOWED_POSE = {
@@ -235,6 +235,44 @@ class InnerModel:
         for name, value in values.items():
             node.values[name] = type(node.values[name])(value)
             node.modified[name] = None
+
+    def insert_transform(self, below_id: str, *, new_id: str) -> TransformNode:
+        """Insert an identity ``<transform id=new_id>`` between ``below_id`` and its parent (so a pose
+        can be given to ``below_id`` alone); ``save`` writes it, with the pose values updated since.
+
+        Refused (``InnerModelError``) for the root, for a node from an included file and for an id
+        already taken. Frames of every node stay as they were (the new transform is the identity).
+        """
+        from lxml import etree  # the tree is lxml's (reader.py)
+
+        node = self.node(below_id)
+        if node.parent_id is None:
+            raise InnerModelError("cannot insert a transform above the root")
+        if new_id in self._nodes:
+            raise InnerModelError(f"id {new_id!r} is already taken", path=self._nodes[new_id].path,
+                                  line=self._nodes[new_id].line)
+        if node.path != self._document.path:
+            raise InnerModelError(f"node {below_id!r} comes from an included file; a transform cannot be "
+                                  "inserted above it in the main file", path=node.path, line=node.line)
+        parent = self._nodes[node.parent_id]
+        elem = node.element
+        new_elem = etree.Element("transform", id=new_id)
+        new_elem.tail, elem.tail = elem.tail, (elem.tail or "")
+        elem.addprevious(new_elem)
+        new_elem.append(elem)
+        values = {name: default for name, (_kind, default) in SCHEMA["transform"].items()}
+        values["id"] = new_id
+        new = TransformNode(id=new_id, type="transform", line=node.line, path=node.path, attrs={"id": new_id},
+                            values=values, parent_id=parent.id, children_ids=[below_id], element=new_elem)
+        parent.children_ids[parent.children_ids.index(below_id)] = new_id
+        node.parent_id = new_id
+        order = list(self._nodes.values())
+        order.insert(order.index(node), new)
+        self._nodes = {n.id: n for n in order}
+        self._document.nodes[:] = order
+        self._document.inserted.append((new_id, below_id))
+        self._invalidate(below_id)
+        return new
 
     # ------------------------------------------------------------------ saving
     def save(self, path: str | Path) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import io
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +50,10 @@ class Document:
     tree: Any
     xml_declaration: bool
     nodes: list[Node]
+    #: the main file's bytes as read (the writer patches them, so untouched text stays byte for byte)
+    source: bytes = b""
+    #: transforms inserted since loading: (new id, id of the node it wraps), in insertion order
+    inserted: list[tuple[str, str]] = field(default_factory=list)
 
 
 def parse_float(text: str) -> float | None:
@@ -108,7 +112,7 @@ def _clamp(value: float, lo: float, hi: float) -> float:
     return value
 
 
-def _parse_file(path: Path, display: str) -> tuple[Any, bool]:
+def _parse_file(path: Path, display: str) -> tuple[Any, bool, bytes]:
     try:
         data = path.read_bytes()
     except OSError as exc:
@@ -125,7 +129,7 @@ def _parse_file(path: Path, display: str) -> tuple[Any, bool]:
     if root.tag.lower() != "innermodel":
         raise InnerModelError(f"root tag must be <innerModel>, found <{root.tag}>",
                               path=display, line=root.sourceline)
-    return tree, declared
+    return tree, declared, data
 
 
 class _Reader:
@@ -205,7 +209,7 @@ class _Reader:
             raise InnerModelError(f"recursive include of '{elem.get('path')}'",
                                   path=display, line=elem.sourceline)
         self.stack.append(target)
-        tree, _ = _parse_file(target, str(target))
+        tree, _, _ = _parse_file(target, str(target))
         self.walk(tree.getroot(), parent, str(target), target.parent)
         self.stack.pop()
 
@@ -214,7 +218,7 @@ def read(path: str | Path) -> Document:
     """Parse ``path`` and its includes; raise ``InnerModelError`` on any problem."""
     p = Path(path)
     display = str(path)
-    tree, declared = _parse_file(p, display)
+    tree, declared, data = _parse_file(p, display)
     reader = _Reader()
     reader.stack.append(p.resolve())
     root_elem = tree.getroot()
@@ -225,4 +229,4 @@ def read(path: str | Path) -> Document:
                 attrs={}, values={"id": ROOT_ID}, element=root_elem)
     reader.add(root, None)
     reader.walk(root_elem, root, display, p.resolve().parent)
-    return Document(path=display, tree=tree, xml_declaration=declared, nodes=reader.nodes)
+    return Document(path=display, tree=tree, xml_declaration=declared, nodes=reader.nodes, source=data)
