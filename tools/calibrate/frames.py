@@ -16,7 +16,7 @@ from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, 
 from rclaser.tools.laserrgbd_fuse import Frame as CameraFrame
 from rclaser.tools.laserrgbd_fuse import FrameError, load_frame
 
-__all__ = ["CameraFrame", "FrameError", "load_frame", "organised_points", "render_frames"]
+__all__ = ["CameraFrame", "FrameError", "load_frame", "median_frame", "organised_points", "render_frames"]
 
 
 def organised_points(frame: CameraFrame, *, step: int = 1) -> np.ndarray:
@@ -47,3 +47,24 @@ def render_frames(im: InnerModel, world: World, *, robot_id: str, pose: tuple[fl
             depth = noise.apply(depth, rng)
         out[node.id] = CameraFrame(node.id, to_depth16(depth), 1.0, cam)
     return out
+
+
+def median_frame(frames: list[CameraFrame]) -> CameraFrame:
+    """One frame from several of the same camera: per pixel the median of the frames that have depth
+    there (depth noise down by ~sqrt(n)); a pixel without depth in most frames has none."""
+    if len(frames) == 1:
+        return frames[0]
+    first = frames[0]
+    for f in frames[1:]:
+        if f.depth.shape != first.depth.shape or f.depth_factor != first.depth_factor or f.camera != first.camera:
+            raise FrameError(f"frames of {first.node_id} differ in size, depth units or intrinsics")
+    stack = np.stack([f.depth for f in frames]).astype(np.float32)
+    stack[stack == 0] = np.nan
+    valid = np.isfinite(stack).sum(axis=0) * 2 > len(frames)
+    with np.errstate(all="ignore"):
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(stack, axis=0)
+    depth = np.where(valid, np.rint(np.nan_to_num(med)), 0).astype(np.uint16)
+    return CameraFrame(first.node_id, depth, first.depth_factor, first.camera)

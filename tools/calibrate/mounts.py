@@ -137,8 +137,10 @@ def node_pose(im: InnerModel, node_id: str) -> NodePose:
 
 
 def set_node_pose(im: InnerModel, node_id: str, pose: NodePose) -> None:
-    """Give the transform node ``pose`` (every one of its six values)."""
-    im.update_transform(node_id, **pose.as_dict())
+    """Give the transform node ``pose`` (only the values that differ are updated, so a save rewrites
+    nothing else)."""
+    now = node_pose(im, node_id).as_dict()
+    im.update_transform(node_id, **{k: v for k, v in pose.as_dict().items() if abs(v - now[k]) > 1e-9})
 
 
 def pose_for(im: InnerModel, mount: Mount, base_from_camera: np.ndarray, *, base_id: str) -> NodePose:

@@ -1,0 +1,96 @@
+"""The panel on the bus: every camera of the robot (CameraRGBDSimple whose node is an rgbd node of the
+InnerModel, discovered from liveliness tokens as laserrgbd discovers them; real, simulated or replayed),
+its newest frame checked as laserrgbd checks it, and the running laserrgbd told to reload after a save.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+
+import zenoh
+
+from rclaser.components.laserrgbd.sources import FrameRejected, plausible_camera
+from rclaser.components.runtime import CommonBehaviorPrx
+from rclaser.interfaces import codec, keys
+from rclaser.interfaces import messages as m
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE
+from rclaser.tools.bus import remote
+
+from .frames import CameraFrame
+from .session import CalibrationSession
+
+log = logging.getLogger("rc-calibrate")
+
+
+class LiveCameras:
+    """Keeps ``session.frames`` filled with each camera's newest frame; ``on_frame(node)`` after each.
+    Frames that fail laserrgbd's checks are dropped and counted (``dropped``), with one log line each kind."""
+
+    def __init__(self, bus: zenoh.Session, session: CalibrationSession, *, lock: threading.RLock,
+                 on_frame: Callable[[str], None] = lambda node: None) -> None:
+        self.bus, self.s, self.lock, self.on_frame = bus, session, lock, on_frame
+        self.nodes: dict[str, str] = {}  # component -> node
+        self.dropped: dict[str, int] = {}
+        self.received = 0
+        rgbd = set(session.cameras)
+        pattern = keys.alive_pattern(CAMERA_RGBD_SIMPLE.name)
+
+        def on_token(sample: zenoh.Sample) -> None:
+            try:
+                peer = keys.parse_alive_key(str(sample.key_expr))
+            except ValueError:
+                return
+            if sample.kind == zenoh.SampleKind.PUT and peer.node_id in rgbd:
+                if peer.component not in self.nodes:
+                    log.info("camera %s (node %s) found", peer.component, peer.node_id)
+                self.nodes[peer.component] = peer.node_id
+            elif sample.kind == zenoh.SampleKind.DELETE and self.nodes.pop(peer.component, None):
+                log.info("camera %s left", peer.component)
+
+        self._tokens = bus.liveliness().declare_subscriber(pattern, on_token, history=True)
+        self._frames = bus.declare_subscriber(keys.member_key("*", CAMERA_RGBD_SIMPLE.name, "pushDepth"),
+                                              self._on_sample)
+
+    def _drop(self, why: str, detail: str) -> None:
+        self.dropped[why] = self.dropped.get(why, 0) + 1
+        if self.dropped[why] == 1:
+            log.warning("frame dropped (%s): %s", why, detail)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        component = keys.component_of(str(sample.key_expr))
+        node_id = self.nodes.get(component)
+        if node_id is None:
+            return
+        node = self.s.im.node(node_id)
+        if len(sample.payload) > int(node.width) * int(node.height) * 2 + 65536:
+            self._drop("size", f"{len(sample.payload)} bytes from {component}")
+            return
+        try:
+            att = sample.attachment.to_bytes() if sample.attachment is not None else None
+            msg = codec.decode(sample.payload.to_bytes(), att, m.TDepth)
+            msg.validate()
+            camera = plausible_camera(msg, node)
+        except (codec.DecodeError, ValueError, FrameRejected) as exc:
+            self._drop(type(exc).__name__, f"{component}: {exc}")
+            return
+        frame = CameraFrame(node_id, msg.array(), float(msg.depthFactor), camera)
+        with self.lock:
+            self.s.frames[node_id] = frame
+        self.received += 1
+        self.on_frame(node_id)
+
+    def close(self) -> None:
+        """Stop listening."""
+        self._frames.undeclare()
+        self._tokens.undeclare()
+
+
+def reload_laserrgbd(bus: zenoh.Session, component: str) -> str:
+    """Ask the running laserrgbd ``component`` to re-read its .conf and InnerModel; what happened, in words."""
+    try:
+        remote(bus, CommonBehaviorPrx, component, timeout_s=3.0).reloadConfig()
+    except Exception as exc:  # noqa: BLE001 - any failure is reported to the user, never raised into the page
+        return f"laserrgbd `{component}` did not reload: {exc}"
+    return f"laserrgbd `{component}` reloaded its .conf and InnerModel"
