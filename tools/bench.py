@@ -137,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", nargs="?", default="all",
-                        choices=["all", "codec", "latency", "fuse", "live", "navigator"])
+                        choices=["all", "codec", "latency", "fuse", "live", "navigator", "calibrate"])
     parser.add_argument("--repeat", type=int, default=10, help="fuse: fusions per side and round (21 rounds)")
     parser.add_argument("--decimation", type=int, default=1,
                         help="fuse / live: DecimationLevel (the C loop runs only at 1)")
@@ -146,6 +146,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--rate", type=float, default=30.0, help="latency: frames per second")
     parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
     parser.add_argument("--port", type=int, default=17461, help="latency: loopback TCP port")
+    parser.add_argument("--trials", type=int, default=5, help="calibrate: perturbed trials of the automatic steps")
     args = parser.parse_args(argv)
     out: dict = {}
     if args.what in ("all", "codec"):
@@ -165,6 +166,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .bench_navigator import bench_navigator
 
         out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)))
+    if args.what == "calibrate":
+        from .bench_calibrate import bench_calibrate
+
+        out["calibrate"] = bench_calibrate(repeat=max(5, args.repeat * 3), trials=args.trials)
     print(json.dumps(out, indent=2))
     return 0
 

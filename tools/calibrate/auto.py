@@ -83,7 +83,7 @@ def level(im: InnerModel, mounts: dict[str, Mount], frames: dict[str, CameraFram
         before = node_pose(im, mount.node)
         b_from_c = im.transformation_matrix(base_id, cam)
         pts = organised_points(frame, step=step_for(frame)).reshape(-1, 3)
-        fit = floor.fit_floor(pts, up=b_from_c[1, :3], seed=seed)
+        fit = floor.fit_floor(pts, up=b_from_c[1, :3], height=float(b_from_c[1, 3]), seed=seed)
         prop = Proposal(cam, mount.node, "level", before, None, residual="floor height RMS")
         if fit is None:
             prop.note = "no floor found (too few points on a plane near the expected floor): pose kept"

@@ -21,6 +21,7 @@ estimated, 0 otherwise.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import math
@@ -140,7 +141,8 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
         bus = open_tool_session(args)
         on_save = lambda: reload_laserrgbd(bus, args.laserrgbd)  # noqa: E731
     try:
-        server = viser.ViserServer(host=args.host, port=args.port, verbose=False)
+        with contextlib.redirect_stdout(sys.stderr):  # viser's banner: stdout carries only the URL
+            server = viser.ViserServer(host=args.host, port=args.port, verbose=False)
     except OSError as exc:
         print(f"rc-calibrate: cannot serve on {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2

@@ -13,12 +13,14 @@ import numpy as np
 
 from .mounts import from_yaw_pitch_roll, yaw_pitch_roll
 
-#: a point this close to a candidate plane (mm) is its inlier
+#: a point this close to a candidate plane (mm) is its inlier (or 3 sigma of its depth noise, if more)
 INLIER_MM = 20.0
 #: a candidate floor's normal is at most this far (rad) from the up the current pose predicts
 MAX_TILT_ERROR = math.radians(25.0)
 #: only points this near (mm, z-depth) are used: depth noise grows with the square of the range
 MAX_DEPTH_MM = 4500.0
+#: depth noise model, mm per m^2 of z-depth (see depth_sigma)
+SIGMA_PER_M2 = 1.4
 #: fewest inliers for a floor (too few: not estimated, and said so)
 MIN_INLIERS = 300
 
@@ -35,15 +37,23 @@ class FloorFit:
     rms: float
 
 
-def plane_of(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Least-squares plane of (K, 3) points: unit normal (3,) and offset d with n . p + d = 0."""
-    c = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
+def depth_sigma(z: np.ndarray) -> np.ndarray:
+    """A structured-light camera's depth noise (mm) at z-depth z (mm): 1.4 mm per m^2 (Khoshelham and
+    Elberink, 2012), at least 3 mm."""
+    return np.maximum(3.0, SIGMA_PER_M2 * (np.asarray(z, np.float64) / 1000.0) ** 2)
+
+
+def plane_of(points: np.ndarray, weights: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """(Weighted) least-squares plane of (K, 3) points: unit normal (3,) and offset d with n . p + d = 0."""
+    w = np.ones(len(points)) if weights is None else np.asarray(weights, np.float64)
+    c = (points * w[:, None]).sum(axis=0) / w.sum()
+    _, _, vt = np.linalg.svd((points - c) * np.sqrt(w)[:, None], full_matrices=False)
     n = vt[-1]
     return n, float(-n @ c)
 
 
-def fit_floor(points: np.ndarray, *, up: np.ndarray, seed: int = 0, iterations: int = 400,
+def fit_floor(points: np.ndarray, *, up: np.ndarray, height: float | None = None, seed: int = 0,
+              iterations: int = 1000,
               inlier_mm: float = INLIER_MM, max_tilt_error: float = MAX_TILT_ERROR,
               max_depth: float = MAX_DEPTH_MM, max_points: int = 30000) -> FloorFit | None:
     """The floor in a camera's cloud (N, 3) mm (camera frame), or None when none is found.
@@ -63,8 +73,13 @@ def fit_floor(points: np.ndarray, *, up: np.ndarray, seed: int = 0, iterations: 
         pts = pts[rng.choice(len(pts), max_points, replace=False)]
     up = np.asarray(up, np.float64) / np.linalg.norm(up)
     cos_max = math.cos(max_tilt_error)
-    sample = rng.integers(0, len(pts), size=(iterations, 3))
-    a, b, c = pts[sample[:, 0]], pts[sample[:, 1]], pts[sample[:, 2]]
+    pool = pts
+    if height is not None:
+        near_floor = np.abs(pts @ up + height) <= 150.0 + 0.1 * np.linalg.norm(pts, axis=1)
+        if near_floor.sum() >= 3 * MIN_INLIERS:
+            pool = pts[near_floor]
+    sample = rng.integers(0, len(pool), size=(iterations, 3))
+    a, b, c = pool[sample[:, 0]], pool[sample[:, 1]], pool[sample[:, 2]]
     n = np.cross(b - a, c - a)
     norm = np.linalg.norm(n, axis=1)
     ok = norm > 1e-6
@@ -75,10 +90,11 @@ def fit_floor(points: np.ndarray, *, up: np.ndarray, seed: int = 0, iterations: 
     if not ok.any():
         return None
     n, d = n[ok], d[ok]
+    tol = np.maximum(inlier_mm, 3.0 * depth_sigma(pts[:, 2]))  # a point's inlier distance grows with its noise
     counts = np.zeros(len(n), np.int64)
     chunk = max(1, 2_000_000 // len(pts))
     for s in range(0, len(n), chunk):
-        counts[s:s + chunk] = (np.abs(pts @ n[s:s + chunk].T + d[s:s + chunk]) <= inlier_mm).sum(axis=0)
+        counts[s:s + chunk] = (np.abs(pts @ n[s:s + chunk].T + d[s:s + chunk]) <= tol[:, None]).sum(axis=0)
     best = int(np.argmax(counts))
     parallel = n @ n[best] >= math.cos(math.radians(3.0))
     lower = parallel & (d >= d[best] + 100.0) & (counts * 3 >= counts[best])
@@ -88,14 +104,16 @@ def fit_floor(points: np.ndarray, *, up: np.ndarray, seed: int = 0, iterations: 
     if counts[best] < MIN_INLIERS:
         return None
     normal, height = n[best], float(d[best])
-    for tol in (inlier_mm, inlier_mm * 0.75):
-        inl = pts[np.abs(pts @ normal + height) <= tol]
-        if len(inl) < MIN_INLIERS:
+    weights = 1.0 / depth_sigma(pts[:, 2]) ** 2
+    for _ in range(3):
+        keep = np.abs(pts @ normal + height) <= tol
+        if keep.sum() < MIN_INLIERS:
             return None
-        normal, height = plane_of(inl)
+        normal, height = plane_of(pts[keep], weights[keep])
         if normal @ up < 0:
             normal, height = -normal, -height
-    inl = pts[np.abs(pts @ normal + height) <= inlier_mm * 0.75]
+    keep = np.abs(pts @ normal + height) <= tol
+    inl = pts[keep]
     rms = float(np.sqrt(np.mean((inl @ normal + height) ** 2)))
     return FloorFit(normal=normal, height=height, inliers=inl.astype(np.float32), rms=rms)
 

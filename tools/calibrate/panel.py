@@ -6,7 +6,7 @@ colour; floor: the same, dark; hole: the same, pale; out of range / body / ceili
 grey), the MinHeight (green), MaxHeight (red) and MinHeightNeg (blue) planes, and the fused scan by
 beam state. In *calibration mode* (the paper's) every camera's obstacle points are drawn flat at the
 virtual laser's plane, over the scan: the projections of cameras that see the same object must
-coincide. Per camera: pose sliders and number fields for its mount node (tx, ty, tz mm; rx, ry, rz
+coincide. Per camera: pose sliders (each with its number field) for its mount node (tx, ty, tz mm; rx, ry, rz
 degrees) and a transform gizmo on the camera; scan parameters; the automatic steps, each shown with
 its residuals and applied only on Accept; Save and Revert.
 
@@ -135,7 +135,7 @@ class CalibrationPanel:
         for key, y in (("MinHeight", spec.min_height), ("MaxHeight", spec.max_height),
                        ("MinHeightNeg", spec.min_height_neg)):
             self.server.scene.add_box(f"/planes/{key}", color=PLANE_COLOURS[key], dimensions=(r, r, 0.002),
-                                      opacity=0.12, position=(0.0, 0.0, y / 1000), cast_shadow=False,
+                                      opacity=0.05, position=(0.0, 0.0, y / 1000), cast_shadow=False,
                                       receive_shadow=False, visible=self.planes_box.value)
 
     def redraw_camera(self, camera: str) -> float:
@@ -211,7 +211,7 @@ class CalibrationPanel:
             self.gizmo_box.on_update(lambda _e: [setattr(g, "visible", self.gizmo_box.value)
                                                  for g in self.gizmos.values()])
             gui.add_html(self._legend())
-        self.fields: dict[str, dict[str, tuple]] = {}
+        self.fields: dict[str, dict[str, viser.GuiSliderHandle]] = {}
         with gui.add_folder("Cameras"):
             for cam in s.cameras:
                 mount = s.mounts[cam]
@@ -224,11 +224,10 @@ class CalibrationPanel:
                         value = math.degrees(pose[key]) if angle else pose[key]
                         lo, hi, step = (-180.0, 180.0, 0.05) if angle else (value - 1000.0, value + 1000.0, 1.0)
                         unit = "deg" if angle else "mm"
+                        # viser's slider carries its own number field: type a value or drag
                         slider = gui.add_slider(f"{key} ({unit})", min=lo, max=hi, step=step, initial_value=value)
-                        number = gui.add_number(f"{key} =", initial_value=value, step=step / 10)
                         slider.on_update(lambda _e, c=cam, k=key, h=slider: self._field_edited(c, k, h.value))
-                        number.on_update(lambda _e, c=cam, k=key, h=number: self._field_edited(c, k, h.value))
-                        self.fields[cam][key] = (slider, number)
+                        self.fields[cam][key] = slider
         with gui.add_folder("Scan parameters"):
             self.param_fields = {}
             for key, value in s.param_values().items():
@@ -274,14 +273,12 @@ class CalibrationPanel:
         pose = self.s.pose(camera).as_dict()
         self.syncing = True
         try:
-            for key, (slider, number) in self.fields[camera].items():
+            for key, slider in self.fields[camera].items():
                 v = math.degrees(pose[key]) if key.startswith("r") else pose[key]
                 if not key.startswith("r"):
                     slider.min, slider.max = min(slider.min, v), max(slider.max, v)
                 if abs(slider.value - v) > 1e-9:
                     slider.value = v
-                if abs(number.value - v) > 1e-9:
-                    number.value = v
             wxyz, pos = self._frame_pose(self.s.base_from_camera(camera))
             g = self.gizmos[camera]
             g.wxyz, g.position = wxyz, pos
