@@ -112,6 +112,8 @@ def fit_floor(points: np.ndarray, *, up: np.ndarray, height: float | None = None
         normal, height = plane_of(pts[keep], weights[keep])
         if normal @ up < 0:
             normal, height = -normal, -height
+    if normal @ up < cos_max or height <= 0:
+        return None  # the refinement left the prior: what was found is not a floor (a wall, a ramp)
     keep = np.abs(pts @ normal + height) <= tol
     inl = pts[keep]
     rms = float(np.sqrt(np.mean((inl @ normal + height) ** 2)))

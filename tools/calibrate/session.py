@@ -44,18 +44,21 @@ def backup(path: Path) -> Path:
 def set_conf_keys(path: Path, values: dict[str, str]) -> None:
     """Rewrite ``Key = value`` lines of a ``.conf`` for ``values`` (text), keeping every other line, its
     comments and its spacing; a key not in the file is appended."""
-    lines = path.read_text().splitlines(keepends=True)
+    lines = path.read_bytes().decode("utf-8").splitlines(keepends=True)  # line ends kept as they are
     left = dict(values)
     for i, raw in enumerate(lines):
-        m = re.match(r"^(\s*)([^#=\s][^=]*?)(\s*=\s*)(.*?)(\s*)$", raw.rstrip("\r\n"))
+        body = raw.rstrip("\r\n")
+        end = raw[len(body):]
+        hash_at = re.search(r"\s#", body)  # a '#' after white space starts a comment (as conf.py reads it)
+        text, comment = (body[:hash_at.start()], body[hash_at.start():]) if hash_at else (body, "")
+        m = re.match(r"^(\s*)([^#=\s][^=]*?)(\s*=\s*)(\S.*?|)(\s*)$", text)
         if m and m.group(2) in left:
-            end = raw[len(raw.rstrip("\r\n")):]
-            lines[i] = f"{m.group(1)}{m.group(2)}{m.group(3)}{left.pop(m.group(2))}{m.group(5)}{end}"
+            lines[i] = f"{m.group(1)}{m.group(2)}{m.group(3)}{left.pop(m.group(2))}{m.group(5)}{comment}{end}"
     if left:
         if lines and not lines[-1].endswith("\n"):
             lines[-1] += "\n"
         lines += [f"{k} = {v}\n" for k, v in left.items()]
-    path.write_text("".join(lines))
+    path.write_bytes("".join(lines).encode("utf-8"))
 
 
 def conf_text(value: float) -> str:
