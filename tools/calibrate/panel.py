@@ -74,6 +74,7 @@ class CalibrationPanel:
         self.lock = threading.RLock()
         self.timings_ms: deque[float] = deque(maxlen=500)
         self.partials: dict[str, object] = {}
+        self.clouds: dict[str, object] = {}  # each camera's last preview (CloudPreview), as drawn
         self.proposals: list[auto.Proposal] = []
         self.syncing = False
         self.calibration_mode = False
@@ -151,6 +152,7 @@ class CalibrationPanel:
                 return 0.0
             stride = max(1, round(PREVIEW_STRIDE_AT_640 * frame.camera.width / 640))
             cloud = camera_cloud(frame, spec=self.s.spec, base_from_camera=b, stride=stride)
+            self.clouds[camera] = cloud
             self.partials[camera] = camera_partial(frame, spec=self.s.spec, base_from_camera=b,
                                                    decimation=self.s.decimation)
             for group, mask in cloud.group.items():
