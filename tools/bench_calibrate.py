@@ -169,7 +169,8 @@ def panel(*, repeat: int = 30) -> dict:
         sizes.append(received["bytes"] - before)
         time.sleep(0.05)
     stop.set()
-    server.stop()
+    with contextlib.redirect_stdout(sys.stderr):
+        server.stop()
     frame = session.frames[cam]
     return {"camera": f"{frame.camera.width}x{frame.camera.height}", "repeat": repeat,
             "reproject_ms_median": float(np.median(reproject)), "reproject_ms_p90": float(np.percentile(reproject, 90)),

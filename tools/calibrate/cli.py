@@ -168,7 +168,8 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
     finally:
         if live is not None:
             live.close()
-        server.stop()
+        with contextlib.redirect_stdout(sys.stderr):
+            server.stop()
         if bus is not None:
             bus.close()
     return 0
