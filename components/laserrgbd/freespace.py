@@ -76,6 +76,15 @@ class FreeSpaceGrid:
         self.free_ns[(x - pose[0]) ** 2 + (z - pose[1]) ** 2 <= radius * radius] = ASSUMED
         self.refreshed_ns = None
 
+    def forget_observed(self) -> int:
+        """Forget the floor seen free (learnt from scans whose geometry or camera poses are no longer the
+        ones in use); cells assumed free at start-up and obstacle marks stay. Returns how many cells held a
+        sighting of free floor."""
+        seen = (self.free_ns != NEVER) & (self.free_ns != ASSUMED)
+        self.free_ns[seen] = NEVER
+        self.refreshed_ns = None
+        return int(seen.sum())
+
     def observe(self, *, now_ns: int, pose: Pose, angle: np.ndarray, near: np.ndarray, free_to: np.ndarray,
                 hit: np.ndarray) -> None:
         """Learn one scan: per beam (angle (N,) rad) the floor seen free from ``near`` to ``free_to`` mm

@@ -31,6 +31,15 @@ class LaserMemory:
     def __len__(self) -> int:
         return len(self.t)
 
+    def use_spec(self, spec: ScanSpec) -> None:
+        """Report into the beams of a new scan geometry (LaserSize, FOV, ranges): the points are kept, in
+        the odometry frame, and binned into the new beams from the next scan on."""
+        self.spec, self._binner = spec, BeamBinner(spec)
+
+    def clear(self) -> None:
+        """Forget every remembered point (what counts as an obstacle changed)."""
+        self.x, self.z, self.t = np.zeros(0, np.float64), np.zeros(0, np.float64), np.zeros(0, np.int64)
+
     def remembered(self, *, now_ns: int, pose: tuple[float, float, float]) -> np.ndarray:
         """(N,) float32 nearest remembered obstacle per beam in the base frame at ``pose``
         (inf = none), after dropping points older than memory_ms."""

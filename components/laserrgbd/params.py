@@ -6,8 +6,10 @@ Shared by the component and the offline tool ``laserrgbd-fuse``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from innermodel import InnerModel, InnerModelError
 from rclaser.components.runtime.conf import Config, Param
@@ -17,13 +19,15 @@ from .fusion import TWO_PI, ScanSpec
 PARAMS: tuple[Param, ...] = (
     Param("InnerModelPath", "path", required=True, help="RoboComp InnerModel XML (relative to this .conf)"),
     Param("LaserBaseID", "str", "robot", "InnerModel node whose frame the scan is in"),
-    Param("LaserSize", "int", 360, "number of beams N", min=1, max=100000),
-    Param("FOV", "float", TWO_PI, "field of view, rad (within 1e-3 of 2*pi: the full circle)"),
-    Param("MinHeight", "float", 100.0, "lowest obstacle height, mm (base frame y)"),
-    Param("MaxHeight", "float", 1800.0, "highest obstacle height, mm"),
-    Param("MinHeightNeg", "float", -100.0, "below this height a point is a hole (negative obstacle), mm"),
-    Param("MinRange", "float", 100.0, "nearer points are the robot's own body, mm", min=0),
-    Param("MaxRange", "float", 4000.0, "farther points are not obstacles; empty beams report it, mm", min=0),
+    Param("LaserSize", "int", 360, "number of beams N", min=1, max=100000, editable=True),
+    Param("FOV", "float", TWO_PI, "field of view, rad (within 1e-3 of 2*pi: the full circle)", editable=True),
+    Param("MinHeight", "float", 100.0, "lowest obstacle height, mm (base frame y)", editable=True),
+    Param("MaxHeight", "float", 1800.0, "highest obstacle height, mm", editable=True),
+    Param("MinHeightNeg", "float", -100.0, "below this height a point is a hole (negative obstacle), mm",
+          editable=True),
+    Param("MinRange", "float", 100.0, "nearer points are the robot's own body, mm", min=0, editable=True),
+    Param("MaxRange", "float", 4000.0, "farther points are not obstacles; empty beams report it, mm", min=0,
+          editable=True),
     Param("DecimationLevel", "int", 1, "use every n-th row and column (0 and 1: every pixel)", min=0, max=64),
     Param("RGBDNumber", "int", 0, "number of RGBDProxyN/RGBDIDN pairs", min=0),
     Param("RGBDProxy{n}", "proxy", help="camera component n (CameraRGBDSimple)"),
@@ -81,17 +85,40 @@ class LaserRGBDSettings:
     odometry: str = ""
 
 
+#: the keys that make the scan's geometry (its ScanSpec); all editable at run time
+SPEC_KEYS: tuple[str, ...] = ("LaserSize", "FOV", "MinHeight", "MaxHeight", "MinHeightNeg", "MinRange", "MaxRange")
+
+
+def scan_spec_problem(values: Mapping[str, Any]) -> tuple[str, str] | None:
+    """What makes SPEC_KEYS values (LaserSize beams, FOV rad, heights and ranges mm) impossible, as
+    (the key to blame, a message); None when they make a valid ScanSpec."""
+    if values["MinHeight"] > values["MaxHeight"]:
+        return "MinHeight", f"MinHeight {values['MinHeight']} > MaxHeight {values['MaxHeight']}"
+    if values["MinRange"] >= values["MaxRange"]:
+        return "MinRange", f"MinRange {values['MinRange']} >= MaxRange {values['MaxRange']}"
+    if not 0 < values["FOV"] <= TWO_PI + 1e-3:
+        return "FOV", f"FOV must be in (0, 2*pi = {TWO_PI:.6f}] rad, got {values['FOV']}"
+    return None
+
+
+def spec_of(values: Mapping[str, Any]) -> ScanSpec:
+    """The ScanSpec of SPEC_KEYS values (LaserSize beams, FOV rad, heights and ranges mm); ValueError
+    naming the key when they are impossible (MinHeight > MaxHeight, MinRange >= MaxRange, a FOV outside
+    (0, 2*pi])."""
+    problem = scan_spec_problem(values)
+    if problem is not None:
+        raise ValueError(problem[1])
+    return ScanSpec(laser_size=values["LaserSize"], fov=values["FOV"], min_range=values["MinRange"],
+                    max_range=values["MaxRange"], min_height=values["MinHeight"], max_height=values["MaxHeight"],
+                    min_height_neg=values["MinHeightNeg"])
+
+
 def scan_spec(cfg: Config) -> ScanSpec:
     """The ScanSpec of a checked config; ConfigError at the offending key."""
-    if cfg["MinHeight"] > cfg["MaxHeight"]:
-        raise cfg.error("MinHeight", f"MinHeight {cfg['MinHeight']} > MaxHeight {cfg['MaxHeight']}")
-    if cfg["MinRange"] >= cfg["MaxRange"]:
-        raise cfg.error("MinRange", f"MinRange {cfg['MinRange']} >= MaxRange {cfg['MaxRange']}")
-    fov = cfg["FOV"]
-    if not 0 < fov <= TWO_PI + 1e-3:
-        raise cfg.error("FOV", f"FOV must be in (0, 2*pi = {TWO_PI:.6f}] rad, got {fov}")
-    return ScanSpec(laser_size=cfg["LaserSize"], fov=fov, min_range=cfg["MinRange"], max_range=cfg["MaxRange"],
-                    min_height=cfg["MinHeight"], max_height=cfg["MaxHeight"], min_height_neg=cfg["MinHeightNeg"])
+    problem = scan_spec_problem(cfg.values)
+    if problem is not None:
+        raise cfg.error(*problem)
+    return spec_of(cfg.values)
 
 
 def _pairs(cfg: Config, proxy: str, node: str) -> list[InputSpec]:

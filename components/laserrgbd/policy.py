@@ -103,6 +103,29 @@ class ScanPolicy:
         else:
             self.grid = None
 
+    def use_spec(self, spec: ScanSpec, *, band_changed: bool = False) -> list[str]:
+        """Build scans of a new geometry from now on (beam count, FOV, ranges mm, height band mm). The laser
+        memory keeps its points (odometry frame) and bins them into the new beams; with ``band_changed``
+        (what counts as an obstacle or as floor changed) the memory and the grid's floor seen free, learnt
+        under the old band, are forgotten. Returns what was reset, for the log."""
+        self.spec, self.angles = spec, spec.angles()
+        self.memory.use_spec(spec)
+        reset = []
+        if band_changed:
+            if len(self.memory):
+                reset.append(f"laser memory cleared ({len(self.memory)} points learnt under the old height band)")
+            self.memory.clear()
+            reset += self.forget_observed_free("learnt under the old height band")
+        return reset
+
+    def forget_observed_free(self, why: str) -> list[str]:
+        """Forget the free-space grid's floor seen free (``why``: for the log); its start-up disc and its
+        obstacle marks stay. Returns what was reset, for the log."""
+        if self.grid is None:
+            return []
+        cells = self.grid.forget_observed()
+        return [f"free-space grid: {cells} cells of floor seen free forgotten ({why})"] if cells else []
+
     def add_odometry(self, stamp_ns: int, pose: Pose, *, offset_ns: int | None = 0, settled: bool = True) -> None:
         """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); offset_ns:
         the base's clock offset as measured (None: unknown); settled: measured over a full window."""

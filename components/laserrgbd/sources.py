@@ -55,6 +55,18 @@ class FrameRejected(ValueError):
 
 
 @dataclass
+class Rebin:
+    """A source's cached contribution recomputed under a new scan geometry or InnerModel, not yet adopted
+    (``Source.rebin`` computes it without changing the source; ``Source.adopt`` takes it): the partial
+    (None: nothing cached, or its last message does not fit the new model), and for a camera the
+    projector that made it and its cache key."""
+
+    partial: BeamPartial | None
+    projector: CameraProjector | None = None
+    projector_key: tuple = ()
+
+
+@dataclass
 class Source:
     """What every input shares: its component, node, freshness, clock and latest contribution.
 
@@ -85,6 +97,22 @@ class Source:
     def forget(self) -> None:
         """Drop the cached contribution (the source left)."""
         self.partial = None
+
+    def rebin(self, *, spec: ScanSpec, im: InnerModel, base_id: str, decimation: int = 1) -> Rebin:
+        """Its cached contribution recomputed from its last accepted message under ``spec`` and the model
+        ``im`` (scan in ``base_id``'s frame; ``decimation``: every n-th row and column of a camera),
+        changing nothing here; Rebin(None) when nothing is cached. Raises what binning the last message
+        raises (a node the new model lacks, a frame that does not fit its new node)."""
+        if self.partial is None:
+            return Rebin(None)
+        return Rebin(self._bin_last(spec=spec, im=im, base_id=base_id))
+
+    def _bin_last(self, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial | None:
+        return None
+
+    def adopt(self, rebinned: Rebin) -> None:
+        """Take a contribution made by ``rebin`` (freshness, stamps and clock stay)."""
+        self.partial = rebinned.partial
 
     @property
     def same_clock(self) -> bool:
@@ -183,7 +211,7 @@ class CameraSource(Source):
         camera = plausible_camera(msg, node)
         capture_ns = self.admit(msg.header.stampNs, arrival)
         pose = im.transformation_matrix(base_id, self.node_id)
-        key = (camera, pose.tobytes(), decimation)
+        key = (camera, pose.tobytes(), decimation, spec)  # a new pose, intrinsics or scan geometry: a new projector
         projector = self.projector
         if key != self.projector_key:
             try:
@@ -199,6 +227,28 @@ class CameraSource(Source):
         self.projector, self.projector_key = projector, key
         self.partial, self.last_depth, self.arrival_s, self.capture_ns = partial, msg, arrival.monotonic_s, capture_ns
 
+    def rebin(self, *, spec: ScanSpec, im: InnerModel, base_id: str, decimation: int = 1) -> Rebin:
+        """The last frame binned by a projector built from its node's pose in ``im`` (mm, rad) and ``spec``;
+        changing nothing here. FrameRejected when the frame does not fit the node of ``im`` (its size or
+        intrinsics) or the geometry is unusable; InnerModelError when ``im`` lacks the node."""
+        if self.partial is None or self.last_depth is None:
+            return Rebin(None)
+        msg = self.last_depth
+        camera = plausible_camera(msg, im.node(self.node_id))
+        pose = im.transformation_matrix(base_id, self.node_id)
+        try:
+            projector = CameraProjector(spec=spec, camera=camera, base_from_camera=pose, decimation=decimation)
+            partial = projector.project(msg.array(), depth_factor=msg.depthFactor)
+        except ValueError as exc:
+            raise FrameRejected("geometry", str(exc)) from None
+        return Rebin(partial, projector, (camera, pose.tobytes(), decimation, spec))
+
+    def adopt(self, rebinned: Rebin) -> None:
+        """Take a contribution made by ``rebin``, and its projector (motion compensation and the next
+        frame of the same pose use it)."""
+        self.partial, self.projector, self.projector_key = (rebinned.partial, rebinned.projector,
+                                                            rebinned.projector_key)
+
     def recompute(self, motion: tuple[float, float, float]) -> BeamPartial | None:
         """The latest frame binned after a planar motion (motion compensation)."""
         if self.last_depth is None or self.projector is None:
@@ -211,31 +261,47 @@ class CameraSource(Source):
 class LaserSource(Source):
     """A 2D laser (or another laserRGBD's scan) at an InnerModel node."""
 
+    last_msg: m.TLaserData | None = None
+
     def accept(self, msg: m.TLaserData, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Readings -> points in the laser's node frame (x = d sin a, z = d cos a, y = 0) ->
         base frame. Hits (and remembered obstacles) may be obstacles; free readings (a no-return at
         the laser's maximum) show free space out to them; each reading's ray is observed from its
         ``near`` limit on (a laser's minimum range; another laserRGBD's blind zone), never nearer."""
+        partial = self._bin(msg, spec=spec, im=im, base_id=base_id)
+        capture_ns = self.admit(msg.header.stampNs, arrival)
+        self.partial, self.last_msg, self.arrival_s, self.capture_ns = partial, msg, arrival.monotonic_s, capture_ns
+
+    def _bin(self, msg: m.TLaserData, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial:
         state = np.asarray(msg.state)
         use = (state == BeamState.HIT) | (state == BeamState.FREE) | (state == BeamState.REMEMBERED)
         a, d = np.asarray(msg.angle, np.float64)[use], np.asarray(msg.dist, np.float64)[use]
         pts = np.stack([d * np.sin(a), np.zeros_like(d), d * np.cos(a)], axis=1)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
         origin = im.transform(base_id, np.zeros(3), self.node_id)
-        capture_ns = self.admit(msg.header.stampNs, arrival)
-        self.partial = points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE, origin=origin,
-                                      near=np.asarray(msg.near, np.float64)[use])
-        self.arrival_s, self.capture_ns = arrival.monotonic_s, capture_ns
+        return points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE, origin=origin,
+                              near=np.asarray(msg.near, np.float64)[use])
+
+    def _bin_last(self, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial | None:
+        return None if self.last_msg is None else self._bin(self.last_msg, spec=spec, im=im, base_id=base_id)
 
 
 @dataclass
 class PointsSource(Source):
     """A generic point sensor (sonar, IR, bumper, 3D): points in its node's frame."""
 
+    last_msg: m.TPoints | None = None
+
     def accept(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Points -> base frame -> binned with the height filter."""
         capture_ns = self.admit(msg.header.stampNs, arrival)
+        self.partial = self._bin(msg, spec=spec, im=im, base_id=base_id)
+        self.last_msg, self.arrival_s, self.capture_ns = msg, arrival.monotonic_s, capture_ns
+
+    def _bin(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial:
         pts = msg.array().astype(np.float64)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
-        self.partial = points_partial(pts, spec=spec, height_filter=True)
-        self.arrival_s, self.capture_ns = arrival.monotonic_s, capture_ns
+        return points_partial(pts, spec=spec, height_filter=True)
+
+    def _bin_last(self, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial | None:
+        return None if self.last_msg is None else self._bin(self.last_msg, spec=spec, im=im, base_id=base_id)

@@ -9,14 +9,17 @@ go stale, releases departed cameras, and says loudly when there is nothing to fu
 
 from __future__ import annotations
 
+import dataclasses
 import fnmatch
 from collections import deque
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from innermodel import InnerModel
 from rclaser.components.lib.servants import LaserServant
-from rclaser.components.runtime import Arrival, Config, Param, Worker, run_component
+from rclaser.components.runtime import Arrival, Config, ConfigError, Param, Worker, run_component
 from rclaser.components.runtime.joints import follow_joints
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
@@ -30,9 +33,11 @@ from rclaser.interfaces.idsl import (
 )
 
 from . import kernel
+from .fusion import ScanSpec
 from .overlay import overlay_image
-from .params import PARAMS, LaserRGBDSettings, fov_degrees, load_settings
+from .params import PARAMS, SPEC_KEYS, LaserRGBDSettings, fov_degrees, load_settings, spec_of
 from .policy import Rules, ScanPolicy
+from .reload import CurrentModel, PoseChange, carry_joints, joint_kinds, node_edits, pose_changes
 from .sources import (
     MAX_DELAY_NS,
     OFFSET_WINDOW,
@@ -40,6 +45,7 @@ from .sources import (
     FrameRejected,
     LaserSource,
     PointsSource,
+    Rebin,
     Source,
     settled,
 )
@@ -89,9 +95,125 @@ class LaserRGBD(Worker):
                      motion_compensation=cfg["MotionCompensation"], memory_ms=cfg["MemoryTime"],
                      free_space_ms=cfg["FreeSpaceTime"], start_free_radius=cfg["StartFreeRadius"])
 
-    def on_parameters(self, changed: dict) -> None:
-        """MaxFrameAge, PublishRate, MemoryTime, FreeSpaceTime changed: the policy follows."""
+    def on_parameters(self, changed: dict[str, Any]) -> None:
+        """Editable parameters changed (their new values already in cfg): MaxFrameAge, PublishRate,
+        MemoryTime, FreeSpaceTime, OverlayRate (the policy follows), and the scan's geometry (SPEC_KEYS:
+        LaserSize beams, FOV rad, MinHeight/MaxHeight/MinHeightNeg/MinRange/MaxRange mm): every source's
+        cached contribution is re-binned and the next scan has the new geometry. An impossible combination
+        (MinHeight > MaxHeight, MinRange >= MaxRange, a FOV outside (0, 2*pi]) raises ValueError before
+        anything changed (CommonBehavior then puts the old values back)."""
+        spec = self._checked_spec() if SPEC_KEYS & changed.keys() else self.spec
+        self._switch(spec=spec, settings=self.settings)
+
+    def on_reload(self, changed: dict[str, Any]) -> None:
+        """reloadConfig: the .conf was re-read (its changed editable keys in ``changed``, already in cfg),
+        and the InnerModel file (InnerModelPath) is re-read now, changed or not: every sensor's pose in
+        LaserBaseID's frame is taken from it, cached contributions re-binned with the new poses, and the
+        poses that changed are logged (mm, rad). A model that does not load (or lacks a configured node,
+        or whose joints differ while following a JointMotor) raises ValueError and the running model,
+        geometry and parameters are kept, all of them."""
+        spec = self._checked_spec() if SPEC_KEYS & changed.keys() else self.spec
+        path = self.cfg["InnerModelPath"]
+        try:
+            settings = load_settings(self.cfg)
+        except ConfigError as exc:
+            raise ValueError(f"InnerModel {path} not reloaded (the running model is kept): {exc}") from None
+        if self.joints is not None:
+            old_kinds, new_kinds = joint_kinds(self.im), joint_kinds(settings.innermodel)
+            if old_kinds != new_kinds:
+                gone = sorted(set(old_kinds.items()) - set(new_kinds.items()))
+                new = sorted(set(new_kinds.items()) - set(old_kinds.items()))
+                raise ValueError(f"InnerModel {path} not reloaded (the running model is kept): its joints changed "
+                                 f"(running: {', '.join(f'{i} ({k})' for i, k in gone) or '-'}; in the file: "
+                                 f"{', '.join(f'{i} ({k})' for i, k in new) or '-'}) while following "
+                                 f"{self.cfg['JointMotorProxy']}: restart laserrgbd")
+            carry_joints(settings.innermodel, self.joints.moved)  # where the motors are, not the XML's home
+        self._switch(spec=spec, settings=settings)
+
+    def _checked_spec(self) -> ScanSpec:
+        """The ScanSpec of the values now in cfg; ValueError (nothing changed) when they are impossible."""
+        try:
+            return spec_of(self.cfg.values)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (refused: nothing changed)") from None
+
+    def _switch(self, *, spec: ScanSpec, settings: LaserRGBDSettings) -> None:
+        """Adopt the editable parameters now in cfg, a scan geometry ``spec`` and the InnerModel of
+        ``settings``: every source's cached contribution is re-binned first (a source whose last message
+        does not fit any more is dropped and counted, its beams unknown until its next message), then all
+        is swapped in together and a scan goes out at once. Learnt state that cannot be kept is reset and
+        logged: the laser memory and the grid's floor seen free when the height band changed, the grid's
+        floor seen free when a sensor's pose changed (its start-up disc and obstacle marks stay)."""
+        im, old_spec = settings.innermodel, self.spec
+        reloaded = im is not self.im
+        geometry = spec != old_spec
+        rgbd_ids = {n.id for n in im.nodes_of_type("rgbd")}
+        lost = [name for name, src in self.cameras.items() if src.node_id not in rgbd_ids]
+        sources = [*(src for name, src in self.cameras.items() if name not in lost), *self.others]
+        rebins: list[tuple[Source, Rebin]] = []
+        failed: list[tuple[Source, Exception]] = []
+        if geometry or reloaded:
+            for src in sources:
+                try:
+                    rebins.append((src, src.rebin(spec=spec, im=im, base_id=self.base_id,
+                                                  decimation=settings.decimation)))
+                except Exception as exc:  # this source's last message only: never the switch
+                    rebins.append((src, Rebin(None)))
+                    failed.append((src, exc))
+        nodes = [*(n.id for n in im.nodes_of_type("rgbd")), *(src.node_id for src in self.others)]
+        changes = pose_changes(self.im, im, base_id=self.base_id, node_ids=nodes) if reloaded else []
+        edits = node_edits(self.im, im) if reloaded else []
+        # ---- commit: nothing below fails
         self.policy.follow(self._rules())
+        reset: list[str] = []
+        if geometry:
+            band = (spec.min_height, spec.max_height, spec.min_height_neg) != \
+                (old_spec.min_height, old_spec.max_height, old_spec.min_height_neg)
+            reset += self.policy.use_spec(spec, band_changed=band)
+        if changes:
+            reset += self.policy.forget_observed_free("seen from the old sensor poses")
+        for src, rebinned in rebins:
+            src.adopt(rebinned)
+        self.spec = spec
+        self.im, self.rgbd_ids = im, rgbd_ids
+        self.settings = dataclasses.replace(settings, spec=spec)
+        for name in lost:
+            src = self.cameras.pop(name)
+            self.log.warning("camera %s released: its node %r is not an rgbd node of the reloaded %s", name,
+                             src.node_id, self.cfg["InnerModelPath"])
+        for src in self.cameras.values():
+            node = im.node(src.node_id)
+            src.max_bytes = int(node.width) * int(node.height) * 2 + MESSAGE_SLACK
+        # ---- the account
+        for src, exc in failed:
+            self.rt.drop(f"{getattr(exc, 'reason', 'failed')}/{src.node_id}",
+                         f"its last message no longer fits ({type(exc).__name__}: {exc}): unknown until its next")
+        if reloaded:
+            self._log_reload(changes, edits)
+        if geometry:
+            self.log.info("scan geometry now %d beams over %.1f deg, ranges %g-%g mm, obstacles %g-%g mm high or "
+                          "below %g mm; %d cached contribution(s) re-binned", spec.laser_size,
+                          np.degrees(spec.fov), spec.min_range, spec.max_range, spec.min_height, spec.max_height,
+                          spec.min_height_neg, sum(r.partial is not None for _, r in rebins))
+        for what in reset:
+            self.log.info("reset: %s", what)
+        if geometry or reloaded:
+            self._publish(self.rt.clock.monotonic(), trigger_s=None)
+
+    def _log_reload(self, changes: list[PoseChange], edits: list[str]) -> None:
+        """Say at INFO what the re-read InnerModel changed: each sensor pose (LaserBaseID frame, mm, rad)."""
+        path = self.cfg["InnerModelPath"]
+        if not changes:
+            self.log.info("InnerModel %s reloaded: no sensor pose changed%s", path,
+                          f" ({'; '.join(edits)})" if edits else "")
+            return
+        users: dict[str, list[str]] = {}
+        for src in (*self.cameras.values(), *self.others):
+            users.setdefault(src.node_id, []).append(f"{src.kind} {src.component}")
+        self.log.info("InnerModel %s reloaded: %d sensor pose(s) changed (%s)", path, len(changes),
+                      "; ".join(edits) or "no node attribute changed")
+        for change in changes:
+            self.log.info("  %s: %s", ", ".join(users.get(change.node_id, ["not fused now"])), change.describe())
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -99,7 +221,8 @@ class LaserRGBD(Worker):
         self.settings: LaserRGBDSettings = load_settings(self.cfg)
         s = self.settings
         kernel.warm_up()  # compile or load the fusion kernel now: the first frame must not wait for it
-        self.spec, self.im, self.base_id = s.spec, s.innermodel, s.base_id
+        self.spec, self.base_id = s.spec, s.base_id
+        self.im: InnerModel = s.innermodel
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}
         self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state)
         self.overlay_pub = self.rt.publisher(LASER_RGBD_DIAGNOSTICS, "pushOverlay")
@@ -138,8 +261,12 @@ class LaserRGBD(Worker):
             if self.cfg["MotionCompensation"] or self.cfg["MemoryTime"] or self.cfg["FreeSpaceTime"]:
                 self.log.warning("MotionCompensation/MemoryTime/FreeSpaceTime without DifferentialRobotProxy: "
                                  "the robot is taken as standing still")
+        self.joints: CurrentModel | None = None
         if self.cfg["UpdateJoint"] and self.cfg["JointMotorProxy"]:
-            follow_joints(self, self.im, self.cfg["JointMotorProxy"])  # cameras are re-projected from new poses
+            # the motors move the joints of whatever model is current (reloadConfig replaces it); cameras are
+            # re-projected from their new poses
+            self.joints = CurrentModel(lambda: self.im)
+            follow_joints(self, self.joints, self.cfg["JointMotorProxy"])  # type: ignore[arg-type]
             self.log.info("joints follow %s", self.cfg["JointMotorProxy"])
         elif self.cfg["UpdateJoint"]:
             self.log.warning("UpdateJoint without JointMotorProxy: joints keep their InnerModel values")

@@ -132,7 +132,15 @@ class Worker:
         """Called once before the worker's publishers, queryables and tokens are withdrawn."""
 
     def on_parameters(self, changed: dict[str, Any]) -> None:
-        """Editable parameters changed (setParameterList / reloadConfig); values already set."""
+        """Editable parameters changed (setParameterList / reloadConfig); values already set. Raise to refuse
+        them (having changed nothing): the old values are put back and the caller gets the error."""
+
+    def on_reload(self, changed: dict[str, Any]) -> None:
+        """reloadConfig re-read the .conf (``changed``: its editable keys that changed, maybe none; values
+        already set); a worker that loaded other files at start re-reads them here (laserrgbd: its
+        InnerModel). Raise to refuse, as ``on_parameters``. Default: ``on_parameters`` when a key changed."""
+        if changed:
+            self.on_parameters(changed)
 
     def update_gauges(self) -> None:
         """Refresh gauges (``self.rt.stats.gauge``) before getState answers."""

@@ -70,7 +70,10 @@ class CommonBehaviorServant:
         self._apply(changed)
 
     def reloadConfig(self) -> None:
-        """Re-read the .conf; editable keys that changed are applied, others need a restart."""
+        """Re-read the .conf; editable keys that changed are applied, others need a restart. The worker's
+        ``on_reload(changed)`` is called even when no key changed, to re-read what else it loaded from files
+        (laserrgbd: its InnerModel). Refused (ValueError) with nothing changed when the .conf or what the
+        worker re-reads is broken."""
         cfg = self.rt.cfg
         try:  # the file again, with what came from elsewhere as at start: shared settings, --set overrides
             kept = list(cfg.conf.entries.values())
@@ -78,12 +81,12 @@ class CommonBehaviorServant:
             conf = conf.merged([e for e in kept if e.origin and not e.shared], override=True)
             fresh = config_of(type(self.rt.worker), conf)
         except ConfigError as exc:
-            raise ValueError(str(exc)) from None
+            raise ValueError(f"reloadConfig refused, nothing changed: {exc}") from None
         changed = {k: v for k, v in fresh.values.items() if cfg.values.get(k) != v}
         fixed = [k for k in changed if not cfg.param(k).editable]
         if fixed or fresh.families != cfg.families:
             raise ValueError(f"changed keys need a restart: {', '.join(fixed) or 'numbered families'}")
-        self._apply(changed)
+        self._apply(changed, reload=True)
 
     def getState(self) -> m.TComponentState:
         """State and every counter with its rate."""
@@ -106,12 +109,28 @@ class CommonBehaviorServant:
         self.rt.log.info("killYourSelf received: stopping")
         threading.Timer(0.2, self.rt.request_stop).start()  # let the reply leave first
 
-    def _apply(self, changed: dict[str, Any]) -> None:
-        if not changed:
+    def _apply(self, changed: dict[str, Any], *, reload: bool = False) -> None:
+        """Validate-then-apply: the new values are set, then the worker is told (``on_parameters``; on a
+        reload ``on_reload``); a worker that raises refuses them (having changed nothing itself), the old
+        values are put back and the error goes to the caller."""
+        worker = self.rt.worker
+        if not changed and not reload:
             return
-        self.rt.cfg.values.update(changed)
-        self.rt.log.info("parameters changed: %s", ", ".join(f"{k}={v}" for k, v in changed.items()))
-        self.rt.worker.on_parameters(changed)
+        values = self.rt.cfg.values
+        missing = object()
+        before = {k: values.get(k, missing) for k in changed}
+        values.update(changed)
+        try:
+            (worker.on_reload if reload else worker.on_parameters)(changed)
+        except Exception:  # refused: the error goes to the caller (and the transport logs it)
+            for k, v in before.items():
+                if v is missing:
+                    values.pop(k, None)
+                else:
+                    values[k] = v
+            raise
+        if changed:
+            self.rt.log.info("parameters changed: %s", ", ".join(f"{k}={v}" for k, v in changed.items()))
 
 
 def _text(value: Any) -> str:
