@@ -34,12 +34,23 @@ from pathlib import Path
 from innermodel import InnerModelError
 from rclaser.components.laserrgbd.params import load_settings
 from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.lib.world import DEFAULT_FOOTPRINT
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.components.runtime.conf import ConfigError
 from rclaser.tools.bus import add_session_args, open_tool_session
 
 from .frames import CameraFrame, FrameError, load_frame, median_frame
 from .session import CalibrationSession
+
+
+def _footprint(text: str) -> tuple[float, float]:
+    try:
+        w, d = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected W,D in mm, got {text!r}") from None
+    if not (w > 0 and d > 0):
+        raise argparse.ArgumentTypeError(f"width and depth must be > 0, got {text!r}")
+    return w, d
 
 
 def load_session(conf: str, frame_args: Sequence[str]) -> CalibrationSession:
@@ -102,6 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--port", type=int, default=8081, help="port of the page (default 8081)")
     parser.add_argument("--laserrgbd", default="laserrgbd", help="live: the running laserrgbd told to reload "
                         "after a save (default laserrgbd)")
+    parser.add_argument("--footprint", type=_footprint, default=DEFAULT_FOOTPRINT, metavar="W,D",
+                        help="the robot's footprint drawn, width (X) and depth (Z) mm (default %(default)s)")
     parser.add_argument("--seconds", type=float, default=0.0, help="serve this long, then exit (0: until Ctrl-C)")
     add_session_args(parser)
     args = parser.parse_args(argv)
@@ -146,10 +159,10 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
     except OSError as exc:
         print(f"rc-calibrate: cannot serve on {args.host}:{args.port}: {exc}", file=sys.stderr)
         return 2
-    panel = CalibrationPanel(server, session, on_save=on_save)
+    panel = CalibrationPanel(server, session, on_save=on_save, footprint=args.footprint)
     dirty: set[str] = set()
     if bus is not None:
-        live = LiveCameras(bus, session, lock=panel.lock, on_frame=dirty.add)
+        live = LiveCameras(bus, session, lock=panel.lock, on_frame=dirty.add, frozen=lambda: panel.frozen)
     url = f"http://{args.host}:{server.get_port()}"
     print(f"rc-calibrate: open {url}", flush=True)
     logging.getLogger("rc-calibrate").info("%s, %d cameras (%s)", "live" if live else "offline",

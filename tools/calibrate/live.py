@@ -25,12 +25,14 @@ log = logging.getLogger("rc-calibrate")
 
 
 class LiveCameras:
-    """Keeps ``session.frames`` filled with each camera's newest frame; ``on_frame(node)`` after each.
+    """Keeps ``session.frames`` filled with each camera's newest frame (not while ``frozen()``); ``on_frame(node)``
+    after each.
     Frames that fail laserrgbd's checks are dropped and counted (``dropped``), with one log line each kind."""
 
     def __init__(self, bus: zenoh.Session, session: CalibrationSession, *, lock: threading.RLock,
-                 on_frame: Callable[[str], None] = lambda node: None) -> None:
-        self.bus, self.s, self.lock, self.on_frame = bus, session, lock, on_frame
+                 on_frame: Callable[[str], None] = lambda node: None,
+                 frozen: Callable[[], bool] = lambda: False) -> None:
+        self.bus, self.s, self.lock, self.on_frame, self.frozen = bus, session, lock, on_frame, frozen
         self.nodes: dict[str, str] = {}  # component -> node
         self.dropped: dict[str, int] = {}
         self.received = 0
@@ -61,7 +63,7 @@ class LiveCameras:
     def _on_sample(self, sample: zenoh.Sample) -> None:
         component = keys.component_of(str(sample.key_expr))
         node_id = self.nodes.get(component)
-        if node_id is None:
+        if node_id is None or self.frozen():
             return
         node = self.s.im.node(node_id)
         if len(sample.payload) > int(node.width) * int(node.height) * 2 + 65536:

@@ -89,6 +89,11 @@ class CalibrationPanel:
         self.redraw_all()
 
     # ------------------------------------------------------------------ scene
+    @property
+    def frozen(self) -> bool:
+        """The user froze the frames (live frames are not taken in meanwhile)."""
+        return bool(self.freeze_box.value)
+
     def colour(self, camera: str) -> tuple[int, int, int]:
         """The camera's colour (by its index among the InnerModel's rgbd nodes)."""
         return CAMERA_COLOURS[self.s.cameras.index(camera) % len(CAMERA_COLOURS)]
@@ -209,6 +214,8 @@ class CalibrationPanel:
                 box = gui.add_checkbox(f"Show {group}", self.show[group])
                 box.on_update(lambda _e, g=group, b=box: self._show_group(g, b.value))
                 self.group_boxes[group] = box
+            self.freeze_box = gui.add_checkbox("Freeze frames", False, hint="live: keep the frames shown (and used "
+                                               "by the automatic steps) until unticked")
             self.gizmo_box = gui.add_checkbox("Gizmos", False, hint="drag a camera's frame to move it")
             self.gizmo_box.on_update(lambda _e: [setattr(g, "visible", self.gizmo_box.value)
                                                  for g in self.gizmos.values()])
