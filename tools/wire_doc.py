@@ -10,17 +10,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rclaser.interfaces import codec
-from rclaser.interfaces.fields import IDL_NAMES
+from rclaser.interfaces.idl import field_type
 from rclaser.interfaces.idsl import INTERFACES
 from rclaser.interfaces.messages import ALL_MESSAGES
 
 
 def _idl(field: codec._Field) -> str:
-    if field.nested is not None:
-        return field.nested.__name__
-    if field.idl.endswith("[]"):
-        return f"sequence<{IDL_NAMES[field.idl[:-2]]}>"
-    return IDL_NAMES[field.idl]
+    """A field's IDL type as the README shows it (nested structs by their bare name)."""
+    return field.nested.__name__ if field.nested is not None else field_type(field)
 
 
 def wire_markdown() -> str:
