@@ -1,9 +1,10 @@
 """rc-play: put a recording back on the bus as the components that recorded it.
 
-    rc-play FILE.mcap [--keys PATTERN ...] [--rate R] [--loop] [--start S] [--recorded-stamps]
+    rc-play FILE.mcap [FILE.mcap ...] [--keys PATTERN ...] [--rate R] [--loop] [--start S] [--recorded-stamps]
             [--connect EP] [--listen EP] [--no-scouting]
 
-Each recorded stream is published on its own key with the recorded payload, and each recorded component
+Each file plays in its own thread, all at once (a recording per camera, say). Each recorded stream is
+published on its own key with the recorded payload, and each recorded component
 declares its liveliness tokens (interface, component, sensor node) for the streams played, so laserrgbd's
 discovery finds replayed cameras by their node ids. Messages go out at the recorded pace (``--rate R``:
 R times it), from ``--start S`` seconds into the recording, once or ``--loop``. Capture stamps
@@ -129,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Console entry point."""
     parser = argparse.ArgumentParser(prog="rc-play", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("file", help="an MCAP recording (rc-record, rc-import-rgbd)")
+    parser.add_argument("files", nargs="+", help="MCAP recordings (rc-record, rc-import-rgbd), played together")
     parser.add_argument("--keys", nargs="*", default=[], help="key globs to play (default: every stream)")
     parser.add_argument("--rate", type=float, default=1.0, help="R times the recorded pace (default 1)")
     parser.add_argument("--loop", action="store_true", help="play again from the start, until stopped")
@@ -140,45 +141,67 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.rate > 0 or args.start < 0:
         print("rc-play: --rate must be > 0 and --start >= 0", file=sys.stderr)
         return 2
-    try:
-        channels, rec = channels_of(args.file, args.keys)
-    except OSError as exc:
-        print(f"rc-play: cannot read {args.file}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    if not rec.channels:
-        print(f"rc-play: {args.file}: no stream of this project in it ({rec.problem or 'empty'})", file=sys.stderr)
-        return 2
-    if not channels:
-        print(f"rc-play: no recorded stream matches {' '.join(args.keys)} (streams: "
-              f"{', '.join(sorted(c.key for c in rec.channels.values()))})", file=sys.stderr)
-        return 2
-    if not rec.complete:
-        print(f"rc-play: {args.file} was not closed ({rec.problem}); playing what it holds", file=sys.stderr)
+    plans = []
+    for path in args.files:
+        try:
+            channels, rec = channels_of(path, args.keys)
+        except OSError as exc:
+            print(f"rc-play: cannot read {path}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        if not rec.channels:
+            print(f"rc-play: {path}: no stream of this project in it ({rec.problem or 'empty'})", file=sys.stderr)
+            return 2
+        if not channels:
+            print(f"rc-play: {path}: no recorded stream matches {' '.join(args.keys)} (streams: "
+                  f"{', '.join(sorted(c.key for c in rec.channels.values()))})", file=sys.stderr)
+            return 2
+        if not rec.complete:
+            print(f"rc-play: {path} was not closed ({rec.problem}); playing what it holds", file=sys.stderr)
+        plans.append((path, channels, rec))
+    keys_seen: dict[str, str] = {}
+    for path, channels, _ in plans:
+        for key in channels:
+            if key in keys_seen:
+                print(f"rc-play: {key} is in both {keys_seen[key]} and {path}", file=sys.stderr)
+                return 2
+            keys_seen[key] = path
     try:
         session = open_tool_session(args)
     except Exception as exc:  # noqa: BLE001 - one line
         print(f"rc-play: {exc}", file=sys.stderr)
         return 2
     try:
-        check_bus(session, {c.component for c in channels.values()})
+        check_bus(session, {c.component for _, channels, _ in plans for c in channels.values()})
     except PlayRefused as exc:
         session.close()
-        print(f"rc-play: refused: {exc}. Replay on its own bus: rc-play {args.file} --listen "
-              "tcp/127.0.0.1:7460 --no-scouting, with its consumers connected there", file=sys.stderr)
+        print(f"rc-play: refused: {exc}. Replay on its own bus: rc-play FILE --listen tcp/127.0.0.1:7460 "
+              "--no-scouting, with its consumers connected there", file=sys.stderr)
         return 2
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    player = Player(session, args.file, channels, rec.peers, rate=args.rate, start_s=args.start,
-                    recorded_stamps=args.recorded_stamps)
-    print(f"rc-play: playing {len(channels)} streams of {args.file} at {args.rate:g}x"
-          f"{' (looping)' if args.loop else ''}", file=sys.stderr, flush=True)
-    try:
+    players = [Player(session, path, channels, rec.peers, rate=args.rate, start_s=args.start,
+                      recorded_stamps=args.recorded_stamps) for path, channels, rec in plans]
+    print(f"rc-play: playing {sum(len(p.channels) for p in players)} streams of {len(players)} file(s) at "
+          f"{args.rate:g}x{' (looping)' if args.loop else ''}", file=sys.stderr, flush=True)
+
+    def run(player: Player) -> None:
         while player.play_once(stop) and args.loop:
+            pass
+
+    threads = [threading.Thread(target=run, args=(p,), daemon=True) for p in players]
+    for t in threads:
+        t.start()
+    try:
+        while any(t.is_alive() for t in threads) and not stop.wait(0.2):
             pass
     except KeyboardInterrupt:
         pass
-    print(f"rc-play: {player.sent} messages sent", file=sys.stderr)
-    player.close()
+    stop.set()
+    for t in threads:
+        t.join(2.0)
+    print(f"rc-play: {sum(p.sent for p in players)} messages sent", file=sys.stderr)
+    for p in players:
+        p.close()
     session.close()
     return 0
 
