@@ -226,10 +226,10 @@ def test_oversized_payloads_are_refused_before_decoding(rig):
     msg = m.TDepth.from_array(big, header=m.THeader(stampNs=time.time_ns(), nodeId="rgbd_front"))
     payload, attachment = codec.encode(msg)
     key = keys.member_key("fake-front", "CameraRGBDSimple", "pushDepth")
-    for _ in range(20):
+    dropped = "dropped/size/fake-front/CameraRGBDSimple/pushDepth"
+    for k in range(20):  # one at a time: what is measured is laserrgbd's buffering, not Zenoh's queue of a burst
         rig.session.put(key, payload, attachment=attachment, congestion_control=BLOCK)
-    assert wait_for(lambda: rig.counters().get("dropped/size/fake-front/CameraRGBDSimple/pushDepth", 0) == 20,
-                    timeout=10), rig.counters()
+        assert wait_for(lambda k=k: rig.counters().get(dropped, 0) == k + 1, timeout=10), rig.counters()
     assert rig.counters().get("dropped/decode/fake-front/CameraRGBDSimple/pushDepth", 0) == 0
     # 50 MB: above the session's Zenoh.MaxMessageBytes (16 MiB); never buffered whole by laserrgbd
     huge = bytes(50 * 1024 * 1024)
