@@ -13,8 +13,8 @@ import numpy as np
 
 from helpers import REPO
 from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.sources import plausible_camera
 from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.lib.frame_checks import plausible_camera
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.components.runtime.conf import Entry, load_conf
 from rclaser.components.runtime.lockstep import Lockstep

@@ -196,6 +196,27 @@ class _Handle:
                 self._log.debug("undeclare: %s", exc)
 
 
+class Served:
+    """An interface being served (its queryables and liveliness token): ``withdraw()`` undeclares them."""
+
+    def __init__(self, handles: list[_Handle], on_withdraw: Callable[[], None]) -> None:
+        self._handles, self._on_withdraw = handles, on_withdraw
+
+    @property
+    def active(self) -> bool:
+        """Still served."""
+        return bool(self._handles)
+
+    def withdraw(self) -> None:
+        """Undeclare the queryables and the token (once)."""
+        if not self._handles:
+            return
+        for h in self._handles:
+            h.undeclare()
+        self._handles = []
+        self._on_withdraw()
+
+
 class Runtime(abc.ABC):
     """Runs one Worker: the API a worker sees (``self.rt``), whatever the transport."""
 
@@ -209,6 +230,7 @@ class Runtime(abc.ABC):
         self.stop_event = threading.Event()
         self.state = "Starting"
         self.closing = False
+        self.exit_status = 0  #: what the process exits with once stopped (request_stop)
         self.started_at = clock.monotonic()
         self._drop_logged: dict[str, float] = {}
         self._inbound: list[_Handle] = []  # subscriptions and watches: withdrawn first when closing
@@ -216,15 +238,19 @@ class Runtime(abc.ABC):
         self.worker = worker_cls(self)
 
     # ------------------------------------------------------------------ what a worker calls
-    def serve(self, interface: Interface, servant: object, *, node_id: str = "") -> None:
+    def serve(self, interface: Interface, servant: object, *, node_id: str = "") -> Served:
         """Serve every method of ``interface`` by ``servant``'s methods of the same names and
-        declare its liveliness token ``rc/alive/<Interface>/<name>/<node_id>``."""
+        declare its liveliness token ``rc/alive/<Interface>/<name>/<node_id>``. The returned handle's
+        ``withdraw()`` undeclares them (a driver whose device is gone: its consumers see the token leave);
+        ``serve`` again when it is back."""
         for method in interface.methods:
             if getattr(servant, method.name, None) is None:
                 raise TypeError(f"{type(servant).__name__} does not implement {interface.name}.{method.name}")
-        for undeclare in self._serve(interface, servant, node_id):
-            _Handle(self._outbound, undeclare, self.log)
-        self.log.info("serving %s (token %s)", interface.name, keys.alive_key(interface.name, self.name, node_id))
+        handles = [_Handle(self._outbound, undeclare, self.log) for undeclare in self._serve(interface, servant,
+                                                                                           node_id)]
+        token = keys.alive_key(interface.name, self.name, node_id)
+        self.log.info("serving %s (token %s)", interface.name, token)
+        return Served(handles, lambda: self.log.info("withdrew %s (token %s)", interface.name, token))
 
     def publisher(self, interface: Interface, stream: str) -> Publisher:
         """A publisher of ``stream`` of ``interface`` under this component's name."""
@@ -370,8 +396,10 @@ class Runtime(abc.ABC):
             self.serve(interface, self.worker.servant(interface), node_id=node)
         self.state = "Running"
 
-    def request_stop(self) -> None:
-        """Ask the loop to end (signal, killYourSelf)."""
+    def request_stop(self, *, exit_status: int = 0) -> None:
+        """Ask the loop to end (signal, killYourSelf); ``exit_status`` (the process's, e.g. 2 for a device
+        whose configuration cannot work) is kept when it is the larger."""
+        self.exit_status = max(self.exit_status, exit_status)
         self.stop_event.set()
 
     def compute_once(self) -> None:

@@ -78,4 +78,4 @@ def run_component(worker_cls: type[Worker], argv: Sequence[str] | None = None) -
             signal.signal(sig, lambda signum, _frame: (rt.log.info("signal %d: stopping", signum),
                                                        rt.request_stop()))
         rt.run()
-    return 0
+    return rt.exit_status

@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import zenoh
 
-from rclaser.components.laserrgbd.sources import FrameRejected, plausible_camera
+from rclaser.components.lib.frame_checks import FrameRejected, plausible_camera
 from rclaser.components.runtime import CommonBehaviorPrx
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m

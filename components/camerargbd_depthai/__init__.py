@@ -1,0 +1,1 @@
+"""camerargbd-depthai: a CameraRGBDSimple driver for Luxonis OAK-D cameras (depthai v3)."""

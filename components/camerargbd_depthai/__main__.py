@@ -1,0 +1,7 @@
+"""``python -m rclaser.components.camerargbd_depthai CONF``."""
+
+import sys
+
+from .worker import main
+
+sys.exit(main())
