@@ -85,7 +85,9 @@ CAMERA_RGBD_SIMPLE = Interface(
         Method("getPoints", m.TCameraRequest, m.TPoints),
         Method("getAll", m.TCameraRequest, m.TRGBD),
     ),
-    streams=(("pushDepth", m.TDepth), ("pushImage", m.TImage)),
+    # pushDepthRemote: the same frames compressed and/or decimated for subscribers on other hosts (a driver's
+    # RemoteCodec / RemoteDecimation); pushDepth keeps the full frames (through shared memory on one host)
+    streams=(("pushDepth", m.TDepth), ("pushImage", m.TImage), ("pushDepthRemote", m.TDepth)),
 )
 
 POINT_CLOUD = Interface(

@@ -49,6 +49,10 @@ def message(module: str, *, version: int = 1):  # noqa: ANN201 - class decorator
     return register
 
 
+#: the most pixels a depth frame may state (its decoded size bounded before decoding): 4096 x 4096
+MAX_DEPTH_PIXELS = 4096 * 4096
+
+
 def _f32(n: int = 0) -> np.ndarray:
     return np.zeros(n, np.float32)
 
@@ -275,13 +279,16 @@ class TImage:
         return np.asarray(self.image).reshape(self.height, self.width, self.depth)
 
 
-@message("RoboCompCameraRGBDSimple")
+@message("RoboCompCameraRGBDSimple", version=2)
 @dataclass(kw_only=True)
 class TDepth:
     """A z-depth image: uint16 little-endian, row-major, depthFactor mm per unit, 0 = no data.
 
-    focalx/focaly: px; cx/cy: principal point, px (pixel centres at integers).
-    alivetime: ms since epoch; period: ms between frames. depth: the H*W*2 raw bytes.
+    focalx/focaly: px; cx/cy: principal point, px (pixel centres at integers), of this image (a driver
+    that decimates scales them). alivetime: ms since epoch; period: ms between frames. depth: the H*W*2
+    raw bytes, or with ``codec`` ("rvl", "zstd", "lz4", "png": ``interfaces/depthcodec.py``; "" raw)
+    those bytes compressed losslessly (``compressed`` is then true). The decoded size, width x height,
+    is bounded (MAX_DEPTH_PIXELS) before anything is decoded.
     """
 
     header: THeader = field(default_factory=THeader)
@@ -296,23 +303,43 @@ class TDepth:
     alivetime: Int64 = 0
     period: Int32 = 0
     depthFactor: Float32 = 1.0
+    codec: String = ""
     depth: UInt8Array = field(default_factory=_u8)
 
     def validate(self) -> None:
-        """Raise ValueError if the depth bytes do not match width*height*2 or the factor is bad."""
+        """Raise ValueError if the size is impossible, the codec unknown, the raw depth bytes do not match
+        width*height*2 (a compressed payload: at most 4 bytes a pixel), or the factor is bad."""
+        from .depthcodec import CODECS
+
         if self.width < 0 or self.height < 0:
             raise ValueError(f"negative size {self.width}x{self.height}")
-        if not self.compressed and len(self.depth) != self.width * self.height * 2:
-            raise ValueError(
-                f"depth has {len(self.depth)} bytes, {self.width}x{self.height} uint16 needs "
-                f"{self.width * self.height * 2}"
-            )
+        if self.width * self.height > MAX_DEPTH_PIXELS:
+            raise ValueError(f"{self.width}x{self.height} is more than {MAX_DEPTH_PIXELS} pixels")
+        if self.codec not in CODECS:
+            raise ValueError(f"unknown depth codec {self.codec!r}")
+        if bool(self.compressed) != bool(self.codec):
+            raise ValueError(f"compressed is {bool(self.compressed)} but the codec is {self.codec or 'none'!r}")
+        n = self.width * self.height
+        if not self.codec and len(self.depth) != n * 2:
+            raise ValueError(f"depth has {len(self.depth)} bytes, {self.width}x{self.height} uint16 needs {n * 2}")
+        if self.codec and len(self.depth) > 4 * n + 1024:
+            raise ValueError(f"a {self.codec} payload of {len(self.depth)} bytes for {self.width}x{self.height}")
         if not np.isfinite(self.depthFactor) or self.depthFactor <= 0:
             raise ValueError(f"depthFactor must be > 0, got {self.depthFactor}")
 
     def array(self) -> np.ndarray:
-        """The depth image as an (H, W) uint16 view, in depth units (× depthFactor = mm)."""
-        return np.frombuffer(np.asarray(self.depth), dtype="<u2").reshape(self.height, self.width)
+        """The depth image as an (H, W) uint16 array, in depth units (× depthFactor = mm): a view of the raw
+        bytes, or decoded once from the codec (``depthcodec.DepthCodecError`` for a corrupt payload)."""
+        if not self.codec:
+            return np.frombuffer(np.asarray(self.depth), dtype="<u2").reshape(self.height, self.width)
+        cached = self.__dict__.get("_decoded")
+        if cached is None:
+            from .depthcodec import decode
+
+            cached = decode(self.depth, self.codec, width=self.width, height=self.height)
+            cached.setflags(write=False)
+            self.__dict__["_decoded"] = cached
+        return cached
 
     @classmethod
     def from_array(cls, depth: np.ndarray, *, depth_factor: float = 1.0, **fields: object) -> TDepth:
@@ -328,6 +355,13 @@ class TDepth:
         elif depth.dtype != np.dtype("<u2"):
             depth = depth.astype("<u2")
         h, w = depth.shape
+        codec = str(fields.pop("codec", ""))
+        if codec:
+            from .depthcodec import encode
+
+            data = np.frombuffer(encode(depth, codec), np.uint8)
+            return cls(width=w, height=h, depthFactor=float(depth_factor), depth=data, codec=codec, compressed=True,
+                       **fields)
         raw = np.ascontiguousarray(depth).reshape(-1).view(np.uint8)
         return cls(width=w, height=h, depthFactor=float(depth_factor), depth=raw, **fields)
 

@@ -14,7 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.camera import PinholeCamera, decimated  # noqa: F401 - re-exported
 
 #: the on-device median filter's kernels (0: off)
 MEDIAN_KERNELS = (0, 3, 5, 7)
@@ -52,17 +52,6 @@ class DepthSettings:
     def output_size(self) -> tuple[int, int]:
         """(width, height) px of the frames after decimation."""
         return self.width // self.decimation, self.height // self.decimation
-
-
-def decimated(camera: PinholeCamera, factor: int) -> PinholeCamera:
-    """The intrinsics of a camera's image decimated by ``factor`` (each output pixel a factor x factor block):
-    focal lengths divided, the principal point moved so that pixel centres stay where they were,
-    c' = (c + 0.5) / factor - 0.5."""
-    if factor == 1:
-        return camera
-    return PinholeCamera(width=camera.width // factor, height=camera.height // factor, fx=camera.fx / factor,
-                         fy=camera.fy / factor, cx=(camera.cx + 0.5) / factor - 0.5,
-                         cy=(camera.cy + 0.5) / factor - 0.5)
 
 
 def from_matrix(k: np.ndarray | list, *, width: int, height: int) -> PinholeCamera:

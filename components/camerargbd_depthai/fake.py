@@ -14,10 +14,12 @@ import time
 
 import numpy as np
 
-from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.camera import PinholeCamera, decimate_depth
 from rclaser.components.lib.depthfiles import DepthFileError, read_depth_png, read_intrinsics
 
 from .device import DepthSettings, DeviceError, DeviceFrame, decimated
+
+__all__ = ["FakeDevice", "decimate_depth", "load_frames"]
 
 
 def load_frames(paths: tuple[str, ...], intrinsics: str) -> tuple[tuple[np.ndarray, ...], PinholeCamera]:
@@ -37,17 +39,6 @@ def load_frames(paths: tuple[str, ...], intrinsics: str) -> tuple[tuple[np.ndarr
         raise DepthFileError("Intrinsics", f"{intrinsics}: frames in mm are needed (depth_units_per_meter 1000)")
     return frames, PinholeCamera(width=w, height=h, fx=float(k["fx"]), fy=float(k["fy"]), cx=float(k["cx"]),
                                  cy=float(k["cy"]))
-
-
-def decimate_depth(depth: np.ndarray, factor: int) -> np.ndarray:
-    """(H, W) uint16 -> (H/f, W/f): each block's mean of its non-zero pixels (0 where all are 0)."""
-    if factor == 1:
-        return depth
-    h, w = depth.shape[0] // factor * factor, depth.shape[1] // factor * factor
-    blocks = depth[:h, :w].reshape(h // factor, factor, w // factor, factor).astype(np.float64)
-    total = blocks.sum(axis=(1, 3))
-    count = (blocks > 0).sum(axis=(1, 3))
-    return np.where(count > 0, np.rint(total / np.maximum(count, 1)), 0).astype(np.uint16)
 
 
 class FakeDevice:

@@ -20,7 +20,7 @@ from innermodel import InnerModel, InnerModelError
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.depthfiles import DepthFileError, expand
 from rclaser.components.lib.frame_checks import FrameRejected, plausible_camera
-from rclaser.components.lib.servants import CameraRGBDServant
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.components.runtime.api import Served
 from rclaser.interfaces import keys
@@ -92,11 +92,13 @@ class CameraRGBDDepthai(Worker):
               min=0),
         Param("FakeDownS", "float", 0.0, "DeviceId = fake: absent this long after failing, s", min=0),
         Param("FakeAbsentS", "float", 0.0, "DeviceId = fake: absent this long from start-up, s", min=0),
+        *REMOTE_PARAMS,
     )
 
     @classmethod
     def check(cls, cfg: Config) -> None:
         """The node is an rgbd node of the InnerModel, the settings are possible, fake frames read."""
+        check_remote_params(cfg)
         try:
             keys.check_name(cfg["CameraID"], what="CameraID")
         except ValueError as exc:
@@ -132,7 +134,8 @@ class CameraRGBDDepthai(Worker):
     def start(self) -> None:
         """Start the device thread."""
         self.node = InnerModel.load(self.cfg["InnerModelPath"]).node(self.cfg["CameraID"])
-        self.camera = CameraRGBDServant(self.rt, camera_id=self.cfg["CameraID"], publish_image=self.cfg["PublishImage"])
+        self.camera = CameraRGBDServant.of_conf(self.rt, camera_id=self.cfg["CameraID"],
+                                                publish_image=self.cfg["PublishImage"])
         self.device = device_of(self.cfg)
         self.served: Served | None = None
         self.checked = False

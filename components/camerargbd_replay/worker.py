@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rclaser.components.lib.depthfiles import DepthFileError, expand
-from rclaser.components.lib.servants import CameraRGBDServant
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
@@ -42,11 +42,13 @@ class CameraRGBDReplay(Worker):
         Param("ColorFrames", "list", [], "colour images for pushImage, one per depth frame (optional)"),
         Param("Loop", "bool", True, "start again after the last frame (false: stop publishing)"),
         Param("CameraNumber", "int", 0, "cameraID field of every frame", min=0),
+        *REMOTE_PARAMS,
     )
 
     @classmethod
     def check(cls, cfg: Config) -> None:
         """Every frame must read as one-size uint16 depth matching the intrinsics."""
+        check_remote_params(cfg)
         try:
             keys.check_name(cfg["CameraID"], what="CameraID")
         except ValueError as exc:
@@ -60,7 +62,8 @@ class CameraRGBDReplay(Worker):
         """Take the frames loaded by check() and declare the streams."""
         self.rec = recording_of(self.cfg)
         self.index = -1
-        self.camera = CameraRGBDServant(self.rt, camera_id=self.cfg["CameraID"], publish_image=bool(self.rec.color))
+        self.camera = CameraRGBDServant.of_conf(self.rt, camera_id=self.cfg["CameraID"],
+                                                publish_image=bool(self.rec.color))
         c = self.rec.camera
         self.log.info("%d frames %dx%d (fx %.2f fy %.2f cx %.2f cy %.2f px, %g units/m)%s as camera %s",
                       len(self.rec.depth), c.width, c.height, c.fx, c.fy, c.cx, c.cy, self.rec.units_per_meter,

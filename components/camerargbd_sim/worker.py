@@ -17,7 +17,7 @@ import numpy as np
 
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
-from rclaser.components.lib.servants import CameraRGBDServant
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
 from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, colour_image, to_depth16
 from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
 from rclaser.components.runtime import Config, Param, Worker, run_component
@@ -59,11 +59,13 @@ class CameraRGBDSim(Worker):
         Param("PublishImage", "bool", True, "publish a simple colour image with each depth frame"),
         *TRUTH_PARAMS,
         *JOINT_PARAMS,
+        *REMOTE_PARAMS,
     )
 
     @classmethod
     def check(cls, cfg: Config) -> None:
         """World, robot and camera node must all exist."""
+        check_remote_params(cfg)
         world_of(cfg)
         camera_of(cfg)
 
@@ -88,7 +90,7 @@ class CameraRGBDSim(Worker):
                                 dropout=cfg["Dropout"]) if cfg["Noise"] else None
         self.rng = np.random.default_rng(cfg["Seed"])
         self.truth = GroundTruthFollower(self)
-        self.camera = CameraRGBDServant(self.rt, camera_id=cfg["CameraID"], publish_image=cfg["PublishImage"])
+        self.camera = CameraRGBDServant.of_conf(self.rt, camera_id=cfg["CameraID"], publish_image=cfg["PublishImage"])
         mdl = self.model
         self.log.info("camera %s %dx%d focal %.1f px, depth %g-%g mm, every %d ms, following %s", cfg["CameraID"],
                       mdl.width, mdl.height, mdl.fx, cfg["MinDepth"], cfg["MaxDepth"], cfg["Period"],

@@ -21,6 +21,7 @@ from rclaser.components.lib.frame_checks import (  # noqa: F401 - re-exported: l
 )
 from rclaser.components.runtime import Arrival
 from rclaser.interfaces import messages as m
+from rclaser.interfaces.depthcodec import DepthCodecError
 from rclaser.interfaces.messages import BeamState
 
 from .fusion import BeamPartial, CameraProjector, ScanSpec, points_partial
@@ -161,9 +162,12 @@ class CameraSource(Source):
         node = im.node(self.node_id)
         if msg.header.nodeId and msg.header.nodeId != self.node_id:
             raise FrameRejected("node", f"frame of node {msg.header.nodeId!r}, this camera is {self.node_id!r}")
-        if msg.compressed:
-            raise FrameRejected("compressed", "compressed depth is not supported")
         camera = plausible_camera(msg, node)
+        if msg.codec:
+            try:
+                msg.array()  # decoded once, here: a corrupt payload is a counted drop, never a wrong scan
+            except DepthCodecError as exc:
+                raise FrameRejected("codec", str(exc)) from None
         capture_ns = self.admit(msg.header.stampNs, arrival)
         pose = im.transformation_matrix(base_id, self.node_id)
         key = (camera, pose.tobytes(), decimation, spec)  # a new pose, intrinsics or scan geometry: a new projector

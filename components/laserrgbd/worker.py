@@ -242,7 +242,8 @@ class LaserRGBD(Worker):
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
         # one subscription to every camera's frames (configured or discovered: no declaration per camera)
-        self.rt.subscribe_any(CAMERA_RGBD_SIMPLE, "pushDepth", self._on_any_depth, max_bytes=self._depth_limit)
+        self.rt.subscribe_any(CAMERA_RGBD_SIMPLE, self.cfg["DepthStream"], self._on_any_depth,
+                              max_bytes=self._depth_limit)
         for spec_in in s.lasers:
             src = LaserSource("laser", spec_in.component, spec_in.node_id)
             self.others.append(src)

@@ -47,3 +47,25 @@ class PinholeCamera:
         xyz[:, 1] = -(v * step - self.cy) * z / self.fy
         xyz[:, 2] = z
         return xyz
+
+
+def decimated(camera: PinholeCamera, factor: int) -> PinholeCamera:
+    """The intrinsics of a camera's image decimated by ``factor`` (each output pixel a factor x factor block):
+    focal lengths divided, the principal point moved so that pixel centres stay where they were,
+    c' = (c + 0.5) / factor - 0.5."""
+    if factor == 1:
+        return camera
+    return PinholeCamera(width=camera.width // factor, height=camera.height // factor, fx=camera.fx / factor,
+                         fy=camera.fy / factor, cx=(camera.cx + 0.5) / factor - 0.5,
+                         cy=(camera.cy + 0.5) / factor - 0.5)
+
+
+def decimate_depth(depth: np.ndarray, factor: int) -> np.ndarray:
+    """(H, W) uint16 -> (H/f, W/f): each block's mean of its non-zero pixels (0 where all are 0)."""
+    if factor == 1:
+        return depth
+    h, w = depth.shape[0] // factor * factor, depth.shape[1] // factor * factor
+    blocks = depth[:h, :w].reshape(h // factor, factor, w // factor, factor).astype(np.float64)
+    total = blocks.sum(axis=(1, 3))
+    count = (blocks > 0).sum(axis=(1, 3))
+    return np.where(count > 0, np.rint(total / np.maximum(count, 1)), 0).astype(np.uint16)

@@ -11,9 +11,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from rclaser.components.lib.camera import PinholeCamera
-from rclaser.components.runtime import Runtime
+from rclaser.components.lib.camera import PinholeCamera, decimate_depth, decimated
+from rclaser.components.runtime import Param, Runtime
 from rclaser.interfaces import messages as m
+from rclaser.interfaces.depthcodec import CODECS
 from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER
 
 
@@ -52,24 +53,70 @@ class LaserServant:
         return self._conf() if callable(self._conf) else self._conf
 
 
+#: the .conf keys of a camera driver's stream for other hosts (pushDepthRemote), shared by every driver
+REMOTE_PARAMS: tuple[Param, ...] = (
+    Param("RemoteCodec", "str", "", "also publish pushDepthRemote for subscribers on other hosts, losslessly "
+          "compressed: rvl, zstd, lz4 or png (empty: no such stream unless RemoteDecimation > 1)"),
+    Param("RemoteDecimation", "int", 1, "pushDepthRemote at 1/N of the size (non-zero mean of N x N blocks, the "
+          "intrinsics scaled to match)", min=1, max=4),
+)
+
+
+def check_remote_params(cfg: object) -> None:
+    """ConfigError naming RemoteCodec when it is not a known codec (a driver's check())."""
+    if cfg["RemoteCodec"] not in CODECS:
+        raise cfg.error("RemoteCodec", f"must be one of {', '.join(c for c in CODECS if c)}, or empty; got "
+                        f"{cfg['RemoteCodec']!r}")
+
+
+def remote_frame(depth: m.TDepth, *, codec: str, decimation: int) -> m.TDepth:
+    """``depth`` decimated (its intrinsics scaled) and compressed for other hosts."""
+    img = depth.array()
+    fx, fy, cx, cy = depth.focalx, depth.focaly, depth.cx, depth.cy
+    if decimation > 1:
+        cam = decimated(PinholeCamera(width=depth.width, height=depth.height, fx=fx or 1.0, fy=fy or 1.0, cx=cx,
+                                      cy=cy), decimation)
+        img = decimate_depth(img, decimation)
+        fx, fy = (cam.fx if depth.focalx else 0.0), (cam.fy if depth.focaly else 0.0)
+        cx, cy = cam.cx, cam.cy
+    return m.TDepth.from_array(img, depth_factor=depth.depthFactor, header=m.THeader(
+        stampNs=depth.header.stampNs, nodeId=depth.header.nodeId), cameraID=depth.cameraID, focalx=fx, focaly=fy,
+        cx=cx, cy=cy, alivetime=depth.alivetime, period=depth.period, codec=codec)
+
+
 class CameraRGBDServant:
     """RoboComp CameraRGBDSimple for one camera (InnerModel node ``camera_id``): publishes each frame
     on ``pushDepth`` (and its colour image on ``pushImage``), holds the latest for getDepth,
     getImage, getPoints (its valid pixels back-projected in the camera frame, mm, computed once per
     frame when asked) and getAll. A request naming another camera is an error."""
 
-    def __init__(self, rt: Runtime, *, camera_id: str, publish_image: bool = True) -> None:
+    def __init__(self, rt: Runtime, *, camera_id: str, publish_image: bool = True, remote_codec: str = "",
+                 remote_decimation: int = 1) -> None:
+        if remote_codec not in CODECS:
+            raise ValueError(f"RemoteCodec must be one of {', '.join(c for c in CODECS if c)} (or empty), got "
+                             f"{remote_codec!r}")
         self.camera_id = camera_id
         self._depth_pub = rt.publisher(CAMERA_RGBD_SIMPLE, "pushDepth")
         self._image_pub = rt.publisher(CAMERA_RGBD_SIMPLE, "pushImage") if publish_image else None
+        self.remote_codec, self.remote_decimation = remote_codec, max(1, int(remote_decimation))
+        remote = bool(remote_codec) or self.remote_decimation > 1
+        self._remote_pub = rt.publisher(CAMERA_RGBD_SIMPLE, "pushDepthRemote") if remote else None
         self.depth: m.TDepth | None = None
         self.image: m.TImage | None = None
         self._points: m.TPoints | None = None
+
+    @classmethod
+    def of_conf(cls, rt: Runtime, *, camera_id: str, publish_image: bool = True) -> CameraRGBDServant:
+        """The servant of a driver whose PARAMS include REMOTE_PARAMS (its RemoteCodec, RemoteDecimation)."""
+        return cls(rt, camera_id=camera_id, publish_image=publish_image, remote_codec=rt.cfg["RemoteCodec"],
+                   remote_decimation=rt.cfg["RemoteDecimation"])
 
     def publish(self, depth: m.TDepth, image: m.TImage | None = None) -> None:
         """Publish a depth frame (and its colour image, if any and if images are published)."""
         self.depth, self._points = depth, None
         self._depth_pub.put(depth)
+        if self._remote_pub is not None:
+            self._remote_pub.put(remote_frame(depth, codec=self.remote_codec, decimation=self.remote_decimation))
         if image is not None:
             self.image = image
             if self._image_pub is not None:
