@@ -137,7 +137,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", nargs="?", default="all",
-                        choices=["all", "codec", "latency", "fuse", "live", "navigator", "calibrate"])
+                        choices=["all", "codec", "latency", "fuse", "live", "navigator", "calibrate", "depth-codecs",
+                                 "record"])
     parser.add_argument("--repeat", type=int, default=10, help="fuse: fusions per side and round (21 rounds)")
     parser.add_argument("--decimation", type=int, default=1,
                         help="fuse / live: DecimationLevel (the C loop runs only at 1)")
@@ -166,6 +167,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .bench_navigator import bench_navigator
 
         out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)))
+    if args.what == "depth-codecs":
+        from .bench_codecs import bench_codecs
+
+        out["depth-codecs"] = bench_codecs(repeat=max(1, min(args.repeat, 20)))
+    if args.what == "record":
+        from .bench_record import bench_record
+
+        out["record"] = bench_record(seconds=args.seconds or 20.0, port=args.port)
     if args.what == "calibrate":
         from .bench_calibrate import bench_calibrate
 
