@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from mcap.reader import make_reader
 
 from helpers import client_session, free_port, shared, start_component, stop_processes, wait_for
@@ -186,3 +187,57 @@ def test_every_real_set_imports_plays_and_fuses(tmp_path):
         if session is not None:
             session.close()
         stop_processes([p for p in (play, laser) if p is not None], timeout=5)
+
+
+def test_foxglove_channels_read_back_in_rep103(tmp_path):
+    """rc-record --foxglove beside a replay camera and the test's own scan and odometry: Foxglove's
+    LaserScan (REP-103 angles, hit = range, free to the scan's range = +inf, unknown and short free = NaN),
+    RawImage (16UC1 mm) and FrameTransform (odom -> robot, x forward, y left, yaw counter-clockwise)."""
+    decoder = pytest.importorskip("mcap_protobuf.decoder", reason="mcap-protobuf-support is absent (pip: .[dev])")
+    port = free_port()
+    ep = f"tcp/127.0.0.1:{port}"
+    procs = [replay_camera(tmp_path, ep)]
+    session = None
+    try:
+        time.sleep(1.0)
+        out = tmp_path / "fox.mcap"
+        rec = tool("record", str(out), "--connect", ep, "--no-scouting", "--foxglove")
+        procs.append(rec)
+        session = client_session(port)
+        time.sleep(1.5)
+        angle = np.array([-0.5, 0.0, 0.5, 1.0], np.float32)  # RoboComp: clockwise positive
+        dist = np.array([1200.0, 4000.0, 900.0, 4000.0], np.float32)
+        state = np.array([m.BeamState.HIT, m.BeamState.FREE, m.BeamState.FREE, m.BeamState.UNKNOWN], np.uint8)
+        scan = m.TLaserData(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), angle=angle, dist=dist,
+                            state=state, near=dist.copy())
+        base = m.TBaseState(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), x=1000.0, z=2000.0,
+                            alpha=0.5)
+        for msg, key in ((scan, "rc/laserrgbd/Laser/pushLaserData"),
+                         (base, "rc/base/DifferentialRobot/pushBaseState")):
+            payload, att = codec.encode(msg)
+            for _ in range(3):
+                session.put(key, payload, attachment=att)
+                time.sleep(0.1)
+        time.sleep(1.0)
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(30) == 0
+        got: dict[str, object] = {}
+        with open(out, "rb") as f:
+            for _schema, channel, _msg, proto in make_reader(f, decoder_factories=[decoder.DecoderFactory()]) \
+                    .iter_decoded_messages(topics=["/foxglove/laserrgbd/scan", "/foxglove/camera-front/depth",
+                                                   "/foxglove/base/pose"]):
+                got[channel.topic] = proto
+        s = got["/foxglove/laserrgbd/scan"]
+        assert s.start_angle == pytest.approx(-1.0) and s.end_angle == pytest.approx(0.5)
+        r = list(s.ranges)  # ascending REP-103 angle: -1.0 (unknown), -0.5 (short free), 0 (free), 0.5 (hit)
+        assert np.isnan(r[0]) and np.isnan(r[1]) and r[2] == np.inf and r[3] == pytest.approx(1.2)
+        d = got["/foxglove/camera-front/depth"]
+        assert (d.width, d.height, d.encoding, d.step, len(d.data)) == (640, 480, "16UC1", 1280, 640 * 480 * 2)
+        p = got["/foxglove/base/pose"]
+        assert (p.parent_frame_id, p.child_frame_id) == ("odom", "robot")
+        assert (p.translation.x, p.translation.y) == pytest.approx((2.0, -1.0))
+        assert 2 * np.arctan2(p.rotation.z, p.rotation.w) == pytest.approx(-0.5)
+    finally:
+        if session is not None:
+            session.close()
+        stop_processes(procs, timeout=5)

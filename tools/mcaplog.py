@@ -140,6 +140,19 @@ class RecordingWriter:
         self.bytes += len(payload)
         return True
 
+    def write_foxglove(self, topic: str, schema_cls: type, data: bytes, *, log_ns: int, publish_ns: int) -> None:
+        """One message in one of Foxglove's protobuf schemas (``foxglove_out``) on ``topic``."""
+        cid = self._channels.get((topic, "foxglove"))
+        if cid is None:
+            sc = schema_cls.get_schema()
+            sid = self._schemas.get(sc.name)
+            if sid is None:
+                sid = self._schemas[sc.name] = self._writer.register_schema(sc.name, sc.encoding, bytes(sc.data))
+            cid = self._channels[(topic, "foxglove")] = self._writer.register_channel(topic, "protobuf", sid)
+        self._writer.add_message(cid, log_time=log_ns, data=data, publish_time=publish_ns,
+                                 sequence=self.counts.get(topic, 0))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
     def close(self) -> None:
         """Write the peers seen, the summary and the footer: a complete, indexed file."""
         if self.closed:

@@ -1,11 +1,13 @@
 """rc-record: write streams of the bus to an MCAP file.
 
-    rc-record OUT.mcap [KEYS ...] [--compression zstd|lz4|none] [--seconds S] [--connect EP] [--no-scouting]
+    rc-record OUT.mcap [KEYS ...] [--compression zstd|lz4|none] [--foxglove] [--seconds S] [--connect EP]
+              [--no-scouting]
 
 KEYS are Zenoh key expressions of this project's streams (default ``rc/**``: every stream of every
 component), e.g. ``rc/camera-front/**`` or ``rc/*/Laser/pushLaserData``. Format: ``tools/mcaplog.py``
 (one channel per key and type, CDR payloads as they travelled, OMG IDL schemas, capture and log times,
-the publishing component and its sensor node). Ctrl-C (or SIGTERM, or --seconds) closes a complete,
+the publishing component and its sensor node); with ``--foxglove`` also the scans, depth and odometry in
+Foxglove's own schemas (``tools/foxglove_out.py``). Ctrl-C (or SIGTERM, or --seconds) closes a complete,
 indexed file; a killed recorder leaves one that ``rc-play`` and ``mcaplog.read_messages`` recover up to
 the last complete chunk. Samples arrive on Zenoh's threads and are written by one writer thread; when
 the disk cannot keep up the queue is bounded (``--queue-mb``) and what does not fit is dropped and
@@ -34,8 +36,8 @@ class Recorder:
     """Subscribes ``patterns`` on ``session`` and writes what arrives to ``writer`` from its own thread."""
 
     def __init__(self, session: zenoh.Session, writer: RecordingWriter, patterns: Sequence[str], *,
-                 queue_bytes: int = 512 * 1024 * 1024) -> None:
-        self.writer, self.queue_bytes = writer, queue_bytes
+                 queue_bytes: int = 512 * 1024 * 1024, foxglove: bool = False) -> None:
+        self.writer, self.queue_bytes, self.foxglove = writer, queue_bytes, foxglove
         self.queue: deque[tuple[str, bytes, bytes | None, int, int | None]] = deque()
         self.queued = 0
         self.dropped = 0
@@ -87,6 +89,11 @@ class Recorder:
                 node = self.nodes.get((parts[2], parts[1]), "")
                 if not self.writer.write(key, payload, att, log_ns=now, sent_ns=sent, node=node):
                     self.ignored += 1
+                elif self.foxglove:
+                    from .foxglove_out import convert
+
+                    for topic, schema, data, stamp in convert(key, payload, att, log_ns=now):
+                        self.writer.write_foxglove(topic, schema, data, log_ns=now, publish_ns=stamp)
             else:
                 self.ignored += 1
 
@@ -113,6 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=0.0, help="record this long, then close (0: until Ctrl-C)")
     parser.add_argument("--queue-mb", type=float, default=512.0, help="most bytes waiting for the disk, MB")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--foxglove", action="store_true", help="also write scans, depth and odometry in Foxglove's "
+                        "own schemas (foxglove.LaserScan, RawImage, FrameTransform), REP-103 frames")
     add_session_args(parser)
     args = parser.parse_args(argv)
     try:
@@ -128,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     stop = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    rec = Recorder(session, writer, args.keys, queue_bytes=int(args.queue_mb * 1024 * 1024))
+    rec = Recorder(session, writer, args.keys, queue_bytes=int(args.queue_mb * 1024 * 1024), foxglove=args.foxglove)
     print(f"rc-record: recording {' '.join(args.keys)} to {args.out} (Ctrl-C stops)", file=sys.stderr, flush=True)
     t0 = time.monotonic()
     try:
