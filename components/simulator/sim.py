@@ -115,9 +115,8 @@ class Simulation:
         self.base.step(dt, now_s=self.time_s)
         blocked = self._blocked_by(self.base.pose)
         if blocked:  # the bumper: undo the step (the wheels did not turn either) and stop
-            self.base.pose, self.base.odometry = before, odometry_before
-            self.base.adv = self.base.rot = 0.0
-            self.base.target_adv = self.base.target_rot = 0.0
+            self.base.pose, self.base.odometer.pose = before, odometry_before
+            self.base.shaper.halt()
             self.counters.blocked_steps += 1
         self.people.step(dt, now_s=self.time_s, robot=self.base.pose)
         events = self._contacts(blocked, moving)
