@@ -114,6 +114,21 @@ JOINT_MOTOR = Interface(
     streams=(("pushMotorStates", m.TMotorStateMap),),
 )
 
+#: a software emergency stop served by every real base driver (setEmergencyStop), and the key every base
+#: listens to whatever its .conf: the stream pushEmergencyStop of the component named ``estop``
+#: (``rc/estop/EmergencyStop/pushEmergencyStop``). resumeSafe: put a base that fell to a passive state (a
+#: Create 2 after a cliff or wheel drop) back under control, on request only.
+EMERGENCY_STOP = Interface(
+    "EmergencyStop",
+    methods=(
+        Method("setEmergencyStop", m.TEmergencyStop, m.Empty),
+        Method("resumeSafe", m.Empty, m.Empty),
+    ),
+    streams=(("pushEmergencyStop", m.TEmergencyStop),),
+)
+#: the component name whose pushEmergencyStop every base obeys
+ESTOP_COMPONENT = "estop"
+
 SIMULATOR = Interface(
     "Simulator",
     methods=(Method("getGroundTruth", m.Empty, m.TGroundTruth),),
@@ -159,5 +174,5 @@ COMMON_BEHAVIOR = Interface(
 INTERFACES: dict[str, Interface] = {
     i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
                         LASER_RGBD_DIAGNOSTICS, JOINT_MOTOR, SIMULATOR, TRAJECTORY_ROBOT_2D, NAVIGATION_CONTROL,
-                        COMMON_BEHAVIOR)
+                        EMERGENCY_STOP, COMMON_BEHAVIOR)
 }

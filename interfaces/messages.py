@@ -178,13 +178,14 @@ class LaserConfData:
 # --------------------------------------------------------------------------- GenericBase
 
 
-@message("RoboCompGenericBase")
+@message("RoboCompGenericBase", version=2)
 @dataclass(kw_only=True)
 class TBaseState:
     """Odometry of a base, in the odometry (world) frame: x, z mm; alpha rad.
 
     correctedX/Z/Alpha: pose after external correction (correctOdometer).
     advVx, advVz: mm/s in the base frame; rotV: rad/s (positive clockwise from above).
+    mode, flags: a real base's own state (see below).
     """
 
     header: THeader = field(default_factory=THeader)
@@ -198,6 +199,22 @@ class TBaseState:
     advVz: Float32 = 0.0
     rotV: Float32 = 0.0
     isMoving: Bool = False
+    #: a real base's own state: its mode ('safe', 'passive' on a Create 2; 'running', 'watchdog', 'estop' on
+    #: the line protocol; 'disconnected'; '' for a simulated base) and what it reports (wheel drops, cliffs,
+    #: bumps, the driver's 'emergency-stop' and 'watchdog')
+    mode: String = ""
+    flags: StringList = field(default_factory=list)
+
+
+@message("RoboCompEmergencyStop")
+@dataclass(kw_only=True)
+class TEmergencyStop:
+    """A software emergency stop: ``engaged`` stops every base that hears it (latched until a message
+    with engaged false); ``reason`` says who and why."""
+
+    header: THeader = field(default_factory=THeader)
+    engaged: Bool = False
+    reason: String = ""
 
 
 @message("RoboCompGenericBase")

@@ -72,7 +72,7 @@ def test_record_closes_a_complete_file_and_a_killed_one_is_recovered(tmp_path):
         assert said["channels"][key] >= 30 and said["dropped"] == 0
         s = summary(out)
         ch = next(c for c in s["channels"] if c["key"] == key)
-        assert ch["type"] == "RoboCompCameraRGBDSimple/TDepth@1" and ch["node"] == "rgbd"
+        assert ch["type"] == f"{m.TDepth.WIRE_NAME}@{m.TDepth.WIRE_VERSION}" and ch["node"] == "rgbd"
         with open(out, "rb") as f:
             reader = make_reader(f)
             schemas = reader.get_summary().schemas
@@ -96,7 +96,7 @@ def test_record_closes_a_complete_file_and_a_killed_one_is_recovered(tmp_path):
         assert not found.complete and found.problem
         assert len(frames) >= 6  # a 4 MB chunk holds 6 frames of 614 kB: the complete ones are there
         for msg in frames:
-            codec.decode(msg.data, b"RoboCompCameraRGBDSimple/TDepth@1", m.TDepth)
+            codec.decode(msg.data, codec.envelope(m.TDepth), m.TDepth)
     finally:
         stop_processes(procs, timeout=5)
 

@@ -3,10 +3,13 @@ command line's overrides) resolved against the component's declared keys and cro
 
 from __future__ import annotations
 
+import copy
+import dataclasses
+
 from rclaser.interfaces import keys
 
 from .api import Worker
-from .conf import ConfFile, Config, load_conf, resolve
+from .conf import ConfFile, Config, ConfigError, load_conf, resolve
 
 
 def keys_help(worker_cls: type[Worker]) -> str:
@@ -22,7 +25,20 @@ def keys_help(worker_cls: type[Worker]) -> str:
 
 
 def config_of(worker_cls: type[Worker], conf: ConfFile) -> Config:
-    """Resolve, check and cross-check parsed ``.conf`` entries for a component; raises ConfigError."""
+    """Resolve, check and cross-check parsed ``.conf`` entries for a component; raises ConfigError. A key of
+    the worker's ``ALIASES`` (alias -> key, e.g. RoboComp's ``DifferentialRobot.Device``) counts as its key;
+    both given is an error."""
+    aliases: dict[str, str] = getattr(worker_cls, "ALIASES", {})
+    if aliases and any(a in conf.entries for a in aliases):
+        entries = dict(conf.entries)
+        for alias, key in aliases.items():
+            if alias in entries:
+                if key in entries:
+                    raise ConfigError(f"{key} is given twice: as {key} and as {alias}", path=conf.path,
+                                      line=entries[alias].line, key=alias)
+                entries[key] = dataclasses.replace(entries.pop(alias), key=key)
+        conf = copy.copy(conf)
+        conf.entries = entries
     cfg = resolve(conf, worker_cls.all_params(),
                   endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
     if cfg["Name"]:

@@ -19,6 +19,7 @@ from rclaser.interfaces.idsl import (
     CAMERA_RGBD_SIMPLE,
     COMMON_BEHAVIOR,
     DIFFERENTIAL_ROBOT,
+    EMERGENCY_STOP,
     GENERIC_BASE,
     JOINT_MOTOR,
     LASER,
@@ -281,7 +282,21 @@ class CommonBehaviorPrx(Prx):
         self.call("killYourSelf")
 
 
+class EmergencyStopPrx(Prx):
+    """A base's software emergency stop (rclaser's EmergencyStop)."""
+
+    INTERFACE = EMERGENCY_STOP
+
+    def setEmergencyStop(self, engaged: bool, reason: str = "") -> None:
+        """Engage (latched) or release the emergency stop."""
+        self.call("setEmergencyStop", m.TEmergencyStop(engaged=bool(engaged), reason=reason))
+
+    def resumeSafe(self) -> None:
+        """Put a base that fell to a passive state back under control."""
+        self.call("resumeSafe")
+
+
 #: the typed proxy of every interface that has methods, by interface name
 PROXIES: dict[str, type[Prx]] = {cls.INTERFACE.name: cls for cls in (
     LaserPrx, GenericBasePrx, DifferentialRobotPrx, CameraRGBDSimplePrx, PointCloudPrx, JointMotorPrx, SimulatorPrx,
-    TrajectoryRobot2DPrx, NavigationControlPrx, CommonBehaviorPrx)}
+    TrajectoryRobot2DPrx, NavigationControlPrx, EmergencyStopPrx, CommonBehaviorPrx)}
