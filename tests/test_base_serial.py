@@ -183,3 +183,66 @@ def test_a_cliff_drops_the_create2_to_passive_until_resumed(rig):
     assert wait_for(lambda: base.getBaseState().mode == "passive", timeout=10)
     state = base.getBaseState()
     assert "cliff-front-left" in state.flags and not math.isnan(state.z)
+
+
+def test_teleop_and_the_navigator_drive_the_emulated_base(rig, tmp_path):
+    """rc-teleop (piped keys) drives the emulated Create 2 through the driver; then the navigator, with this
+    driver as its DifferentialRobotProxy and a free scan, drives it towards a goal."""
+    import threading
+
+    import numpy as np
+    from test_teleop import PipedTeleop
+
+    from rclaser.components.lib.scan import bin_centre_angles
+    from rclaser.components.runtime.proxies import TrajectoryRobot2DPrx
+
+    make, made = rig
+    emu, base = make("create2")
+    conf_text = (tmp_path / "base.conf").read_text()
+    port = int(conf_text.split("Zenoh.Listen = tcp/127.0.0.1:")[1].split("\n")[0])
+    teleop = PipedTeleop(port, "base")
+    try:
+        teleop.send("w\nw\n")
+        assert wait_for(lambda: base.getBaseState().z > 100, timeout=10), teleop.out.text
+        assert emu.commands[-1][1] > 0 and emu.commands[-1][2] > 0
+        teleop.send("q\n")
+        assert teleop.proc.wait(10) == 0
+    finally:
+        teleop.close()
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=3)
+    z0 = base.getBaseState().z
+    nav_conf = tmp_path / "navigator.conf"
+    nav_conf.write_text("Name = navigator\nLaserProxy = fake-laser\nDifferentialRobotProxy = base\n"
+                        f"CorrectedPose = false\nMaxAdvance = 250\nZenoh.Connect = tcp/127.0.0.1:{port}\n"
+                        "Zenoh.Scouting = false\n")
+    nav_proc = start_component("rclaser.components.navigator", nav_conf, log=tmp_path / "navigator.log")
+    quit_scan = threading.Event()
+
+    def scans() -> None:
+        pub = made["session"].declare_publisher(keys.member_key("fake-laser", "Laser", "pushLaserData"))
+        angle = bin_centre_angles(360, 2 * math.pi)
+        while not quit_scan.is_set():
+            scan = m.TLaserData(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), angle=angle,
+                                dist=np.full(360, 4000.0, np.float32), state=np.full(360, m.BeamState.FREE, np.uint8),
+                                near=np.full(360, 300.0, np.float32))
+            pub.put(*codec.encode(scan)[:1], attachment=codec.encode(scan)[1])
+            time.sleep(0.05)
+
+    t = threading.Thread(target=scans, daemon=True)
+    t.start()
+    try:
+        nav = remote(made["session"], TrajectoryRobot2DPrx, "navigator", timeout_s=2)
+        assert wait_for(lambda: _goes(nav, z0 + 2000.0), timeout=30), (tmp_path / "navigator.log").read_text()
+        assert wait_for(lambda: base.getBaseState().z > z0 + 300, timeout=20), (tmp_path / "navigator.log").read_text()
+    finally:
+        quit_scan.set()
+        t.join(2)
+        stop_processes([nav_proc], timeout=5)
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=3)  # the navigator stopped it on exit
+
+
+def _goes(nav, z: float) -> bool:
+    try:
+        return nav.go(m.TargetPose(x=0.0, z=z)) >= 0
+    except Exception:  # noqa: BLE001 - not up yet
+        return False
