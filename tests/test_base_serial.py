@@ -246,3 +246,14 @@ def _goes(nav, z: float) -> bool:
         return nav.go(m.TargetPose(x=0.0, z=z)) >= 0
     except Exception:  # noqa: BLE001 - not up yet
         return False
+
+
+def test_a_terminated_driver_leaves_the_create2_stopped(rig):
+    """The Create 2 has no command timeout: a driver stopped by SIGTERM sends zero speeds before it closes."""
+    make, made = rig
+    emu, base = make("create2")
+    drive(base, 200.0, 0.0, 0.8)
+    assert max(abs(v) for v in emu.speed) > 100
+    stop_processes([made.pop("proc")], timeout=5)
+    assert emu.commands[-1][1:] == (0.0, 0.0)
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=2)

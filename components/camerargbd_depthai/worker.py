@@ -195,10 +195,23 @@ class CameraRGBDDepthai(Worker):
             self.checked = True
         return True
 
+    def _under_runtime_lock(self, fn: object) -> object:
+        """fn() under the runtime's lock (its registries), or None when stopping: the runtime holds that lock
+        while it calls stop(), which waits for this thread."""
+        while not self.stopping.is_set():
+            if self.rt.lock.acquire(timeout=0.1):
+                try:
+                    return fn()
+                finally:
+                    self.rt.lock.release()
+        return None
+
     def _stream(self, camera: PinholeCamera) -> None:
         """Serve and publish until the device fails or the component stops."""
-        with self.rt.lock:
-            self.served = self.rt.serve(CAMERA_RGBD_SIMPLE, self.camera, node_id=self.cfg["CameraID"])
+        self.served = self._under_runtime_lock(
+            lambda: self.rt.serve(CAMERA_RGBD_SIMPLE, self.camera, node_id=self.cfg["CameraID"]))
+        if self.served is None:
+            return  # stopping
         self.rt.stats.count("device/connected")
         timeout = self.cfg["FrameTimeoutMs"] / 1000
         last = time.monotonic()
@@ -218,8 +231,7 @@ class CameraRGBDDepthai(Worker):
             self.log.exception("camera %s: unexpected %s; token withdrawn, retrying", self.cfg["CameraID"], exc)
             self.rt.stats.count("device/lost")
         finally:
-            with self.rt.lock:
-                self.served.withdraw()
+            self._under_runtime_lock(self.served.withdraw)
 
     def _publish(self, frame: object, camera: PinholeCamera) -> None:
         depth = frame.depth
@@ -235,8 +247,7 @@ class CameraRGBDDepthai(Worker):
             bgr = frame.colour
             image = m.TImage(header=m.THeader(stampNs=frame.stamp_ns, nodeId=self.cfg["CameraID"]),
                              width=bgr.shape[1], height=bgr.shape[0], depth=3, image=bgr.reshape(-1), **fields)
-        with self.rt.lock:
-            self.camera.publish(msg, image)
+        self.camera.publish(msg, image)  # only this thread publishes (the runtime's lock is not needed)
 
 
 WORKER = CameraRGBDDepthai

@@ -120,6 +120,9 @@ class DifferentialRobotSerial(Worker):
                                                   max_acc=cfg["MaxAcceleration"], max_rot_acc=cfg["MaxRotAcceleration"],
                                                   max_dec=cfg["MaxDeceleration"], watchdog_s=cfg["WatchdogMs"] / 1000))
         self.odometer = Odometer()
+        #: the command and odometry state, shared by the serial thread and the methods (not the runtime's lock:
+        #: the runtime holds that while it calls stop(), which waits for the serial thread)
+        self.mutex = threading.RLock()
         self.wheels = WheelOdometry(self.mech, modulo=self.protocol.counts_modulo)
         self.mode, self.flags = "disconnected", ()
         self.estop = False
@@ -135,7 +138,7 @@ class DifferentialRobotSerial(Worker):
 
     def stop(self) -> None:
         """Stop the base (zero speeds, several times), close the port."""
-        with self.rt.lock:
+        with self.mutex:
             self.shaper.halt()
         self.stop_now.set()
         self.stopping.set()
@@ -176,7 +179,7 @@ class DifferentialRobotSerial(Worker):
                 except (serial.SerialException, OSError):
                     pass
                 port.close()
-                with self.rt.lock:
+                with self.mutex:
                     self.shaper.halt()
                     self.mode = "disconnected"
                     self.wheels.restart()
@@ -207,7 +210,7 @@ class DifferentialRobotSerial(Worker):
             time.sleep(0.02)
 
     def _command(self, now: float, period: float) -> bytes:
-        with self.rt.lock:
+        with self.mutex:
             stop = self.stop_now.is_set()
             self.stop_now.clear()
             if self.estop or (self.shaper.expired(now) and not self.halted) or stop:
@@ -231,7 +234,7 @@ class DifferentialRobotSerial(Worker):
             if b > a:
                 self.rt.stats.count(f"serial/{name}", b - a)
                 self._once(name, f"serial: {b - a} {name.replace('_', ' ')} (resynchronised)")
-        with self.rt.lock:
+        with self.mutex:
             for r in readings:
                 self.odometer.pose = self.wheels.update(self.odometer.pose, r.left, r.right, now_s=now)
                 if r.mode != self.mode:
@@ -252,11 +255,12 @@ class DifferentialRobotSerial(Worker):
     # ------------------------------------------------------------------ DifferentialRobot
     def getBaseState(self) -> m.TBaseState:
         """Wheel odometry, measured speeds, the base's mode and flags."""
-        x, z, a = self.odometer.pose
-        cx, cz, ca = self.odometer.corrected
-        w = self.wheels
-        moving = abs(w.left_speed) > STOPPED_MM_S or abs(w.right_speed) > STOPPED_MM_S
-        flags = list(self.flags) + (["emergency-stop"] if self.estop else [])
+        with self.mutex:
+            x, z, a = self.odometer.pose
+            cx, cz, ca = self.odometer.corrected
+            w = self.wheels
+            moving = abs(w.left_speed) > STOPPED_MM_S or abs(w.right_speed) > STOPPED_MM_S
+            flags = list(self.flags) + (["emergency-stop"] if self.estop else [])
         return m.TBaseState(header=m.THeader(stampNs=self.rt.clock.now_ns(), nodeId=self.cfg["RobotID"]), x=x, z=z,
                             alpha=a, correctedX=cx, correctedZ=cz, correctedAlpha=ca, advVx=0.0, advVz=w.adv,
                             rotV=w.rot, isMoving=moving, mode=self.mode, flags=flags)
@@ -272,31 +276,37 @@ class DifferentialRobotSerial(Worker):
         if self.estop:
             self.rt.stats.count("base/refused_estop")
             raise RuntimeError("emergency stop engaged: setEmergencyStop(false) releases it")
-        kept = self.shaper.command(float(request.adv), float(request.rot), now_s=time.monotonic())
-        self.halted = False
+        with self.mutex:
+            kept = self.shaper.command(float(request.adv), float(request.rot), now_s=time.monotonic())
+            self.halted = False
         if kept != (request.adv, request.rot):
             self.rt.stats.count("base/clamped")
 
     def stopBase(self) -> None:
         """Stop at once (a zero-speed command, no ramp)."""
-        self.shaper.halt()
+        with self.mutex:
+            self.shaper.halt()
         self.stop_now.set()
 
     def resetOdometer(self) -> None:
         """The odometry reads zero."""
-        self.odometer.reset()
+        with self.mutex:
+            self.odometer.reset()
 
     def setOdometer(self, request: m.TBaseState) -> None:
         """The odometry reads the given x, z, alpha."""
-        self.odometer.set(request.x, request.z, request.alpha)
+        with self.mutex:
+            self.odometer.set(request.x, request.z, request.alpha)
 
     def setOdometerPose(self, request: m.TBasePose) -> None:
         """The odometry reads the given pose."""
-        self.odometer.set(request.x, request.z, request.alpha)
+        with self.mutex:
+            self.odometer.set(request.x, request.z, request.alpha)
 
     def correctOdometer(self, request: m.TBasePose) -> None:
         """An external correction (reported in the corrected* fields)."""
-        self.odometer.correct(request.x, request.z, request.alpha)
+        with self.mutex:
+            self.odometer.correct(request.x, request.z, request.alpha)
 
     # ------------------------------------------------------------------ EmergencyStop
     def setEmergencyStop(self, request: m.TEmergencyStop) -> None:
@@ -305,9 +315,11 @@ class DifferentialRobotSerial(Worker):
             self.log.warning("emergency stop %s%s", "ENGAGED" if request.engaged else "released",
                              f": {request.reason}" if request.reason else "")
             self.rt.stats.count("estop/engaged" if request.engaged else "estop/released")
-        self.estop = bool(request.engaged)
+        with self.mutex:
+            self.estop = bool(request.engaged)
+            if self.estop:
+                self.shaper.halt()
         if self.estop:
-            self.shaper.halt()
             self.stop_now.set()
 
     def resumeSafe(self) -> None:
