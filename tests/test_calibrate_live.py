@@ -65,7 +65,7 @@ def test_live_frames_save_and_laserrgbd_reloads(tmp_path):
         # the command, live: its URL on stdout, the camera it found named in its log
         web = free_port()
         done = subprocess.run([sys.executable, "-m", "rclaser.tools.calibrate.cli", str(tmp_path / "panel.conf"),
-                               "--connect", ep, "--no-scouting", "--port", str(web), "--seconds", "6"],
+                               "--connect", ep, "--no-scouting", "--port", str(web), "--seconds", "3"],
                               capture_output=True, text=True, timeout=120)
         assert done.returncode == 0, done.stderr
         assert done.stdout.strip() == f"rc-calibrate: open http://127.0.0.1:{web}", done.stdout
