@@ -267,8 +267,8 @@ def test_overlay_shows_each_pixel_class(bus, world):
     images: list[m.TImage] = []
     times: list[float] = []
 
-    def on(sample) -> None:
-        times.append(time.monotonic())
+    def on(sample) -> None:  # the sender's publication time (the sample's Zenoh timestamp): arrivals can bunch
+        times.append(sample.timestamp.get_time_as_ntp64().as_nanos() / 1e9)
         images.append(codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TImage))
 
     bus.session.declare_subscriber(keys.member_key("vlaser", "LaserRGBDDiagnostics", "pushOverlay"), on)
