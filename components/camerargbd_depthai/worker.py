@@ -20,7 +20,7 @@ from innermodel import InnerModel, InnerModelError
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.depthfiles import DepthFileError, expand
 from rclaser.components.lib.frame_checks import FrameRejected, plausible_camera
-from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.components.runtime.api import Served
 from rclaser.interfaces import keys
@@ -98,7 +98,6 @@ class CameraRGBDDepthai(Worker):
     @classmethod
     def check(cls, cfg: Config) -> None:
         """The node is an rgbd node of the InnerModel, the settings are possible, fake frames read."""
-        check_remote_params(cfg)
         try:
             keys.check_name(cfg["CameraID"], what="CameraID")
         except ValueError as exc:

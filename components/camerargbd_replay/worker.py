@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from rclaser.components.lib.depthfiles import DepthFileError, expand
-from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
@@ -48,7 +48,6 @@ class CameraRGBDReplay(Worker):
     @classmethod
     def check(cls, cfg: Config) -> None:
         """Every frame must read as one-size uint16 depth matching the intrinsics."""
-        check_remote_params(cfg)
         try:
             keys.check_name(cfg["CameraID"], what="CameraID")
         except ValueError as exc:

@@ -17,7 +17,7 @@ import numpy as np
 
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
-from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant, check_remote_params
+from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, colour_image, to_depth16
 from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
 from rclaser.components.runtime import Config, Param, Worker, run_component
@@ -65,7 +65,6 @@ class CameraRGBDSim(Worker):
     @classmethod
     def check(cls, cfg: Config) -> None:
         """World, robot and camera node must all exist."""
-        check_remote_params(cfg)
         world_of(cfg)
         camera_of(cfg)
 

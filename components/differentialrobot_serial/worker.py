@@ -192,10 +192,8 @@ class DifferentialRobotSerial(Worker):
         while not self.stopping.is_set():
             data = port.read(4096)
             now = time.monotonic()
-            if data:
-                self._feed(data, now)
-                if self.protocol_readings:
-                    last_report = now
+            if data and self._feed(data, now):
+                last_report = now
             if now - last_report > REPORT_TIMEOUT_S:
                 raise serial.SerialException(f"no report from the base for {REPORT_TIMEOUT_S:.1f} s")
             if self.stop_now.is_set() or now >= next_at:
@@ -225,10 +223,10 @@ class DifferentialRobotSerial(Worker):
         left, right = wheel_speeds(adv, rot, axle_length=self.mech.axle_length)
         return self.protocol.drive(left, right)
 
-    def _feed(self, data: bytes, now: float) -> None:
+    def _feed(self, data: bytes, now: float) -> int:
+        """Parse what arrived into the odometry and the base's status; how many reports it held."""
         before = (self.protocol.errors.skipped_bytes, self.protocol.errors.bad_checksum, self.protocol.errors.malformed)
         readings = self.protocol.feed(data)
-        self.protocol_readings = readings
         after = (self.protocol.errors.skipped_bytes, self.protocol.errors.bad_checksum, self.protocol.errors.malformed)
         for name, a, b in zip(("skipped_bytes", "bad_checksum", "malformed"), before, after, strict=True):
             if b > a:
@@ -241,8 +239,7 @@ class DifferentialRobotSerial(Worker):
                     self.log.warning("base mode: %s -> %s%s", self.mode, r.mode,
                                      " (drive commands are ignored until resumeSafe)" if r.mode == "passive" else "")
                 self.mode, self.flags = r.mode, r.flags
-
-    protocol_readings: list = []
+        return len(readings)
 
     def _once(self, kind: str, text: str) -> None:
         if kind not in self.errors_logged:

@@ -30,7 +30,7 @@ PARAMS: tuple[Param, ...] = (
           editable=True),
     Param("DepthStream", "str", "pushDepth", "the cameras' stream fused: pushDepth (full frames: on their host, "
           "through shared memory) or pushDepthRemote (their RemoteCodec / RemoteDecimation copy, for a laserrgbd on "
-          "another host)"),
+          "another host)", choices=("pushDepth", "pushDepthRemote")),
     Param("DecimationLevel", "int", 1, "use every n-th row and column (0 and 1: every pixel)", min=0, max=64),
     Param("RGBDNumber", "int", 0, "number of RGBDProxyN/RGBDIDN pairs", min=0),
     Param("RGBDProxy{n}", "proxy", help="camera component n (CameraRGBDSimple)"),
@@ -135,8 +135,6 @@ def _pairs(cfg: Config, proxy: str, node: str) -> list[InputSpec]:
 
 def load_settings(cfg: Config) -> LaserRGBDSettings:
     """Cross-check the keys and load the InnerModel; ConfigError naming the key."""
-    if cfg["DepthStream"] not in ("pushDepth", "pushDepthRemote"):
-        raise cfg.error("DepthStream", f"must be pushDepth or pushDepthRemote, got {cfg['DepthStream']!r}")
     spec = scan_spec(cfg)
     path = cfg["InnerModelPath"]
     if not Path(path).is_file():

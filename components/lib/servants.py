@@ -56,17 +56,10 @@ class LaserServant:
 #: the .conf keys of a camera driver's stream for other hosts (pushDepthRemote), shared by every driver
 REMOTE_PARAMS: tuple[Param, ...] = (
     Param("RemoteCodec", "str", "", "also publish pushDepthRemote for subscribers on other hosts, losslessly "
-          "compressed: rvl, zstd, lz4 or png (empty: no such stream unless RemoteDecimation > 1)"),
+          "compressed: rvl, zstd, lz4 or png (empty: no such stream unless RemoteDecimation > 1)", choices=CODECS),
     Param("RemoteDecimation", "int", 1, "pushDepthRemote at 1/N of the size (non-zero mean of N x N blocks, the "
           "intrinsics scaled to match)", min=1, max=4),
 )
-
-
-def check_remote_params(cfg: object) -> None:
-    """ConfigError naming RemoteCodec when it is not a known codec (a driver's check())."""
-    if cfg["RemoteCodec"] not in CODECS:
-        raise cfg.error("RemoteCodec", f"must be one of {', '.join(c for c in CODECS if c)}, or empty; got "
-                        f"{cfg['RemoteCodec']!r}")
 
 
 def remote_frame(depth: m.TDepth, *, codec: str, decimation: int) -> m.TDepth:
