@@ -52,6 +52,16 @@ def start_component(module: str, conf: Path, *, log: Path) -> subprocess.Popen:
                             env=dict(os.environ, PYTHONUNBUFFERED="1"))
 
 
+def start_on_loopback(folder: Path, name: str, module: str, text: str, *, endpoint: str,
+                      listen: bool = False) -> subprocess.Popen:
+    """Write ``folder/<name>.conf`` (Name, ``text``, the Zenoh endpoint to listen on or connect to, scouting
+    off) and start the component with its log in ``folder/<name>.log``."""
+    conf = folder / f"{name}.conf"
+    conf.write_text(f"Name = {name}\n{text}Zenoh.{'Listen' if listen else 'Connect'} = {endpoint}\n"
+                    "Zenoh.Scouting = false\n")
+    return start_component(module, conf, log=folder / f"{name}.log")
+
+
 def wait_for(predicate, *, timeout: float = 10.0, step: float = 0.02):
     """Poll ``predicate()`` until it returns a truthy value or ``timeout`` s pass."""
     end = time.monotonic() + timeout

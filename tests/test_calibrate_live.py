@@ -11,7 +11,14 @@ import sys
 import threading
 import time
 
-from helpers import client_session, free_port, sim_robot_xml, start_component, stop_processes, wait_for
+from helpers import (
+    client_session,
+    free_port,
+    sim_robot_xml,
+    start_on_loopback,
+    stop_processes,
+    wait_for,
+)
 from rclaser.components.laserrgbd.params import load_settings
 from rclaser.components.laserrgbd.worker import LaserRGBD
 from rclaser.components.runtime.component_conf import load_config
@@ -30,10 +37,7 @@ def test_live_frames_save_and_laserrgbd_reloads(tmp_path):
     procs: list[subprocess.Popen] = []
 
     def start(name: str, module: str, text: str, *, listen: bool = False) -> None:
-        conf = tmp_path / f"{name}.conf"
-        conf.write_text(f"Name = {name}\n{text}Zenoh.{'Listen' if listen else 'Connect'} = {ep}\n"
-                        "Zenoh.Scouting = false\n")
-        procs.append(start_component(module, conf, log=tmp_path / f"{name}.log"))
+        procs.append(start_on_loopback(tmp_path, name, module, text, endpoint=ep, listen=listen))
 
     start("simulator", "rclaser.components.simulator.worker", "World = arena5x5\nInnerModelPath = robot.xml\n",
           listen=True)

@@ -22,7 +22,14 @@ import cv2
 import numpy as np
 import pytest
 
-from helpers import client_session, free_port, sim_robot_xml, start_component, stop_processes, wait_for
+from helpers import (
+    client_session,
+    free_port,
+    sim_robot_xml,
+    start_on_loopback,
+    stop_processes,
+    wait_for,
+)
 from rclaser.components.lib import scene3d
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
@@ -93,10 +100,7 @@ def viewer(tmp_path):
     procs: list[subprocess.Popen] = []
 
     def start(name: str, module: str, text: str, *, listen: bool = False) -> None:
-        conf = tmp_path / f"{name}.conf"
-        conf.write_text(f"Name = {name}\n{text}Zenoh.{'Listen' if listen else 'Connect'} = {ep}\n"
-                        "Zenoh.Scouting = false\n")
-        procs.append(start_component(module, conf, log=tmp_path / f"{name}.log"))
+        procs.append(start_on_loopback(tmp_path, name, module, text, endpoint=ep, listen=listen))
 
     start("simulator", "rclaser.components.simulator.worker", "World = arena5x5\nInnerModelPath = robot.xml\n",
           listen=True)
