@@ -655,10 +655,14 @@ class TParameterList:
         return dict(zip(self.names, self.values, strict=True))
 
 
-@message("RoboCompCommonBehavior")
+@message("RoboCompCommonBehavior", version=2)
 @dataclass(kw_only=True)
 class TComponentState:
     """getState: RoboComp's State (Starting, Running, Stopping) plus the component's counters.
+
+    host: the host it runs on (its ``Host`` key, else the hostname); pid: its process id; wallNs: its
+    host's wall clock when it answered, ns since the Unix epoch (rc-deploy status measures each host's
+    clock offset from it and the call's round trip).
 
     counters[i] named names[i] (e.g. 'received/rgbd1/CameraRGBDSimple/pushDepth',
     'dropped/decode', 'published/Laser/pushLaserData'), counts[i] events since start,
@@ -668,6 +672,9 @@ class TComponentState:
 
     component: String = ""
     state: String = "Starting"
+    host: String = ""
+    pid: Int32 = 0
+    wallNs: Int64 = 0
     uptimeS: Float32 = 0.0
     period: Int32 = 0
     names: StringList = field(default_factory=list)

@@ -42,11 +42,15 @@ ZENOH_PARAMS: tuple[Param, ...] = (
     Param("Zenoh.SharedMemory", "bool", True, "shared-memory transport between processes of one host"),
     Param("Zenoh.MaxMessageBytes", "int", 16 * 1024 * 1024, "the largest message this session accepts, bytes "
           "(Zenoh drops larger ones before buffering them)", min=65536, max=1 << 30),
+    Param("Zenoh.Namespace", "str", "", "the robot's name: a Zenoh namespace prefixed to every key of this session "
+          "(two robots on one network stay apart; empty: none)"),
     Param("Zenoh.Config", "path", "", "a Zenoh JSON5 config file applied first (the keys above override it)"),
 )
 
 RUNTIME_PARAMS: tuple[Param, ...] = (
     Param("Name", "str", "", "component name on the bus (key chunk); default: the component's own name"),
+    Param("Host", "str", "", "the host it runs on, as a deployment names it (rc-deploy up sets it); default: "
+          "the machine's hostname"),
     Param("Period", "int", None, "compute() period, ms (0 = event-driven only)", min=0, max=3_600_000,
           editable=True),
     Param("ProxyTimeoutMs", "int", 1000, "how long a proxy call waits for an answer, ms", min=1, max=60_000,

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import socket
 import threading
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -97,6 +100,9 @@ class CommonBehaviorServant:
             gauges=list(gauges), gaugeValues=np.array(list(gauges.values()), np.float64),
             component=self.rt.name,
             state=self.rt.state,
+            host=self.rt.cfg["Host"] or socket.gethostname(),
+            pid=os.getpid(),
+            wallNs=time.time_ns(),
             uptimeS=self.rt.clock.monotonic() - self.rt.started_at,
             period=int(self.rt.cfg["Period"]),
             names=[s[0] for s in snap],

@@ -2,9 +2,16 @@
 the settings they share -- read by ``rc-launch`` (processes), by the lockstep runner (one
 process, simulated clock) and by a component given ``--deployment FILE``.
 
-    router: tcp/127.0.0.1:7447     # optional: rc-launch runs a Zenoh router here; every component
-                                   # of the deployment connects to it (scouting off)
-    status_every_s: 10             # optional: rc-launch prints each component's counters this often
+    robot: sim                     # optional: the robot's name, the Zenoh namespace of all its sessions
+                                   # (two robots on one network never see each other's keys)
+    router: tcp/127.0.0.1:7447     # optional, one host: rc-deploy up runs a Zenoh router here; every
+                                   # component of the deployment connects to it (scouting off)
+    hosts:                         # optional, several hosts (instead of router): each runs its router,
+      laptop1: {router: tcp/10.77.0.1:7447}                  # its components connect to it as clients,
+      laptop2: {router: tcp/10.77.0.2:7447, links: [laptop1]}  # routers link to the hosts named
+    secure: secure/                # optional: the folder of `rc-deploy certs` (TLS, passwords, access
+                                   # control at the routers; see deploy/README.md)
+    status_every_s: 10             # optional: rc-deploy up prints each component's counters this often
     settings:                      # optional: .conf keys stated once, for every component that
       World: arena5x5              # declares them (paths relative to this file)
     components:                    # in start order (stopped in reverse order)
@@ -12,6 +19,9 @@ process, simulated clock) and by a component given ``--deployment FILE``.
         conf: conf/sim-simulator.conf
         set: {Seed: 1}             # optional: keys for this component only (override its .conf)
         lockstep: false            # optional (default true): leave it out of lockstep runs
+        host: laptop1              # with hosts: the host it runs on
+        requires: [simulator]      # optional: components (by bus name) alive before it starts
+        restart: on-failure        # optional: never | on-failure (default) | always, with back-off
 
 A ``.conf`` that sets a shared key to another value is an error naming both places. Errors
 are ``DeploymentError`` naming the file and the key.
@@ -28,8 +38,12 @@ from typing import Any
 
 import yaml
 
+from rclaser.interfaces import keys
+
 from .api import Worker
 from .component_conf import config_of
+from rclaser.interfaces import keys
+
 from .conf import ConfFile, ConfigError, Entry, load_conf, read_utf8
 
 
@@ -45,6 +59,18 @@ class ComponentEntry:
     conf: Path
     overrides: tuple[Entry, ...] = ()
     lockstep: bool = True
+    host: str = ""
+    requires: tuple[str, ...] = ()
+    restart: str = "on-failure"
+
+
+@dataclass(frozen=True)
+class Host:
+    """A host of a deployment: the router its components connect to, the hosts its router links to."""
+
+    name: str
+    router: str
+    links: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -56,19 +82,47 @@ class Deployment:
     router: str = ""
     status_every_s: float = 10.0
     settings: tuple[Entry, ...] = field(default_factory=tuple)
+    robot: str = ""
+    hosts: tuple[Host, ...] = ()
+    secure: Path | None = None
 
-    def shared_entries(self) -> list[Entry]:
-        """The shared settings, and with a router the endpoints every component connects by."""
+    def host(self, name: str) -> Host:
+        """The host ``name`` (DeploymentError naming the hosts if there is none)."""
+        for h in self.hosts:
+            if h.name == name:
+                return h
+        raise DeploymentError(f"{self.path}: no host {name!r} (hosts: {', '.join(h.name for h in self.hosts)})")
+
+    def router_of(self, entry: ComponentEntry) -> str:
+        """The router endpoint the component connects to ('' for none)."""
+        return self.host(entry.host).router if self.hosts else self.router
+
+    def shared_entries(self, entry: ComponentEntry | None = None) -> list[Entry]:
+        """The shared settings, the robot's namespace, and with a router the endpoint the component (any
+        component, without hosts) connects by; with hosts its session is a client of its host's router."""
+        where = f"{self.path} (router)"
         extra = []
-        if self.router:
-            extra = [Entry("Zenoh.Connect", self.router, None, origin=f"{self.path} (router)", shared=True),
-                     Entry("Zenoh.Scouting", "false", None, origin=f"{self.path} (router)", shared=True)]
+        if self.robot:
+            extra.append(Entry("Zenoh.Namespace", self.robot, None, origin=f"{self.path} (robot)", shared=True))
+        router = self.router_of(entry) if entry is not None or not self.hosts else ""
+        if router:
+            extra += [Entry("Zenoh.Connect", router, None, origin=where, shared=True),
+                      Entry("Zenoh.Scouting", "false", None, origin=where, shared=True)]
+        if self.hosts and entry is not None:
+            extra.append(Entry("Zenoh.Mode", "client", None, origin=where, shared=True))
         return [*self.settings, *extra]
 
     def conf_of(self, entry: ComponentEntry, *, overrides: Iterable[Entry] = ()) -> ConfFile:
         """The .conf of a component with the shared settings, its own overrides, then ``overrides``."""
-        conf = load_conf(entry.conf).merged(self.shared_entries(), override=False)
+        conf = load_conf(entry.conf).merged(self.shared_entries(entry), override=False)
         return conf.merged([*entry.overrides, *overrides], override=True)
+
+    def on_host(self, name: str | None) -> tuple[ComponentEntry, ...]:
+        """The components of host ``name`` (all of them for a deployment without hosts)."""
+        if not self.hosts:
+            return self.components
+        self.host(name or "")
+        return tuple(e for e in self.components if e.host == name)
 
 
 def conf_text(value: Any) -> str:
@@ -133,38 +187,84 @@ def load_deployment(path: str | Path) -> Deployment:
                               f"{getattr(exc, 'problem', None) or exc}") from None
     if not isinstance(doc, dict):
         raise DeploymentError(f"{path}: expected a mapping at the top")
-    unknown = set(doc) - {"router", "status_every_s", "settings", "components"}
+    known = {"robot", "router", "hosts", "secure", "status_every_s", "settings", "components"}
+    unknown = set(doc) - known
     if unknown:
         raise DeploymentError(f"{path}: unknown key(s) {', '.join(sorted(map(str, unknown)))} "
-                              "(known: router, status_every_s, settings, components)")
-    comps = doc.get("components")
-    if not isinstance(comps, list) or not comps:
-        raise DeploymentError(f"{path}: components: expected a non-empty list")
-    out = []
-    for i, item in enumerate(comps):
-        where = f"{path}: components[{i}]"
-        if not isinstance(item, dict) or "command" not in item or "conf" not in item \
-                or set(item) - {"command", "conf", "set", "lockstep"}:
-            raise DeploymentError(f"{where}: expected {{command: NAME, conf: FILE[, set: {{KEY: VALUE}}]"
-                                  "[, lockstep: false]}")
-        conf = (path.parent / str(item["conf"])).resolve()
-        if not conf.is_file():
-            raise DeploymentError(f"{where}.conf: no such file {conf}")
-        lockstep = item.get("lockstep", True)
-        if not isinstance(lockstep, bool):
-            raise DeploymentError(f"{where}.lockstep: expected true or false")
-        overrides = _entries(item.get("set"), where=f"{where}.set", path=path, lines=lines,
-                             prefix=("components", str(i), "set"), shared=False)
-        out.append(ComponentEntry(str(item["command"]), conf, overrides, lockstep))
-    every = doc.get("status_every_s", 10)
-    if isinstance(every, bool) or not isinstance(every, int | float) or every < 0:
-        raise DeploymentError(f"{path}: status_every_s: expected a number >= 0")
+                              f"(known: {', '.join(sorted(known))})")
+    hosts = _hosts(doc.get("hosts"), path=path)
     router = doc.get("router") or ""
     if not isinstance(router, str):
         raise DeploymentError(f"{path}: router: expected an endpoint such as tcp/127.0.0.1:7447")
+    if router and hosts:
+        raise DeploymentError(f"{path}: router: with hosts, each host names its router (hosts.NAME.router)")
+    comps = doc.get("components")
+    if not isinstance(comps, list) or not comps:
+        raise DeploymentError(f"{path}: components: expected a non-empty list")
+    out = [_component(item, where=f"{path}: components[{i}]", path=path, lines=lines, index=i,
+                      hosts={h.name for h in hosts}) for i, item in enumerate(comps)]
+    every = doc.get("status_every_s", 10)
+    if isinstance(every, bool) or not isinstance(every, int | float) or every < 0:
+        raise DeploymentError(f"{path}: status_every_s: expected a number >= 0")
+    robot = doc.get("robot") or ""
+    try:
+        if robot:
+            keys.check_name(str(robot), what="robot name")
+    except ValueError as exc:
+        raise DeploymentError(f"{path}: robot: {exc}") from None
+    secure = None
+    if doc.get("secure"):
+        secure = (path.parent / str(doc["secure"])).resolve()
     settings = _entries(doc.get("settings"), where=f"{path}: settings", path=path, lines=lines,
                         prefix=("settings",), shared=True)
-    return Deployment(path, tuple(out), router, float(every), settings)
+    return Deployment(path, tuple(out), router, float(every), settings, str(robot), hosts, secure)
+
+
+RESTART = ("never", "on-failure", "always")
+
+
+def _hosts(doc: Any, *, path: Path) -> tuple[Host, ...]:
+    if doc is None:
+        return ()
+    if not isinstance(doc, Mapping) or not doc:
+        raise DeploymentError(f"{path}: hosts: expected a mapping of host names to {{router: ENDPOINT}}")
+    out = []
+    for name, item in doc.items():
+        where = f"{path}: hosts.{name}"
+        if not isinstance(item, Mapping) or not isinstance(item.get("router"), str) or set(item) - {"router", "links"}:
+            raise DeploymentError(f"{where}: expected {{router: ENDPOINT[, links: [HOST, ...]]}}")
+        links = item.get("links") or []
+        if not isinstance(links, list) or any(str(x) not in doc or str(x) == str(name) for x in links):
+            raise DeploymentError(f"{where}.links: expected a list of the other hosts ({', '.join(map(str, doc))})")
+        out.append(Host(str(name), item["router"], tuple(map(str, links))))
+    return tuple(out)
+
+
+def _component(item: Any, *, where: str, path: Path, lines: dict, index: int, hosts: set[str]) -> ComponentEntry:
+    allowed = {"command", "conf", "set", "lockstep", "host", "requires", "restart"}
+    if not isinstance(item, dict) or "command" not in item or "conf" not in item or set(item) - allowed:
+        raise DeploymentError(f"{where}: expected {{command: NAME, conf: FILE[, set: {{KEY: VALUE}}][, lockstep: "
+                              "false][, host: HOST][, requires: [NAME, ...]][, restart: never|on-failure|always]}")
+    conf = (path.parent / str(item["conf"])).resolve()
+    if not conf.is_file():
+        raise DeploymentError(f"{where}.conf: no such file {conf}")
+    lockstep = item.get("lockstep", True)
+    if not isinstance(lockstep, bool):
+        raise DeploymentError(f"{where}.lockstep: expected true or false")
+    host = str(item.get("host") or "")
+    if hosts and host not in hosts:
+        raise DeploymentError(f"{where}.host: expected one of the hosts ({', '.join(sorted(hosts))})")
+    if host and not hosts:
+        raise DeploymentError(f"{where}.host: the file names no hosts")
+    requires = item.get("requires") or []
+    if not isinstance(requires, list) or not all(isinstance(r, str) and r for r in requires):
+        raise DeploymentError(f"{where}.requires: expected a list of component names")
+    restart = item.get("restart", "on-failure")
+    if restart not in RESTART:
+        raise DeploymentError(f"{where}.restart: expected one of {', '.join(RESTART)}")
+    overrides = _entries(item.get("set"), where=f"{where}.set", path=path, lines=lines,
+                         prefix=("components", str(index), "set"), shared=False)
+    return ComponentEntry(str(item["command"]), conf, overrides, lockstep, host, tuple(requires), restart)
 
 
 def worker_class(command: str) -> type[Worker]:
@@ -181,12 +281,27 @@ def worker_class(command: str) -> type[Worker]:
     return worker
 
 
-def check_deployment(dep: Deployment, *, overrides: Iterable[Entry] = ()) -> None:
+def check_deployment(dep: Deployment, *, overrides: Iterable[Entry] = ()) -> list[str]:
     """Check every component of ``dep`` before anything starts: a known command, and its .conf with the
-    shared settings and ``overrides`` resolved and cross-checked; DeploymentError naming file and key."""
+    shared settings and ``overrides`` resolved and cross-checked; DeploymentError naming file and key.
+    Returns the components' names on the bus, in the file's order (two of one name are an error, and so is
+    a ``requires`` naming no component of the file)."""
+    names = []
     for entry in dep.components:
         worker = worker_class(entry.command)
         try:
-            config_of(worker, dep.conf_of(entry, overrides=overrides))
+            cfg = config_of(worker, dep.conf_of(entry, overrides=overrides))
         except ConfigError as exc:
             raise DeploymentError(f"{entry.command}: {exc}") from None
+        name = cfg["Name"] or worker.NAME
+        if name in names:
+            raise DeploymentError(f"{dep.path}: two components named {name!r} ({entry.conf}): set Name")
+        names.append(name)
+    for entry, name in zip(dep.components, names, strict=True):
+        for req in entry.requires:
+            if req not in names:
+                raise DeploymentError(f"{dep.path}: {name} requires {req!r}, no component of the file "
+                                      f"({', '.join(names)})")
+            if req == name:
+                raise DeploymentError(f"{dep.path}: {name} requires itself")
+    return names

@@ -15,6 +15,8 @@ from typing import Any
 
 import zenoh
 
+from rclaser.interfaces import keys
+
 from .conf import Config, ConfigError
 
 
@@ -57,6 +59,12 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         # more than 500 ms ahead), so receivers measure each sender's clock offset from it
         "timestamping/enabled": False,
     }
+    if cfg["Zenoh.Namespace"]:
+        try:
+            keys.check_name(cfg["Zenoh.Namespace"], what="robot name")
+        except ValueError as exc:
+            raise cfg.error("Zenoh.Namespace", str(exc)) from None
+        settings["namespace"] = cfg["Zenoh.Namespace"]
     if cfg["Zenoh.Connect"]:
         settings["connect/endpoints"] = cfg["Zenoh.Connect"]
     if cfg["Zenoh.Listen"]:
@@ -65,10 +73,14 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
 
 
 def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), scouting: bool = True,
-                  mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None) -> zenoh.Config:
-    """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise)."""
+                  mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None,
+                  namespace: str = "") -> zenoh.Config:
+    """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise); ``namespace``:
+    the robot's name, prefixed by Zenoh to every key (as a component's ``Zenoh.Namespace``)."""
     settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting,
                                 "timestamping/enabled": False}  # as zenoh_config says
+    if namespace:
+        settings["namespace"] = keys.check_name(namespace, what="robot name")
     if connect:
         settings["connect/endpoints"] = list(connect)
     if listen:
@@ -80,9 +92,10 @@ def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), sc
     return build_config(settings)
 
 
-def router_config(listen: str) -> zenoh.Config:
-    """A router listening on ``listen`` (the launcher's; no multicast scouting)."""
-    return client_config(mode="router", listen=[listen], scouting=False)
+def router_config(listen: str, *, connect: Sequence[str] = ()) -> zenoh.Config:
+    """A router listening on ``listen`` and linked to the routers at ``connect`` (a deployment host's; no
+    multicast scouting)."""
+    return client_config(mode="router", listen=[listen], connect=connect, scouting=False)
 
 
 def open_session(zc: zenoh.Config) -> zenoh.Session:

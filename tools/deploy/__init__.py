@@ -1,0 +1,2 @@
+"""rc-deploy: deployments of several hosts -- supervised start (``up``), the network's state
+(``status``), stop (``down``), the secure profile's credentials (``certs``)."""

@@ -1,0 +1,184 @@
+"""rc-deploy: run a robot's deployment on one or several hosts.
+
+    rc-deploy up FILE [--host NAME] [--seconds N] [--console] [--log-dir DIR] [--router EP]
+    rc-deploy status [FILE] [--robot NAME] [--connect EP ...] [--json]
+    rc-deploy down FILE [--host NAME]
+
+``up`` runs a host's router and supervises its components (start by dependency, restart with back-off,
+a log file each, reverse-order stop on Ctrl-C); ``status`` lists every live component of the robot on
+the network (from any host) with its host, uptime, rates, drops, and each host's clock offset; ``down``
+stops a host's ``up`` (or, if that supervisor died, its components) from another terminal. The file
+format is documented in components/runtime/deployment.py; deploy/README.md shows the shipped ones.
+Exit status: 0 clean, 1 a component failed (or, for down, nothing was running), 2 a bad file or
+command line, a router that cannot listen.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import socket
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, replace
+
+from rclaser.components.runtime.deployment import Deployment, DeploymentError, check_deployment, load_deployment
+from rclaser.components.runtime.session import SessionError, client_config, open_session
+
+from .netstatus import clock_warnings, network_status, render
+from .secure import tool_session_config
+from .supervisor import STOP_TIMEOUT_S, Supervisor, command_path, state_dir
+
+
+def _host(dep: Deployment, name: str | None, prog: str) -> str:
+    """The host to act for: --host, else the one named like this machine, else the only one."""
+    if not dep.hosts:
+        if name:
+            raise DeploymentError(f"{dep.path}: --host {name}: the file names no hosts")
+        return ""
+    if name:
+        dep.host(name)
+        return name
+    me = socket.gethostname()
+    if any(h.name == me for h in dep.hosts):
+        return me
+    if len(dep.hosts) == 1:
+        return dep.hosts[0].name
+    raise DeploymentError(f"{dep.path}: several hosts ({', '.join(h.name for h in dep.hosts)}): "
+                          f"say which with {prog} ... --host NAME")
+
+
+def cmd_up(args: argparse.Namespace, prog: str) -> int:
+    try:
+        dep = load_deployment(args.file)
+        if args.router:
+            if dep.hosts:
+                raise DeploymentError("--router: the file names hosts; each has its router")
+            dep = replace(dep, router=args.router)
+        host = _host(dep, args.host, prog)
+        for entry in dep.on_host(host or None):
+            command_path(entry.command)
+        names = check_deployment(dep)
+    except DeploymentError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    sup = Supervisor(dep, names, host=host, console=args.console, log_dir=args.log_dir,
+                     prefix="[launch]" if prog == "rc-launch" else "[deploy]")
+    if not sup.children:
+        print(f"{prog}: host {host!r} runs no component of {dep.path}", file=sys.stderr)
+        return 2
+    return sup.run(seconds=args.seconds)
+
+
+def cmd_status(args: argparse.Namespace, prog: str) -> int:
+    robot = args.robot or ""
+    try:
+        if args.file:
+            dep = load_deployment(args.file)
+            robot = robot or dep.robot
+            connect = args.connect or [h.router for h in dep.hosts] or ([dep.router] if dep.router else [])
+            zc = tool_session_config(replace(dep, robot=robot), connect=connect) if connect else \
+                client_config(namespace=robot)
+        else:
+            zc = client_config(connect=args.connect, scouting=not args.connect, namespace=robot,
+                               mode="client" if args.connect else "peer")
+        session = open_session(zc)
+    except (DeploymentError, SessionError, ValueError) as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    with session:
+        time.sleep(args.wait)
+        comps, clocks = network_status(session)
+    if args.json:
+        print(json.dumps({"robot": robot, "components": [asdict(c) for c in comps],
+                          "clocks": [asdict(h) for h in clocks], "warnings": clock_warnings(clocks)}, indent=1))
+    else:
+        print(render(comps, clocks, robot=robot))
+    return 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def cmd_down(args: argparse.Namespace, prog: str) -> int:
+    try:
+        dep = load_deployment(args.file)
+        host = _host(dep, args.host, prog)
+    except DeploymentError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    path = state_dir(dep) / f"{host or 'local'}.json"
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError):
+        print(f"{prog}: {dep.path} is not running on host {host or 'local'} (no {path})", file=sys.stderr)
+        return 1
+    pid, comps = int(doc["pid"]), {k: int(v) for k, v in doc.get("components", {}).items()}
+    n = max(1, len(comps))
+    if _alive(pid):
+        print(f"{prog}: stopping the supervisor of {host or 'local'} (pid {pid}) and its {len(comps)} component(s)")
+        os.kill(pid, signal.SIGTERM)
+        deadline = time.monotonic() + n * STOP_TIMEOUT_S + 5
+        while _alive(pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if not _alive(pid):
+            return 0
+        print(f"{prog}: the supervisor did not stop in time: stopping its components directly", file=sys.stderr)
+        os.kill(pid, signal.SIGKILL)
+    for name, cpid in reversed(list(comps.items())):   # a dead supervisor's components, in reverse order
+        if not _alive(cpid):
+            continue
+        print(f"{prog}: stopping {name} (pid {cpid})")
+        os.kill(cpid, signal.SIGTERM)
+        deadline = time.monotonic() + STOP_TIMEOUT_S
+        while _alive(cpid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        if _alive(cpid):
+            os.kill(cpid, signal.SIGKILL)
+    path.unlink(missing_ok=True)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
+    """Console entry point."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    up = sub.add_parser("up", help="run and supervise a host's components (Ctrl-C stops them)")
+    up.add_argument("file", help="the deployment YAML file")
+    up.add_argument("--host", help="which host of the file this is (default: the one named like this machine)")
+    up.add_argument("--seconds", type=float, default=None, help="stop after this many seconds")
+    up.add_argument("--console", action="store_true", help="the components' output to this terminal, not log files")
+    up.add_argument("--log-dir", type=os.path.abspath, default=None,
+                    help="where the log files go (default ~/.local/state/rclaser/<robot>/<host>/)")
+    up.add_argument("--router", default=None, help="a one-host file: run the router on this endpoint instead "
+                    "(e.g. tcp/127.0.0.1:7448 when another robot holds 7447)")
+    st = sub.add_parser("status", help="every live component of the robot on the network, and the hosts' clocks")
+    st.add_argument("file", nargs="?", help="a deployment file: its robot name and routers")
+    st.add_argument("--robot", help="the robot's name (its Zenoh namespace)")
+    st.add_argument("--connect", action="append", default=[], help="a router to connect to (repeatable)")
+    st.add_argument("--json", action="store_true", help="print JSON")
+    st.add_argument("--wait", type=float, default=0.5, help="seconds to let discovery settle")
+    down = sub.add_parser("down", help="stop a host's components (the supervisor started by up)")
+    down.add_argument("file", help="the deployment YAML file")
+    down.add_argument("--host", help="which host of the file")
+    args = parser.parse_args(argv)
+    from pathlib import Path
+
+    if getattr(args, "log_dir", None):
+        args.log_dir = Path(args.log_dir)
+    return {"up": cmd_up, "status": cmd_status, "down": cmd_down}[args.cmd](args, prog)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
