@@ -42,8 +42,6 @@ from rclaser.interfaces import keys
 
 from .api import Worker
 from .component_conf import config_of
-from rclaser.interfaces import keys
-
 from .conf import ConfFile, ConfigError, Entry, load_conf, read_utf8
 
 

@@ -153,7 +153,8 @@ class Supervisor:
             self.failed = True
         if not restart:
             child.done = True
-            self.say(f"{child.name} exited with status {code}" + ("" if code == 0 else f" (restart: {child.entry.restart})"))
+            policy = "" if code == 0 else f" (restart: {child.entry.restart})"
+            self.say(f"{child.name} exited with status {code}{policy}")
             return
         if now - child.started_at >= BACKOFF_RESET_S:
             child.backoff_s = BACKOFF_S
