@@ -1,4 +1,4 @@
-# The simulated robot of deploy/local.yaml with the scripted wander in the navigator's place (no
+# The simulated robot of deploy/sim/robot.yaml with the scripted wander in the navigator's place (no
 # mission, no browser scene): the load rc-sim-bench times (so its figures compare across versions)
 # and the robot of the lockstep tests that need the base to move without a goal.
 # `rc-launch deploy/wander.yaml` runs it live.

@@ -660,7 +660,7 @@ class TParameterList:
 class TComponentState:
     """getState: RoboComp's State (Starting, Running, Stopping) plus the component's counters.
 
-    host: the host it runs on (its ``Host`` key, else the hostname); pid: its process id; wallNs: its
+    host: the host it runs on (its ``HostName`` key, else the hostname); pid: its process id; wallNs: its
     host's wall clock when it answered, ns since the Unix epoch (rc-deploy status measures each host's
     clock offset from it and the call's round trip).
 

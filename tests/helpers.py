@@ -20,8 +20,8 @@ from rclaser.components.runtime.session import client_config
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 #: the simulated robot: the deployment `bash deploy/main` starts, also run in lockstep by the tests
-LOCAL = REPO / "deploy" / "local.yaml"
-#: deploy/local.yaml with the scripted wander in the navigator's place
+LOCAL = REPO / "deploy" / "sim" / "robot.yaml"
+#: deploy/sim/robot.yaml with the scripted wander in the navigator's place
 WANDER = REPO / "deploy" / "wander.yaml"
 
 
@@ -89,7 +89,7 @@ def stop_processes(procs, *, timeout: float = 10.0) -> None:
 def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: int = 160, height: int = 120,
               rate_hz: float = 10.0, wander: bool = True, noise: bool = False, use_codec: bool = False,
               laser: dict | None = None, simulator: dict | None = None) -> Lockstep:
-    """The simulated robot of deploy/wander.yaml (deploy/local.yaml's, the wander driving) in lockstep, with a
+    """The simulated robot of deploy/wander.yaml (deploy/sim/robot.yaml's, the wander driving) in lockstep, with a
     test's settings: its cameras at
     width x height and rate_hz (noise and colour images off unless ``noise``), laserrgbd without motion
     compensation or memory unless ``laser`` says otherwise; without ``wander`` nothing drives the base."""

@@ -75,7 +75,7 @@ def test_a_shared_setting_stated_twice_with_another_value_is_refused(tmp_path):
 
 
 def test_the_simulated_robot_stops_in_reverse_order_without_a_traceback(tmp_path):
-    """deploy/local.yaml's robot but the browser scene (simulator, three cameras, laserrgbd, wander) on a
+    """deploy/sim/robot.yaml's robot but the browser scene (simulator, three cameras, laserrgbd, wander) on a
     router of its own: every component stops cleanly, the wander before the base it commands, and
     nothing logs an error or a traceback on the way out (laserrgbd used to publish after its publisher
     was withdrawn)."""

@@ -3,7 +3,7 @@
     rc-experiment WORLD [--navigator rorm|vfhstar|wander] [--sensor rgbd|laser]
                   [--goals N | --hours H] [--seed S] [--conf NAV.conf] [--out DIR] [--json]
 
-The robot of ``deploy/local.yaml`` (the simulator, its three cameras at 160x120 and 10 Hz,
+The robot of ``deploy/sim/robot.yaml`` (the simulator, its three cameras at 160x120 and 10 Hz,
 laserrgbd, the navigator, the mission) in one process on a simulated clock, with odometry noise
 on. The mission (``components/mission``) plays mission planner and localiser: it corrects the
 odometer from the ground truth once a second and draws each goal uniformly over the arena where
@@ -49,7 +49,7 @@ from rclaser.components.runtime.deployment import DeploymentError
 from rclaser.components.runtime.lockstep import Lockstep
 
 REPO = Path(__file__).resolve().parents[1]
-DEPLOYMENT = REPO / "deploy" / "local.yaml"
+DEPLOYMENT = REPO / "deploy" / "sim" / "robot.yaml"
 WANDER = REPO / "deploy" / "wander.yaml"
 LASER_INNERMODEL = REPO / "deploy" / "innermodel" / "robot3cams.xml"
 #: footprint edge distances are sampled this often, simulated s

@@ -1,6 +1,6 @@
 """rc-launch: start the components of a one-host deployment file as processes, show their state, stop them.
 
-    rc-launch deploy/local.yaml [--seconds N] [--router tcp/127.0.0.1:PORT]
+    rc-launch deploy/sim/robot.yaml [--seconds N] [--router tcp/127.0.0.1:PORT]
 
 The same as ``rc-deploy up FILE --console`` (see ``rc-deploy up --help``): the deployment file
 (``components/runtime/deployment.py`` documents it) names the components in start order with their

@@ -30,12 +30,12 @@ from typing import Any, TextIO
 import zenoh
 
 from rclaser.components.runtime import DifferentialRobotPrx, ProxyUnavailable, RemoteError
-from rclaser.components.runtime.session import SessionError, client_config, open_session
+from rclaser.components.runtime.session import SessionError, open_session
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.codec import DecodeError
 from rclaser.interfaces.keys import check_name
 
-from .bus import add_session_args, remote
+from .bus import add_session_args, remote, tool_config
 
 FASTER, SLOWER, LEFT, RIGHT, STOP, QUIT = "faster", "slower", "left", "right", "stop", "quit"
 
@@ -392,7 +392,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         parser.error(str(exc))
     try:
-        zc = client_config(connect=args.connect, listen=args.listen, scouting=not args.no_scouting)
+        zc = tool_config(args)
     except Exception as exc:
         parser.error(f"bad Zenoh endpoint: {exc}")
     for sig in (signal.SIGTERM, signal.SIGHUP):

@@ -49,7 +49,7 @@ ZENOH_PARAMS: tuple[Param, ...] = (
 
 RUNTIME_PARAMS: tuple[Param, ...] = (
     Param("Name", "str", "", "component name on the bus (key chunk); default: the component's own name"),
-    Param("Host", "str", "", "the host it runs on, as a deployment names it (rc-deploy up sets it); default: "
+    Param("HostName", "str", "", "the host it runs on, as a deployment names it (rc-deploy up sets it); default: "
           "the machine's hostname"),
     Param("Period", "int", None, "compute() period, ms (0 = event-driven only)", min=0, max=3_600_000,
           editable=True),

@@ -100,7 +100,7 @@ class CommonBehaviorServant:
             gauges=list(gauges), gaugeValues=np.array(list(gauges.values()), np.float64),
             component=self.rt.name,
             state=self.rt.state,
-            host=self.rt.cfg["Host"] or socket.gethostname(),
+            host=self.rt.cfg["HostName"] or socket.gethostname(),
             pid=os.getpid(),
             wallNs=time.time_ns(),
             uptimeS=self.rt.clock.monotonic() - self.rt.started_at,

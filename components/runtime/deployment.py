@@ -22,6 +22,9 @@ process, simulated clock) and by a component given ``--deployment FILE``.
         host: laptop1              # with hosts: the host it runs on
         requires: [simulator]      # optional: components (by bus name) alive before it starts
         restart: on-failure        # optional: never | on-failure (default) | always, with back-off
+      - tool: rc-calibrate         # a tool of this project, supervised like a component (never in
+        name: calibration          # lockstep runs): its name, its arguments (run in this file's
+        args: [../conf/sim-laserrgbd.conf, --port, "8081"]   # folder; the bus options are added)
 
 A ``.conf`` that sets a shared key to another value is an error naming both places. Errors
 are ``DeploymentError`` naming the file and the key.
@@ -51,15 +54,23 @@ class DeploymentError(ValueError):
 
 @dataclass(frozen=True)
 class ComponentEntry:
-    """One component of a deployment: its console script, its .conf, its own overrides."""
+    """One component of a deployment: its console script, its .conf, its own overrides (or, for a tool,
+    its name and arguments, ``conf`` None)."""
 
     command: str
-    conf: Path
+    conf: Path | None
     overrides: tuple[Entry, ...] = ()
     lockstep: bool = True
     host: str = ""
     requires: tuple[str, ...] = ()
     restart: str = "on-failure"
+    name: str = ""
+    args: tuple[str, ...] = ()
+
+    @property
+    def is_tool(self) -> bool:
+        """A tool (rc-calibrate, ...) rather than a component."""
+        return self.conf is None
 
 
 @dataclass(frozen=True)
@@ -239,14 +250,28 @@ def _hosts(doc: Any, *, path: Path) -> tuple[Host, ...]:
 
 
 def _component(item: Any, *, where: str, path: Path, lines: dict, index: int, hosts: set[str]) -> ComponentEntry:
-    allowed = {"command", "conf", "set", "lockstep", "host", "requires", "restart"}
-    if not isinstance(item, dict) or "command" not in item or "conf" not in item or set(item) - allowed:
+    common = {"host", "requires", "restart"}
+    is_tool = isinstance(item, dict) and "tool" in item
+    if is_tool:
+        if set(item) - {"tool", "name", "args", *common} or not isinstance(item.get("name"), str) \
+                or not isinstance(item.get("args", []), list):
+            raise DeploymentError(f"{where}: expected {{tool: COMMAND, name: NAME[, args: [ARG, ...]][, host: HOST]"
+                                  "[, requires: [NAME, ...]][, restart: never|on-failure|always]}")
+        try:
+            keys.check_name(item["name"])
+        except ValueError as exc:
+            raise DeploymentError(f"{where}.name: {exc}") from None
+    elif not isinstance(item, dict) or "command" not in item or "conf" not in item \
+            or set(item) - {"command", "conf", "set", "lockstep", *common}:
         raise DeploymentError(f"{where}: expected {{command: NAME, conf: FILE[, set: {{KEY: VALUE}}][, lockstep: "
-                              "false][, host: HOST][, requires: [NAME, ...]][, restart: never|on-failure|always]}")
-    conf = (path.parent / str(item["conf"])).resolve()
-    if not conf.is_file():
-        raise DeploymentError(f"{where}.conf: no such file {conf}")
-    lockstep = item.get("lockstep", True)
+                              "false][, host: HOST][, requires: [NAME, ...]][, restart: never|on-failure|always]} "
+                              "or {tool: COMMAND, name: NAME, args: [...]}")
+    conf = None
+    if not is_tool:
+        conf = (path.parent / str(item["conf"])).resolve()
+        if not conf.is_file():
+            raise DeploymentError(f"{where}.conf: no such file {conf}")
+    lockstep = item.get("lockstep", not is_tool)
     if not isinstance(lockstep, bool):
         raise DeploymentError(f"{where}.lockstep: expected true or false")
     host = str(item.get("host") or "")
@@ -262,6 +287,9 @@ def _component(item: Any, *, where: str, path: Path, lines: dict, index: int, ho
         raise DeploymentError(f"{where}.restart: expected one of {', '.join(RESTART)}")
     overrides = _entries(item.get("set"), where=f"{where}.set", path=path, lines=lines,
                          prefix=("components", str(index), "set"), shared=False)
+    if is_tool:
+        return ComponentEntry(str(item["tool"]), None, (), False, host, tuple(requires), restart, item["name"],
+                              tuple(map(str, item.get("args") or [])))
     return ComponentEntry(str(item["command"]), conf, overrides, lockstep, host, tuple(requires), restart)
 
 
@@ -286,6 +314,11 @@ def check_deployment(dep: Deployment, *, overrides: Iterable[Entry] = ()) -> lis
     a ``requires`` naming no component of the file)."""
     names = []
     for entry in dep.components:
+        if entry.is_tool:
+            if entry.name in names:
+                raise DeploymentError(f"{dep.path}: two components named {entry.name!r}")
+            names.append(entry.name)
+            continue
         worker = worker_class(entry.command)
         try:
             cfg = config_of(worker, dep.conf_of(entry, overrides=overrides))

@@ -7,7 +7,7 @@ Simulated time advances as fast as the machine allows, and a run depends only on
 inputs (the world, the seeds, the components) -- not on CPU speed.
 
 ``Lockstep.from_deployment`` builds the robot from the same deployment YAML, ``.conf``
-files and InnerModel that ``rc-launch`` starts as processes (``deploy/local.yaml`` is the
+files and InnerModel that ``rc-launch`` starts as processes (``deploy/sim/robot.yaml`` is the
 simulated robot, live or in lockstep), with a run's own overrides: per-component keys,
 shared settings (the world, a seed) and the cameras' image size.
 """
@@ -78,7 +78,7 @@ class Lockstep:
         run_settings = [Entry(k, conf_text(v), None, origin="lockstep settings", shared=True, folder=here)
                         for k, v in (settings or {}).items()]
         for entry in dep.components:
-            if not entry.lockstep:
+            if not entry.lockstep or entry.is_tool:
                 continue
             worker = worker_class(entry.command)
             conf = dep.conf_of(entry)

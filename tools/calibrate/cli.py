@@ -25,6 +25,7 @@ import contextlib
 import json
 import logging
 import math
+import signal
 import sys
 import time
 from collections import defaultdict
@@ -35,8 +36,9 @@ from innermodel import InnerModelError
 from rclaser.components.laserrgbd.params import load_settings
 from rclaser.components.laserrgbd.worker import LaserRGBD
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT
-from rclaser.components.runtime.component_conf import load_config
+from rclaser.components.runtime.component_conf import config_of
 from rclaser.components.runtime.conf import ConfigError
+from rclaser.components.runtime.main import component_conf
 from rclaser.tools.bus import add_session_args, open_tool_session
 
 from .frames import CameraFrame, FrameError, load_frame, median_frame
@@ -53,9 +55,10 @@ def _footprint(text: str) -> tuple[float, float]:
     return w, d
 
 
-def load_session(conf: str, frame_args: Sequence[str]) -> CalibrationSession:
-    """The session of a .conf with its frames (median per camera); ConfigError / FrameError / InnerModelError."""
-    cfg = load_config(LaserRGBD, conf)
+def load_session(conf: str, frame_args: Sequence[str], *, deployment: str | None = None) -> CalibrationSession:
+    """The session of a .conf (with a deployment's shared settings) with its frames (median per camera);
+    ConfigError / FrameError / InnerModelError."""
+    cfg = config_of(LaserRGBD, component_conf(conf, deployment=deployment))
     session = CalibrationSession(cfg, load_settings(cfg))
     by_node: dict[str, list[CameraFrame]] = defaultdict(list)
     for arg in frame_args:
@@ -116,6 +119,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--footprint", type=_footprint, default=DEFAULT_FOOTPRINT, metavar="W,D",
                         help="the robot's footprint drawn, width (X) and depth (Z) mm (default %(default)s)")
     parser.add_argument("--seconds", type=float, default=0.0, help="serve this long, then exit (0: until Ctrl-C)")
+    parser.add_argument("--deployment", metavar="FILE", help="a deployment YAML whose shared settings apply to CONF "
+                        "(as laserrgbd gets them: its InnerModelPath, ...)")
     add_session_args(parser)
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s rc-calibrate %(levelname)s %(message)s",
@@ -125,7 +130,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.auto and not args.frame:
         parser.error("--auto needs --frame (the frames to calibrate from)")
     try:
-        session = load_session(args.conf, args.frame)
+        session = load_session(args.conf, args.frame, deployment=args.deployment)
         if args.reference and args.reference not in session.frames:
             raise FrameError(f"--reference {args.reference}: no frame of that camera")
     except (ConfigError, FrameError, InnerModelError) as exc:
@@ -168,6 +173,7 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
     logging.getLogger("rc-calibrate").info("%s, %d cameras (%s)", "live" if live else "offline",
                                            len(session.cameras), ", ".join(session.cameras))
     end = time.monotonic() + args.seconds if args.seconds > 0 else math.inf
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # a supervisor's stop: as Ctrl-C, exit 0
     try:
         while time.monotonic() < end:
             time.sleep(0.2)  # live frames: at most 5 redraws a second

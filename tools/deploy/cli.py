@@ -3,11 +3,15 @@
     rc-deploy up FILE [--host NAME] [--seconds N] [--console] [--log-dir DIR] [--router EP]
     rc-deploy status [FILE] [--robot NAME] [--connect EP ...] [--json]
     rc-deploy down FILE [--host NAME]
+    rc-deploy run NAME [CONF] [--deployment FILE] [--host NAME]    (deploy/run NAME [CONF])
 
 ``up`` runs a host's router and supervises its components (start by dependency, restart with back-off,
 a log file each, reverse-order stop on Ctrl-C); ``status`` lists every live component of the robot on
 the network (from any host) with its host, uptime, rates, drops, and each host's clock offset; ``down``
-stops a host's ``up`` (or, if that supervisor died, its components) from another terminal. The file
+stops a host's ``up`` (or, if that supervisor died, its components) from another terminal; ``run`` runs
+one component (or tool) of a deployment in this terminal exactly as ``up`` runs it (its shipped
+``.conf``, or CONF instead), so it can be stopped and restarted by hand (Ctrl-C stops it; a supervisor
+does not restart a component that exited cleanly). The file
 format is documented in components/runtime/deployment.py; deploy/README.md shows the shipped ones.
 Exit status: 0 clean, 1 a component failed (or, for down, nothing was running), 2 a bad file or
 command line, a router that cannot listen.
@@ -24,13 +28,14 @@ import sys
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, replace
+from pathlib import Path
 
 from rclaser.components.runtime.deployment import Deployment, DeploymentError, check_deployment, load_deployment
 from rclaser.components.runtime.session import SessionError, client_config, open_session
 
 from .netstatus import clock_warnings, network_status, render
 from .secure import tool_session_config
-from .supervisor import STOP_TIMEOUT_S, Supervisor, command_path, state_dir
+from .supervisor import STOP_TIMEOUT_S, Supervisor, command_path, component_argv, state_dir
 
 
 def _host(dep: Deployment, name: str | None, prog: str) -> str:
@@ -149,6 +154,46 @@ def cmd_down(args: argparse.Namespace, prog: str) -> int:
     return 0
 
 
+#: the deployment ``run`` uses unless --deployment or $RC_DEPLOYMENT says otherwise
+DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[2] / "deploy" / "sim" / "robot.yaml"
+
+
+def cmd_run(args: argparse.Namespace, prog: str) -> int:
+    try:
+        dep = load_deployment(args.deployment)
+        host = args.host or ""
+        names = check_deployment(dep)
+    except DeploymentError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    listing = "\n".join(f"  {n:<16} {e.command} {' '.join(e.args) if e.is_tool else e.conf}"
+                        + (f"  (host {e.host})" if e.host else "") for n, e in zip(names, dep.components, strict=True))
+    if not args.name:
+        print(f"components of {dep.path} (deploy/run NAME [CONF] runs one):\n{listing}")
+        return 0
+    if args.name not in names:
+        print(f"{prog}: no component {args.name!r} in {dep.path}; its components:\n{listing}", file=sys.stderr)
+        return 2
+    entry = dep.components[names.index(args.name)]
+    if args.conf:
+        if entry.is_tool:
+            print(f"{prog}: {args.name} is a tool: it takes no .conf", file=sys.stderr)
+            return 2
+        entry = replace(entry, conf=Path(args.conf).resolve())
+    if entry.host and not host:
+        host = entry.host
+    argv = component_argv(dep, entry, host=host)
+    if args.help:
+        print(f"deploy/run {args.name}: runs, from {sys.prefix},\n  {' '.join(argv)}\n"
+              f"with the .conf {entry.conf or '(a tool: none)'} of the deployment {dep.path}\n"
+              f"(another .conf: deploy/run {args.name} CONF; another deployment: --deployment FILE or "
+              f"$RC_DEPLOYMENT).\nThe component's own help follows.\n", flush=True)
+        argv = [argv[0], "--help"]
+    os.chdir(dep.path.parent) if entry.is_tool else None
+    os.execv(argv[0], argv)
+    return 0  # not reached
+
+
 def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
     """Console entry point."""
     parser = argparse.ArgumentParser(prog=prog, description=__doc__,
@@ -172,12 +217,22 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
     down = sub.add_parser("down", help="stop a host's components (the supervisor started by up)")
     down.add_argument("file", help="the deployment YAML file")
     down.add_argument("--host", help="which host of the file")
+    run = sub.add_parser("run", add_help=False,
+                         help="run one component of a deployment here, as up runs it (deploy/run)")
+    run.add_argument("name", nargs="?", help="its name on the bus (none: list the deployment's components)")
+    run.add_argument("conf", nargs="?", help="another .conf instead of the shipped one")
+    run.add_argument("--deployment", default=os.environ.get("RC_DEPLOYMENT") or str(DEFAULT_DEPLOYMENT),
+                     help="the deployment file (default $RC_DEPLOYMENT, else deploy/sim/robot.yaml)")
+    run.add_argument("--host", help="the host it runs as (default: the host the file gives it)")
+    run.add_argument("-h", "--help", action="store_true", help="say what it runs, then the component's help")
     args = parser.parse_args(argv)
-    from pathlib import Path
 
     if getattr(args, "log_dir", None):
         args.log_dir = Path(args.log_dir)
-    return {"up": cmd_up, "status": cmd_status, "down": cmd_down}[args.cmd](args, prog)
+    if args.cmd == "run" and args.help and not args.name:
+        run.print_help()
+        args.help = False
+    return {"up": cmd_up, "status": cmd_status, "down": cmd_down, "run": cmd_run}[args.cmd](args, prog)
 
 
 if __name__ == "__main__":

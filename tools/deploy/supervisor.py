@@ -3,7 +3,7 @@
 It runs the host's Zenoh router (the deployment's ``router``, or ``hosts.NAME.router`` linked to the
 routers of ``hosts.NAME.links``), then starts each component of the host as soon as the components it
 ``requires`` are alive on the bus (their liveliness tokens, from any host), each as
-``COMMAND CONF --deployment FILE --set Host=NAME ...`` in its own process group, its output appended to a
+``COMMAND CONF --deployment FILE --set HostName=NAME ...`` in its own process group, its output appended to a
 log file of its own (or to this terminal with ``console``). A component that exits is restarted per its
 ``restart`` policy with back-off (1 s doubling to 30 s, reset after 30 s up), each restart counted and
 logged. Ctrl-C / SIGTERM (or ``rc-deploy down``) stops the components in reverse start order (commanders
@@ -61,6 +61,22 @@ def command_path(name: str) -> str:
     return found
 
 
+def component_argv(dep: Deployment, entry: ComponentEntry, *, host: str = "") -> list[str]:
+    """The command line a supervisor runs a component (or tool) of ``dep`` with, on ``host``:
+    ``COMMAND CONF --deployment FILE [--set KEY=VALUE ...]`` (a tool: ``COMMAND ARGS`` and the bus options,
+    run in the file's folder)."""
+    router = dep.router_of(entry)
+    if entry.is_tool:
+        bus = ["--connect", router, "--no-scouting"] if router else []
+        return [command_path(entry.command), *entry.args, *bus, *(["--robot", dep.robot] if dep.robot else [])]
+    sets = [f"--set={e.key}={e.value}" for e in entry.overrides]
+    if router:
+        sets.append(f"--set=Zenoh.Connect={router}")
+    if host:
+        sets.append(f"--set=HostName={host}")
+    return [command_path(entry.command), str(entry.conf), "--deployment", str(dep.path), *sets]
+
+
 @dataclass
 class Child:
     """One supervised component."""
@@ -115,13 +131,7 @@ class Supervisor:
         print(f"{self.prefix} {text}", flush=True)
 
     def _argv(self, entry: ComponentEntry) -> list[str]:
-        sets = [f"--set={e.key}={e.value}" for e in entry.overrides]
-        router = self.dep.router_of(entry)
-        if router:
-            sets.append(f"--set=Zenoh.Connect={router}")
-        if self.host:
-            sets.append(f"--set=Host={self.host}")
-        return [command_path(entry.command), str(entry.conf), "--deployment", str(self.dep.path), *sets]
+        return component_argv(self.dep, entry, host=self.host)
 
     # ------------------------------------------------------------------ processes
     def _start(self, child: Child, now: float) -> None:
@@ -134,13 +144,15 @@ class Supervisor:
         out = child.log if child.log is not None else None
         # its own process group: a Ctrl-C in the terminal reaches the supervisor only, which then
         # stops the components one by one in reverse order
-        child.proc = subprocess.Popen(child.argv, process_group=0, stdout=out, stderr=out)
+        child.proc = subprocess.Popen(child.argv, process_group=0, stdout=out, stderr=out,
+                                      cwd=self.dep.path.parent if child.entry.is_tool else None)
         child.started_at = now
         if child not in self.started:
             self.started.append(child)
         where = f", log {child.log_path}" if child.log_path else ""
         again = f" (restart {child.restarts})" if child.restarts else ""
-        self.say(f"started {child.name}: {child.entry.command} {child.entry.conf} (pid {child.proc.pid}){again}{where}")
+        what = " ".join(child.entry.args) if child.entry.is_tool else child.entry.conf
+        self.say(f"started {child.name}: {child.entry.command} {what} (pid {child.proc.pid}){again}{where}")
         self._write_state()
 
     def _reap(self, child: Child, now: float) -> None:
