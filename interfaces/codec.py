@@ -44,9 +44,19 @@ def ros_name(cls: type) -> str:
     return f"{module.lower()}/msg/{name}"
 
 
-def envelope(cls: type) -> bytes:
-    """The attachment naming a message class and version."""
-    return f"{cls.WIRE_NAME}@{cls.WIRE_VERSION}".encode("ascii")
+def envelope(cls: type, *, sender: str = "") -> bytes:
+    """The attachment naming a message class and version (``Module/Type@N``), and for a request the name of
+    its sender after a space (``Module/Type@N navigator``: a base arbitrates its commanders by it)."""
+    text = f"{cls.WIRE_NAME}@{cls.WIRE_VERSION}"
+    return (f"{text} {sender}" if sender else text).encode("ascii")
+
+
+def envelope_sender(attachment: bytes | None) -> str:
+    """The sender an attachment names ('' if none)."""
+    if not attachment:
+        return ""
+    _, _, sender = bytes(attachment).partition(b" ")
+    return sender.decode("ascii", errors="replace")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,12 +133,12 @@ def _from_ros(cls: type, ros: object) -> object:
     return cls(**values)
 
 
-def encode(msg: object) -> tuple[bytes, bytes]:
-    """Encode a message dataclass: returns (CDR payload, attachment)."""
+def encode(msg: object, *, sender: str = "") -> tuple[bytes, bytes]:
+    """Encode a message dataclass: returns (CDR payload, attachment naming its type and ``sender``)."""
     cls = type(msg)
     if getattr(cls, "WIRE_NAME", None) not in REGISTRY:
         raise TypeError(f"{cls.__name__} is not a registered wire message")
-    return bytes(_typestore().serialize_cdr(_to_ros(msg), ros_name(cls))), envelope(cls)
+    return bytes(_typestore().serialize_cdr(_to_ros(msg), ros_name(cls))), envelope(cls, sender=sender)
 
 
 def parse_envelope(attachment: bytes | None) -> tuple[str, int]:
@@ -136,7 +146,7 @@ def parse_envelope(attachment: bytes | None) -> tuple[str, int]:
     if not attachment:
         raise DecodeError("?", "envelope", "the payload has no type attachment")
     try:
-        name, _, version = bytes(attachment).decode("ascii").rpartition("@")
+        name, _, version = bytes(attachment).partition(b" ")[0].decode("ascii").rpartition("@")
         return name, int(version)
     except (UnicodeDecodeError, ValueError):
         raise DecodeError("?", "envelope", f"garbled type attachment {bytes(attachment)[:60]!r}") from None

@@ -72,12 +72,13 @@ def test_the_deployment_states_shared_settings_once(tmp_path):
     dep = load_deployment(LOCAL)
     assert [c.command for c in dep.components][:2] == ["simulator", "camerargbd-sim"]
     assert {e.key: e.value for e in dep.settings}["World"] == "arena5x5"
-    for entry in dep.components:  # no .conf restates the world or the InnerModel
+    for entry in (e for e in dep.components if not e.is_tool):  # no .conf restates the world or the InnerModel
         assert "World" not in load_conf(entry.conf).entries and "InnerModelPath" not in load_conf(entry.conf).entries
     conf = dep.conf_of(dep.components[1])
     assert conf.entries["World"].value == "arena5x5" and conf.entries["Zenoh.Connect"].value == dep.router
     assert conf.folder_of("InnerModelPath") == LOCAL.parent  # relative to the deployment file
-    assert [c.command for c in dep.components][-3:] == ["navigator", "mission", "sim-viewer"]
+    assert [c.command for c in dep.components][-4:] == ["navigator", "mission", "sim-viewer", "rc-calibrate"]
+    assert dep.robot == "sim" and conf.entries["Zenoh.Namespace"].value == "sim"
     wander = next(c for c in load_deployment(WANDER).components if c.command == "wander")
     assert worker_class("wander").NAME == "wander" and worker_class("navigator").NAME == "navigator"
     with pytest.raises(DeploymentError, match="is a tool, not a component"):

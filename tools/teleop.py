@@ -410,7 +410,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def run(session: zenoh.Session, args: argparse.Namespace) -> int:
     """Teleop on an open session; stops the base however the key loop ends."""
-    proxy = remote(session, DifferentialRobotPrx, args.base, timeout_s=args.timeout)
+    proxy = remote(session, DifferentialRobotPrx, args.base, timeout_s=args.timeout, sender="rc-teleop")
     state = TeleopState(adv_step=args.adv_step, rot_step=args.rot_step, max_adv=args.max_adv, max_rot=args.max_rot)
     link = BaseLink(proxy, rate_hz=args.rate)
     line = StatusLine(sys.stdout)

@@ -20,7 +20,8 @@ from collections.abc import Sequence
 import serial
 
 from rclaser.components.lib.base_command import CommandLimits, CommandShaper, Odometer
-from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.lib.base_guard import GUARD_PARAMS, guard_of
+from rclaser.components.runtime import Config, Param, Worker, current_caller, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, EMERGENCY_STOP, ESTOP_COMPONENT, GENERIC_BASE, Interface
 
@@ -89,6 +90,7 @@ class DifferentialRobotSerial(Worker):
         Param("RobotID", "str", "robot", "the InnerModel node of the base (header.nodeId of its state)"),
         Param("RetryMinMs", "int", 200, "first reopen after the line failed, ms (doubling)", min=10),
         Param("RetryMaxMs", "int", 5000, "longest wait between reopens, ms", min=10),
+        *GUARD_PARAMS,
     )
     #: RoboComp's spellings of the keys
     ALIASES = {f"DifferentialRobot.{k}": k for k in ("Device", "Baudrate", "WatchdogMs", "WheelRadius", "AxleLength",
@@ -125,7 +127,8 @@ class DifferentialRobotSerial(Worker):
         self.mutex = threading.RLock()
         self.wheels = WheelOdometry(self.mech, modulo=self.protocol.counts_modulo)
         self.mode, self.flags = "disconnected", ()
-        self.estop = False
+        self.guard = guard_of(cfg, name=self.rt.name, log=self.log, count=self.rt.stats.count)
+        self.estop = self.guard.estop  # latched: a restarted driver comes back stopped
         self.halted = True  # the watchdog's stop was sent (nothing commanded yet)
         self.stop_now = threading.Event()  # a stop to send at once
         self.resume = False
@@ -151,6 +154,7 @@ class DifferentialRobotSerial(Worker):
     def update_gauges(self) -> None:
         """The base's mode as a gauge (1 when driveable)."""
         self.rt.stats.gauge("base/driveable", float(self.mode in ("safe", "full", "running")))
+        self.guard.update_gauges(self.rt.stats.gauge)
 
     # ------------------------------------------------------------------ the serial thread
     def _run(self) -> None:
@@ -269,19 +273,20 @@ class DifferentialRobotSerial(Worker):
 
     def setSpeedBase(self, request: m.TSpeedBase) -> None:
         """Command speeds (mm/s, rad/s clockwise), clamped (counted) and ramped; feeds the watchdog. Refused
-        while the emergency stop is engaged."""
-        if self.estop:
-            self.rt.stats.count("base/refused_estop")
-            raise RuntimeError("emergency stop engaged: setEmergencyStop(false) releases it")
+        while the emergency stop is engaged, and from a commander other than the one holding the base
+        (components/lib/base_guard.py)."""
         with self.mutex:
+            self.guard.admit(current_caller(), now_s=time.monotonic())
             kept = self.shaper.command(float(request.adv), float(request.rot), now_s=time.monotonic())
             self.halted = False
         if kept != (request.adv, request.rot):
             self.rt.stats.count("base/clamped")
 
     def stopBase(self) -> None:
-        """Stop at once (a zero-speed command, no ramp)."""
+        """Stop at once (a zero-speed command, no ramp); from a commander not holding the base: ignored."""
         with self.mutex:
+            if not self.guard.stop_from(current_caller(), now_s=time.monotonic()):
+                return
             self.shaper.halt()
         self.stop_now.set()
 
@@ -307,13 +312,11 @@ class DifferentialRobotSerial(Worker):
 
     # ------------------------------------------------------------------ EmergencyStop
     def setEmergencyStop(self, request: m.TEmergencyStop) -> None:
-        """Engage (latched: stopped at once, commands refused) or release."""
-        if bool(request.engaged) != self.estop:
-            self.log.warning("emergency stop %s%s", "ENGAGED" if request.engaged else "released",
-                             f": {request.reason}" if request.reason else "")
-            self.rt.stats.count("estop/engaged" if request.engaged else "estop/released")
+        """Engage (latched on disk: stopped at once, commands refused, still engaged after a restart) or
+        release (nothing resumes: the base waits for a fresh command)."""
         with self.mutex:
-            self.estop = bool(request.engaged)
+            self.guard.set_estop(bool(request.engaged), reason=request.reason, caller=current_caller())
+            self.estop = self.guard.estop
             if self.estop:
                 self.shaper.halt()
         if self.estop:

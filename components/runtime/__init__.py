@@ -5,7 +5,7 @@ Import what a worker needs from here; ``zenoh_runtime`` (and ``session``) are th
 modules that import Zenoh, and they are loaded only by ``run_component``.
 """
 
-from .api import Arrival, Publisher, Runtime, Subscription, Worker
+from .api import Arrival, Publisher, Runtime, Subscription, Worker, current_caller
 from .conf import Config, ConfigError, Param
 from .proxies import (
     CameraRGBDSimplePrx,
@@ -34,4 +34,4 @@ def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> in
 __all__ = ["Arrival", "CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
            "GenericBasePrx", "JointMotorPrx", "LaserPrx", "NavigationControlPrx", "Param", "PointCloudPrx",
            "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription",
-           "TrajectoryRobot2DPrx", "Worker", "run_component"]
+           "TrajectoryRobot2DPrx", "Worker", "current_caller", "run_component"]

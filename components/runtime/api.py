@@ -17,6 +17,7 @@ queryables, tokens) is undeclared only after its ``stop()``.
 from __future__ import annotations
 
 import abc
+import contextvars
 import dataclasses
 import logging
 import threading
@@ -59,6 +60,15 @@ RUNTIME_PARAMS: tuple[Param, ...] = (
 )
 
 P = TypeVar("P", bound=Prx)
+
+_CALLER: contextvars.ContextVar[str] = contextvars.ContextVar("rclaser_caller", default="")
+
+
+def current_caller() -> str:
+    """Inside a servant's method: the name of the component (or tool) that called it, '' if unnamed. Not
+    authentication (the secure profile's access control is): a base's arbitration of well-behaved
+    commanders."""
+    return _CALLER.get()
 
 #: a drop reason is logged at most once per this many seconds (counted always)
 DROP_LOG_EVERY_S = 10.0
@@ -347,14 +357,20 @@ class Runtime(abc.ABC):
             self.log.warning("dropped (%s, %d so far): %s", reason, n, detail)
 
     # ------------------------------------------------------------------ shared by the transports
-    def call_servant(self, method: Method, handler: Callable[..., Any], request: object) -> object:
+    def call_servant(self, method: Method, handler: Callable[..., Any], request: object, *,
+                     caller: str = "") -> object:
         """Run one RPC under the lock: ``handler()`` for an Empty request, ``handler(request)``
-        otherwise; the response message (Empty for None). TypeError for a wrong return type,
-        RuntimeError once the component is stopping; the servant's own errors pass through."""
+        otherwise, ``caller`` (the sender its request names) readable by the servant as
+        ``current_caller()``; the response message (Empty for None). TypeError for a wrong return
+        type, RuntimeError once the component is stopping; the servant's own errors pass through."""
         with self.lock:
             if self.closing:
                 raise RuntimeError(f"{self.name} is stopping")
-            result = handler() if method.request is m.Empty else handler(request)
+            token = _CALLER.set(caller)
+            try:
+                result = handler() if method.request is m.Empty else handler(request)
+            finally:
+                _CALLER.reset(token)
         if result is None:
             result = m.Empty()
         if not isinstance(result, method.response):

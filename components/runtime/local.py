@@ -127,8 +127,8 @@ class LocalBus:
 class LocalCaller(Caller):
     """Proxy calls go straight to the servant's runtime on the bus (``ProxyUnavailable`` if none)."""
 
-    def __init__(self, bus: LocalBus, interface: Interface, component: str) -> None:
-        super().__init__(interface, keys.check_name(component))
+    def __init__(self, bus: LocalBus, interface: Interface, component: str, *, sender: str = "") -> None:
+        super().__init__(interface, keys.check_name(component), sender=sender)
         self.bus = bus
 
     def invoke(self, method: Method, request: object) -> object:
@@ -140,7 +140,7 @@ class LocalCaller(Caller):
         if self.bus.use_codec:  # as on the wire: float32 fields rounded, validate() run
             request = codec.decode(*codec.encode(request), method.request)
         try:
-            result = rt.call_servant(method, getattr(servant, method.name), request)
+            result = rt.call_servant(method, getattr(servant, method.name), request, caller=self.sender)
         except Exception as exc:
             raise RemoteError(f"{self.component}.{method.name}: {type(exc).__name__}: {exc}") from exc
         if self.bus.use_codec:
@@ -182,7 +182,7 @@ class LocalRuntime(Runtime):
         return LocalPublisher(self, interface, stream)
 
     def _caller(self, interface: Interface, component: str) -> Caller:
-        return LocalCaller(self.bus, interface, component)
+        return LocalCaller(self.bus, interface, component, sender=self.name)
 
     def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, Arrival, str], None],
                    max_bytes: Callable[[str], int | None], *, wanted: bool = False) -> Callable[[], None]:

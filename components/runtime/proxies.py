@@ -43,8 +43,9 @@ class ProxyUnavailable(RuntimeError):
 class Caller(abc.ABC):
     """Carries checked requests of one interface to one component."""
 
-    def __init__(self, interface: Interface, component: str) -> None:
+    def __init__(self, interface: Interface, component: str, *, sender: str = "") -> None:
         self.interface, self.component = interface, component
+        self.sender = sender  # who calls: the calling component's (or tool's) name, '' for nobody in particular
 
     def call(self, method_name: str, request: object | None = None) -> Any:
         """Call a method by name with its request message (None: the method's default request);

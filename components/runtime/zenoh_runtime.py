@@ -51,13 +51,13 @@ class ZenohCaller(Caller):
     """Proxy calls as Zenoh queries (ProxyUnavailable after ``timeout_s``)."""
 
     def __init__(self, session: zenoh.Session, interface: Interface, component: str, *,
-                 timeout_s: float = 1.0) -> None:
-        super().__init__(interface, keys.check_name(component))
+                 timeout_s: float = 1.0, sender: str = "") -> None:
+        super().__init__(interface, keys.check_name(component), sender=sender)
         self.session, self.timeout_s = session, timeout_s
 
     def invoke(self, method: Method, request: object) -> object:
         """One query; the first reply decoded as the method's response."""
-        payload, attachment = codec.encode(request)
+        payload, attachment = codec.encode(request, sender=self.sender)
         key = keys.member_key(self.component, self.interface.name, method.name)
         for reply in self.session.get(key, payload=payload, attachment=attachment, timeout=self.timeout_s):
             if reply.ok is None:
@@ -72,9 +72,10 @@ class ZenohCaller(Caller):
                                f"on {key} within {self.timeout_s:g} s")
 
 
-def remote(session: zenoh.Session, cls: type[P], component: str, *, timeout_s: float = 1.0) -> P:
-    """A typed proxy on a session of a tool (``remote(s, CommonBehaviorPrx, "laserrgbd").getState()``)."""
-    return cls(ZenohCaller(session, cls.INTERFACE, component, timeout_s=timeout_s))
+def remote(session: zenoh.Session, cls: type[P], component: str, *, timeout_s: float = 1.0, sender: str = "") -> P:
+    """A typed proxy on a session of a tool (``remote(s, CommonBehaviorPrx, "laserrgbd").getState()``);
+    ``sender``: the tool's name, as the servant sees its caller (``rc-teleop``: a base's commander)."""
+    return cls(ZenohCaller(session, cls.INTERFACE, component, timeout_s=timeout_s, sender=sender))
 
 
 class ZenohRuntime(Runtime):
@@ -104,13 +105,14 @@ class ZenohRuntime(Runtime):
                 payload = query.payload.to_bytes() if query.payload is not None else b""
                 attachment = query.attachment.to_bytes() if query.attachment is not None else None
                 request = codec.decode(payload, attachment, method.request)
+                caller = codec.envelope_sender(attachment)
             except codec.DecodeError as exc:
                 self.stats.count(f"dropped/decode/{counter}")
                 self.log.warning("dropped a %s request: %s", counter, exc)
                 query.reply_err(str(exc).encode())
                 return
             try:
-                payload, attachment = codec.encode(self.call_servant(method, handler, request))
+                payload, attachment = codec.encode(self.call_servant(method, handler, request, caller=caller))
             except Exception as exc:  # the servant's failure goes back to the caller, not up
                 self.stats.count(f"errors/{counter}")
                 self.log.warning("%s failed: %s: %s", counter, type(exc).__name__, exc)
@@ -125,7 +127,8 @@ class ZenohRuntime(Runtime):
         return ZenohPublisher(self, interface, stream)
 
     def _caller(self, interface: Interface, component: str) -> Caller:
-        return ZenohCaller(self.session, interface, component, timeout_s=self.cfg["ProxyTimeoutMs"] / 1000)
+        return ZenohCaller(self.session, interface, component, timeout_s=self.cfg["ProxyTimeoutMs"] / 1000,
+                           sender=self.name)
 
     def _subscribe(self, key: str, cls: type, counter: str, deliver: Callable[[object, Arrival, str], None],
                    max_bytes: Callable[[str], int | None], *, wanted: bool = False) -> Callable[[], None]:

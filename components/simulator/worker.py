@@ -17,12 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from rclaser.components.lib.base_guard import GUARD_PARAMS, guard_of
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT, WorldError, check_world, load_world
 from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
 from rclaser.components.lib.world.picture import top_down_png
-from rclaser.components.runtime import Config, Param, Worker, run_component
+from rclaser.components.runtime import Config, Param, Worker, current_caller, run_component
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, GENERIC_BASE, SIMULATOR
+from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, EMERGENCY_STOP, ESTOP_COMPONENT, GENERIC_BASE, SIMULATOR
 
 from .base import BaseLimits
 from .sim import Simulation
@@ -37,7 +38,8 @@ class SimulatorWorker(Worker):
     HELP = ("Simulate a world with moving people and a differential robot (DifferentialRobot, ground truth). "
             "`simulator --check WORLD` validates a world file, shipped name or barn:N and exits 0 or 2.")
     DEFAULT_PERIOD_MS = 20
-    IMPLEMENTS = ((DIFFERENTIAL_ROBOT, "DifferentialRobot"), (SIMULATOR, "Simulator"))
+    IMPLEMENTS = ((DIFFERENTIAL_ROBOT, "DifferentialRobot"), (SIMULATOR, "Simulator"),
+                  (EMERGENCY_STOP, "EmergencyStop"))
     PARAMS = (
         *WORLD_PARAMS,
         Param("Seed", "int", 0, "random seed (people, odometry noise); a lockstep run depends only on it"),
@@ -53,6 +55,7 @@ class SimulatorWorker(Worker):
         Param("GoalTolerance", "float", 300.0, "a goal is reached within this distance, mm", min=1),
         Param("GoalTimeout", "float", 120.0, "a goal not reached within this time failed, s", min=1),
         Param("PicturePath", "path", "", "write a top-down PNG of the world, path and goals here at exit"),
+        *GUARD_PARAMS,
     )
 
     @classmethod
@@ -85,6 +88,8 @@ class SimulatorWorker(Worker):
         self.base_pub = self.rt.publisher(GENERIC_BASE, "pushBaseState")
         self.truth_pub = self.rt.publisher(SIMULATOR, "pushGroundTruth")
         self.collision_pub = self.rt.publisher(SIMULATOR, "pushCollision")
+        self.guard = guard_of(cfg, name=self.rt.name, log=self.log, count=self.rt.stats.count)
+        self.rt.subscribe(ESTOP_COMPONENT, EMERGENCY_STOP, "pushEmergencyStop", self.setEmergencyStop)
         self.last_s: float | None = None
         self.log.info("world %s: %d shapes, %d people, %d goals; robot %s at (%.0f, %.0f, %.2f)", self.world.name,
                       len(self.world.shapes), len(self.sim.people), len(self.sim.goals), self.robot_id,
@@ -103,7 +108,7 @@ class SimulatorWorker(Worker):
             dt = MAX_STEP_S
         stamp = self.rt.clock.now_ns()
         events = self.sim.step(dt) if dt > 0 else []
-        self.base_pub.put(self.sim.base.base_state(stamp_ns=stamp, node_id=self.robot_id))
+        self.base_pub.put(self.getBaseState(stamp))
         self.truth_pub.put(self.getGroundTruth(stamp))
         for ev in events:
             x, z, a = ev.pose
@@ -121,6 +126,7 @@ class SimulatorWorker(Worker):
         g("sim/goals_reached", sum(r.reached for r in c.goals))
         g("sim/goals_failed", sum(not r.reached for r in c.goals))
         g("base/clamped_commands", self.sim.base.clamped)
+        self.guard.update_gauges(g)
 
     def stop(self) -> None:
         """Write the picture, if asked."""
@@ -154,9 +160,12 @@ class SimulatorWorker(Worker):
             goalsReached=sum(r.reached for r in c.goals), goalsFailed=sum(not r.reached for r in c.goals))
 
     # ----------------------------------------------------------------- DifferentialRobot
-    def getBaseState(self) -> m.TBaseState:
-        """The odometry (not the true pose)."""
-        return self.sim.base.base_state(stamp_ns=self.rt.clock.now_ns(), node_id=self.robot_id)
+    def getBaseState(self, stamp: int | None = None) -> m.TBaseState:
+        """The odometry (not the true pose); flag ``emergency-stop`` while it is engaged."""
+        state = self.sim.base.base_state(stamp_ns=stamp or self.rt.clock.now_ns(), node_id=self.robot_id)
+        state.mode = "estop" if self.guard.estop else "running"
+        state.flags = ["emergency-stop"] if self.guard.estop else []
+        return state
 
     def getBasePose(self) -> m.TBasePose:
         """The odometry pose."""
@@ -164,14 +173,17 @@ class SimulatorWorker(Worker):
         return m.TBasePose(x=x, z=z, alpha=a)
 
     def setSpeedBase(self, request: m.TSpeedBase) -> None:
-        """Command speeds (mm/s, rad/s); clamped to the limits; feeds the watchdog."""
+        """Command speeds (mm/s, rad/s); clamped to the limits; feeds the watchdog. Refused while the emergency
+        stop is engaged and from a commander other than the one holding the base (lib/base_guard.py)."""
+        self.guard.admit(current_caller(), now_s=self.sim.time_s)
         kept = self.sim.command(float(request.adv), float(request.rot))
         if kept != (request.adv, request.rot):
             self.rt.stats.count("base/clamped")
 
     def stopBase(self) -> None:
-        """Stop (decelerating within the limits)."""
-        self.sim.base.stop(now_s=self.sim.time_s)
+        """Stop (decelerating within the limits); from a commander not holding the base: ignored."""
+        if self.guard.stop_from(current_caller(), now_s=self.sim.time_s):
+            self.sim.base.stop(now_s=self.sim.time_s)
 
     def resetOdometer(self) -> None:
         """The odometry reads zero."""
@@ -188,6 +200,18 @@ class SimulatorWorker(Worker):
     def correctOdometer(self, request: m.TBasePose) -> None:
         """An external correction (reported in the corrected* fields)."""
         self.sim.base.correct_odometer(request.x, request.z, request.alpha)
+
+
+    # ----------------------------------------------------------------- EmergencyStop
+    def setEmergencyStop(self, request: m.TEmergencyStop) -> None:
+        """Engage (the simulated base stops at once, commands refused; latched on disk, so a restarted
+        simulator comes back engaged) or release (nothing resumes)."""
+        if self.guard.set_estop(bool(request.engaged), reason=request.reason, caller=current_caller()) \
+                and self.guard.estop:
+            self.sim.base.shaper.halt()
+
+    def resumeSafe(self) -> None:
+        """Nothing to resume: a simulated base never falls passive."""
 
 
 WORKER = SimulatorWorker
