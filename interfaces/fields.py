@@ -43,6 +43,7 @@ ARRAY_DTYPES: dict[str, np.dtype] = {
 IDL_NAMES: dict[str, str] = {
     "bool": "boolean",
     "uint8": "octet",
+    "uint16": "unsigned short",
     "int32": "long",
     "uint32": "unsigned long",
     "int64": "long long",

@@ -51,7 +51,8 @@ LASER = Interface(
         Method("getLaserAndBStateData", m.Empty, m.TLaserAndBState),
         Method("getLaserConfData", m.Empty, m.LaserConfData),
     ),
-    streams=(("pushLaserData", m.TLaserData),),
+    # pushLaserDataRemote: the same scans compact, for other hosts (a component's RemoteScan key)
+    streams=(("pushLaserData", m.TLaserData), ("pushLaserDataRemote", m.TLaserDataCompact)),
 )
 
 GENERIC_BASE = Interface(

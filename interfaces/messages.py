@@ -27,6 +27,7 @@ from .fields import (
     String,
     StringList,
     UInt8Array,
+    UInt16Array,
     UInt32,
     UInt64Array,
 )
@@ -147,6 +148,63 @@ class TLaserData:
         out = np.empty(len(self.angle), dtype=[("angle", "<f4"), ("dist", "<f4")])
         out["angle"], out["dist"] = self.angle, self.dist
         return out
+
+
+#: the largest range a compact scan carries, mm (uint16); farther is clipped to it
+COMPACT_MAX_MM = 65535
+
+
+@message("RoboCompLaser")
+@dataclass(kw_only=True)
+class TLaserDataCompact:
+    """A TLaserData for another host (``pushLaserDataRemote``, hierarchical fusion between hosts): the
+    constant angle column sent as ``angleMin`` + i * ``angleIncrement`` (rad, RoboComp's convention), and
+    dist, near and freeNear rounded to whole mm as uint16 (at most 0.5 mm off; beyond COMPACT_MAX_MM
+    clipped). 7 bytes a beam instead of 17: a 360-beam scan is ~2.6 kB, 30 of them ~80 kB/s.
+
+    dist, near, freeNear: (N,) uint16 mm (freeNear empty: nothing known). state: (N,) uint8 BeamState.
+    """
+
+    header: THeader = field(default_factory=THeader)
+    angleMin: Float32 = 0.0
+    angleIncrement: Float32 = 0.0
+    dist: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
+    state: UInt8Array = field(default_factory=_u8)
+    near: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
+    freeNear: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
+
+    def validate(self) -> None:
+        """Raise ValueError unless the columns have one length (freeNear it too, or none) and the angles are
+        finite."""
+        if not (len(self.dist) == len(self.state) == len(self.near)):
+            raise ValueError(f"dist/state/near lengths differ: {len(self.dist)}/{len(self.state)}/{len(self.near)}")
+        if len(self.freeNear) not in (0, len(self.dist)):
+            raise ValueError(f"{len(self.freeNear)} freeNear for {len(self.dist)} beams")
+        if not (np.isfinite(self.angleMin) and np.isfinite(self.angleIncrement)):
+            raise ValueError("angleMin/angleIncrement must be finite")
+
+    @classmethod
+    def of(cls, scan: TLaserData, *, tolerance: float = 1e-5) -> TLaserDataCompact:
+        """The compact form of ``scan``; ValueError if its angles are not evenly spaced (within ``tolerance``
+        rad: such a scan cannot be sent compact)."""
+        n = len(scan.angle)
+        a0 = float(scan.angle[0]) if n else 0.0
+        step = (float(scan.angle[-1]) - a0) / (n - 1) if n > 1 else 0.0
+        if n > 1 and np.abs(scan.angle - (a0 + step * np.arange(n))).max() > tolerance:
+            raise ValueError("the scan's angles are not evenly spaced")
+
+        def mm(v: np.ndarray) -> np.ndarray:
+            return np.clip(np.rint(v), 0, COMPACT_MAX_MM).astype(np.uint16)
+
+        return cls(header=scan.header, angleMin=a0, angleIncrement=step, dist=mm(scan.dist), state=scan.state,
+                   near=mm(scan.near), freeNear=mm(scan.freeNear))
+
+    def laser_data(self) -> TLaserData:
+        """Back to a TLaserData (float32 columns, the angles recomputed)."""
+        n = len(self.dist)
+        angle = (np.float64(self.angleMin) + np.float64(self.angleIncrement) * np.arange(n)).astype(np.float32)
+        return TLaserData(header=self.header, angle=angle, dist=self.dist.astype(np.float32), state=self.state,
+                          near=self.near.astype(np.float32), freeNear=self.freeNear.astype(np.float32))
 
 
 @message("RoboCompLaser")

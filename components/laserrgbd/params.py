@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from innermodel import InnerModel, InnerModelError
+from rclaser.components.lib.servants import REMOTE_SCAN_PARAM
 from rclaser.components.runtime.conf import Config, Param
 
 from .fusion import TWO_PI, ScanSpec
@@ -38,6 +39,10 @@ PARAMS: tuple[Param, ...] = (
     Param("RGBDProxies", "str", "", "'auto' (or a glob of component names): fuse every camera that appears "
           "whose node is an rgbd node of the InnerModel"),
     Param("LaserProxy{n}", "proxy", help="laser component n (Laser): its scans are fused too"),
+    Param("LaserStream", "str", "pushLaserData", "the lasers' stream fused: pushLaserData (full scans) or "
+          "pushLaserDataRemote (their RemoteScan copy, ~7 bytes a beam, for a laser on another host)",
+          choices=("pushLaserData", "pushLaserDataRemote")),
+    REMOTE_SCAN_PARAM,
     Param("LaserID{n}", "str", help="InnerModel node of laser n"),
     Param("LaserProxy", "proxy", "", "a laser component (RoboComp's single-laser key; the first laser input)"),
     Param("ActualLaserID", "str", "", "InnerModel node of LaserProxy's laser"),

@@ -224,7 +224,8 @@ class LaserRGBD(Worker):
         self.spec, self.base_id = s.spec, s.base_id
         self.im: InnerModel = s.innermodel
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}
-        self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state)
+        self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state,
+                                  remote=self.cfg["RemoteScan"])
         self.overlay_pub = self.rt.publisher(LASER_RGBD_DIAGNOSTICS, "pushOverlay")
         self.policy = ScanPolicy(spec=self.spec, base_id=self.base_id, rules=self._rules())
         self.cameras: dict[str, CameraSource] = {}
@@ -247,8 +248,10 @@ class LaserRGBD(Worker):
         for spec_in in s.lasers:
             src = LaserSource("laser", spec_in.component, spec_in.node_id)
             self.others.append(src)
-            self.rt.subscribe(spec_in.component, LASER, "pushLaserData", lambda msg, a, src=src: self._on_other(
-                src, msg, a), with_meta=True, max_bytes=MAX_SCAN_BYTES)
+            compact = self.cfg["LaserStream"] == "pushLaserDataRemote"
+            self.rt.subscribe(spec_in.component, LASER, self.cfg["LaserStream"], lambda msg, a, src=src, c=compact:
+                              self._on_other(src, msg.laser_data() if c else msg, a), with_meta=True,
+                              max_bytes=MAX_SCAN_BYTES)
         for spec_in in s.point_sensors:
             src = PointsSource("points", spec_in.component, spec_in.node_id)
             self.others.append(src)

@@ -27,15 +27,22 @@ class LaserServant:
     """
 
     def __init__(self, rt: Runtime, *, conf: m.LaserConfData | Callable[[], m.LaserConfData],
-                 base_state: Callable[[], m.TBaseState] | None = None) -> None:
+                 base_state: Callable[[], m.TBaseState] | None = None, remote: bool = False) -> None:
         self._pub = rt.publisher(LASER, "pushLaserData")
+        self._remote = rt.publisher(LASER, "pushLaserDataRemote") if remote else None
+        self._rt = rt
         self._conf, self._base_state = conf, base_state
         self.scan: m.TLaserData | None = None
 
     def publish(self, scan: m.TLaserData) -> None:
-        """Publish a scan and keep it as the latest."""
+        """Publish a scan (and its compact copy, with ``remote``) and keep it as the latest."""
         self.scan = scan
         self._pub.put(scan)
+        if self._remote is not None:
+            try:
+                self._remote.put(m.TLaserDataCompact.of(scan))
+            except ValueError as exc:  # uneven angles: only the full stream carries such a scan
+                self._rt.drop("remote-scan", exc)
 
     def getLaserData(self) -> m.TLaserData:
         """The latest scan."""
@@ -52,6 +59,10 @@ class LaserServant:
         """The scan's geometry: angleIni/angleRes rad, ranges mm, maxDegrees degrees."""
         return self._conf() if callable(self._conf) else self._conf
 
+
+#: the .conf key of a laser component's compact stream for other hosts
+REMOTE_SCAN_PARAM = Param("RemoteScan", "bool", False, "also publish pushLaserDataRemote: each scan compact "
+                          "(TLaserDataCompact, ~7 bytes a beam) for a laserrgbd on another host")
 
 #: the .conf keys of a camera driver's stream for other hosts (pushDepthRemote), shared by every driver
 REMOTE_PARAMS: tuple[Param, ...] = (
