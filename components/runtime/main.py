@@ -67,6 +67,9 @@ def run_component(worker_cls: type[Worker], argv: Sequence[str] | None = None) -
     except ConfigError as exc:
         print(f"{worker_cls.NAME}: configuration error: {exc}", file=sys.stderr)
         return 2
+    if cfg["Zenoh.Mode"] == "client" and cfg["Zenoh.Connect"]:
+        logging.getLogger(cfg["Name"] or worker_cls.NAME).info(
+            "connecting to the router at %s (waiting for it if it is not up yet)", ", ".join(cfg["Zenoh.Connect"]))
     try:
         session = open_session(zc)
     except SessionError as exc:

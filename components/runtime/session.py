@@ -24,6 +24,18 @@ class SessionError(RuntimeError):
     """A Zenoh session that cannot be opened; the message says what is in the way, in one line."""
 
 
+#: a client waits for its router however long it takes to come up (a laptop booting after the other), and
+#: reconnects within ~0.3 s of a cut link coming back (Zenoh's defaults: a client fails at once; retries
+#: back off to 4 s)
+CLIENT_RETRY: dict[str, Any] = {
+    "connect/timeout_ms": -1,
+    "connect/exit_on_failure": False,
+    "connect/retry/period_init_ms": 200,
+    "connect/retry/period_max_ms": 1000,
+    "connect/retry/period_increase_factor": 2,
+}
+
+
 def build_config(settings: dict[str, Any], *, base: zenoh.Config | None = None,
                  where: str = "Zenoh") -> zenoh.Config:
     """A zenoh.Config from ``{json5 path: value}`` (``mode``, ``connect/endpoints``, ...) over ``base``;
@@ -67,6 +79,8 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         settings["namespace"] = cfg["Zenoh.Namespace"]
     if cfg["Zenoh.Connect"]:
         settings["connect/endpoints"] = cfg["Zenoh.Connect"]
+        if cfg["Zenoh.Mode"] == "client":
+            settings.update(CLIENT_RETRY)
     if cfg["Zenoh.Listen"]:
         settings["listen/endpoints"] = cfg["Zenoh.Listen"]
     return build_config(settings, base=base, where=cfg.conf.path)
@@ -74,15 +88,18 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
 
 def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), scouting: bool = True,
                   mode: str = "peer", lease_ms: int | None = None, shared_memory: bool | None = None,
-                  namespace: str = "") -> zenoh.Config:
+                  namespace: str = "", wait: bool = False) -> zenoh.Config:
     """The config of a tool's or a test's session (peer mode unless ``mode`` says otherwise); ``namespace``:
-    the robot's name, prefixed by Zenoh to every key (as a component's ``Zenoh.Namespace``)."""
+    the robot's name, prefixed by Zenoh to every key (as a component's ``Zenoh.Namespace``); ``wait``: a client
+    (or a router's links) waits for the routers at ``connect`` and reconnects quickly (CLIENT_RETRY)."""
     settings: dict[str, Any] = {"mode": mode, "scouting/multicast/enabled": scouting,
                                 "timestamping/enabled": False}  # as zenoh_config says
     if namespace:
         settings["namespace"] = keys.check_name(namespace, what="robot name")
     if connect:
         settings["connect/endpoints"] = list(connect)
+        if mode in ("client", "router") and wait:
+            settings.update(CLIENT_RETRY)
     if listen:
         settings["listen/endpoints"] = list(listen)
     if lease_ms is not None:
@@ -95,7 +112,7 @@ def client_config(*, connect: Sequence[str] = (), listen: Sequence[str] = (), sc
 def router_config(listen: str, *, connect: Sequence[str] = ()) -> zenoh.Config:
     """A router listening on ``listen`` and linked to the routers at ``connect`` (a deployment host's; no
     multicast scouting)."""
-    return client_config(mode="router", listen=[listen], connect=connect, scouting=False)
+    return client_config(mode="router", listen=[listen], connect=connect, scouting=False, wait=True)
 
 
 def open_session(zc: zenoh.Config) -> zenoh.Session:
