@@ -1,5 +1,6 @@
 """Two hosts in network namespaces joined by a veth pair: a laptop whose link dies silently
-is noticed within about a second (Zenoh.LeaseMs = 1000, the default).
+is noticed within about a second (Zenoh.LeaseMs = 1000, the default); the paper's two-laptop split
+(deploy/gualzru/sim.yaml) supervised on both, across the link.
 
 Needs root and iproute2 (CI runs as root); skipped with a message otherwise. Shared memory
 is disabled: it would cross namespaces through /dev/shm.
@@ -47,8 +48,10 @@ def two_hosts():
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
         pytest.skip(f"cannot create network namespaces here: {exc.stderr.decode(errors='replace').strip()}")
     yield ns_a, ns_b, veth_a
-    for ns in (ns_a, ns_b):
-        subprocess.run(["ip", "netns", "pids", ns], capture_output=True)
+    for ns in (ns_a, ns_b):  # whatever a failed test left running inside, then the namespace
+        pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True, text=True).stdout.split()
+        for pid in pids:
+            subprocess.run(["kill", "-9", pid], capture_output=True)
         subprocess.run(["ip", "netns", "del", ns], capture_output=True)
 
 
@@ -95,3 +98,98 @@ def test_silent_link_loss_is_noticed_within_a_second(two_hosts, tmp_path):
         for p in (server, watcher):
             p.kill()
             p.wait(5)
+
+
+def in_ns(ns: str, *args: str, timeout: float = 30) -> subprocess.CompletedProcess:
+    return subprocess.run(["ip", "netns", "exec", ns, sys.executable, "-m", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def link_bytes(ns: str, dev: str) -> int:
+    total = 0
+    for what in ("tx_bytes", "rx_bytes"):
+        total += int(subprocess.run(["ip", "netns", "exec", ns, "cat", f"/sys/class/net/{dev}/statistics/{what}"],
+                                    capture_output=True, text=True, check=True).stdout)
+    return total
+
+
+def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_hosts, tmp_path):
+    """deploy/gualzru/sim.yaml on two namespaces: discovery across the link, laptop1's scan fused on laptop2,
+    a crashed fuser restarted by laptop1's supervisor, the link cut (laptop1's beams unknown on laptop2,
+    never stale) and restored (fresh again, no process restarted), and the bytes crossing it."""
+    import json
+    import os
+    import signal
+
+    from helpers import REPO
+
+    ns_a, ns_b, veth_a = two_hosts
+    dep = str(REPO / "deploy" / "gualzru" / "sim.yaml")
+    routers = ["--router", f"laptop1=tcp/{HOST_A}:7447", "--router", f"laptop2=tcp/{HOST_B}:7447"]
+    sups = {}
+    for ns, host in ((ns_a, "laptop1"), (ns_b, "laptop2")):
+        sups[host] = subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, "-m", "rclaser.tools.deploy.cli",
+                                       "up", dep, "--host", host, *routers, "--log-dir", str(tmp_path / host)],
+                                      stdout=open(tmp_path / f"{host}.out", "wb"), stderr=subprocess.STDOUT)
+    state_dir = os.path.join(os.environ["XDG_STATE_HOME"], "rclaser", "gualzru")
+
+    def status() -> dict:
+        out = in_ns(ns_b, "rclaser.tools.deploy.cli", "status", dep, *routers, "--connect", f"tcp/{HOST_B}:7447",
+                    "--json", "--wait", "0.3")
+        return json.loads(out.stdout) if out.returncode == 0 else {"components": [], "error": out.stderr}
+
+    def fused(doc: dict) -> dict:
+        return next((c for c in doc["components"] if c["name"] == "laserrgbd"), {})
+
+    def pids(host: str) -> dict:
+        return json.loads(open(os.path.join(state_dir, f"{host}.json")).read())["components"]
+
+    def diag() -> str:
+        return "\n".join(f"--- {p.name}\n{p.read_text()[-1500:]}" for p in sorted(tmp_path.rglob("*.log"))
+                         if p.stat().st_size) + "".join((tmp_path / f"{h}.out").read_text() for h in sups)
+
+    try:
+        want = {"cam-front", "cam-left", "laserrgbd-1", "base", "cam-right", "laserrgbd", "navigator"}
+        doc = wait_for(lambda: (d := status()) and {c["name"] for c in d["components"]} >= want
+                       and fused(d).get("gauges", {}).get("laser/robot/fresh") == 1.0 and d, timeout=90, step=1)
+        assert doc, diag()
+        hosts = {c["name"]: c["host"] for c in doc["components"]}
+        assert hosts["laserrgbd-1"] == "laptop1" and hosts["laserrgbd"] == "laptop2"
+        assert {h["host"] for h in doc["clocks"]} == {"laptop1", "laptop2"}
+        # only scans (and the base's state and ground truth laptop1's cameras follow) cross the link
+        time.sleep(2)
+        b0, t0 = link_bytes(ns_a, veth_a), time.monotonic()
+        time.sleep(5)
+        rate = (link_bytes(ns_a, veth_a) - b0) / (time.monotonic() - t0)
+        scans = fused(status())["rates"].get("received/laserrgbd-1/Laser/pushLaserDataRemote", 0)
+        print(json.dumps({"link_bytes_per_s": round(rate), "scans_per_s": scans}))
+        assert scans > 5, diag()
+        assert rate < 150_000, f"{rate:.0f} B/s crossed the link"
+
+        # laptop1's fuser crashes: its supervisor restarts it and laptop2 fuses its scans again
+        before = pids("laptop1")
+        os.kill(before["laserrgbd-1"], signal.SIGKILL)
+        assert wait_for(lambda: pids("laptop1").get("laserrgbd-1") not in (None, before["laserrgbd-1"]), timeout=20)
+        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=30,
+                        step=1), diag()
+
+        # the link is cut: laptop1's scan goes stale on laptop2 and its beams become unknown, not kept
+        kept = {h: pids(h) for h in sups}
+        unknown_before = fused(status())["gauges"]["scan/beams_unknown"]
+        sh("ip", "-n", ns_a, "link", "set", veth_a, "down")
+        time.sleep(2.5)
+        cut = fused(status())
+        assert cut["gauges"]["laser/robot/fresh"] == 0.0, cut
+        assert cut["gauges"]["scan/beams_unknown"] > unknown_before + 60, (unknown_before, cut["gauges"])
+        sh("ip", "-n", ns_a, "link", "set", veth_a, "up")
+        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=20,
+                        step=0.5), diag()
+        assert {h: pids(h) for h in sups} == kept        # reconnected, nothing restarted
+    finally:
+        for p in sups.values():
+            p.send_signal(signal.SIGTERM)
+        for p in sups.values():
+            try:
+                p.wait(40)
+            except subprocess.TimeoutExpired:
+                p.kill()

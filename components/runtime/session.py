@@ -30,9 +30,7 @@ class SessionError(RuntimeError):
 CLIENT_RETRY: dict[str, Any] = {
     "connect/timeout_ms": -1,
     "connect/exit_on_failure": False,
-    "connect/retry/period_init_ms": 200,
-    "connect/retry/period_max_ms": 1000,
-    "connect/retry/period_increase_factor": 2,
+    "connect/retry": {"period_init_ms": 200, "period_max_ms": 1000, "period_increase_factor": 2},
 }
 
 

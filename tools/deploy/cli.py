@@ -4,6 +4,7 @@
     rc-deploy status [FILE] [--robot NAME] [--connect EP ...] [--json]
     rc-deploy down FILE [--host NAME]
     rc-deploy run NAME [CONF] [--deployment FILE] [--host NAME]    (deploy/run NAME [CONF])
+    rc-deploy certs FILE [--force]                                 (the secure profile's credentials)
 
 ``up`` runs a host's router and supervises its components (start by dependency, restart with back-off,
 a log file each, reverse-order stop on Ctrl-C); ``status`` lists every live component of the robot on
@@ -56,13 +57,23 @@ def _host(dep: Deployment, name: str | None, prog: str) -> str:
                           f"say which with {prog} ... --host NAME")
 
 
+def with_routers(dep: Deployment, routers: Sequence[str]) -> Deployment:
+    """``dep`` with other router endpoints: ``EP`` (a one-host file) or ``HOST=EP`` (repeatable)."""
+    for item in routers:
+        name, sep, endpoint = item.partition("=")
+        if not sep:
+            if dep.hosts:
+                raise DeploymentError(f"--router {item}: the file names hosts: give HOST=ENDPOINT")
+            dep = replace(dep, router=item)
+            continue
+        dep.host(name)
+        dep = replace(dep, hosts=tuple(replace(h, router=endpoint) if h.name == name else h for h in dep.hosts))
+    return dep
+
+
 def cmd_up(args: argparse.Namespace, prog: str) -> int:
     try:
-        dep = load_deployment(args.file)
-        if args.router:
-            if dep.hosts:
-                raise DeploymentError("--router: the file names hosts; each has its router")
-            dep = replace(dep, router=args.router)
+        dep = with_routers(load_deployment(args.file), args.router)
         host = _host(dep, args.host, prog)
         for entry in dep.on_host(host or None):
             command_path(entry.command)
@@ -70,8 +81,12 @@ def cmd_up(args: argparse.Namespace, prog: str) -> int:
     except DeploymentError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
-    sup = Supervisor(dep, names, host=host, console=args.console, log_dir=args.log_dir,
-                     prefix="[launch]" if prog == "rc-launch" else "[deploy]")
+    try:
+        sup = Supervisor(dep, names, host=host, console=args.console, log_dir=args.log_dir,
+                         prefix="[launch]" if prog == "rc-launch" else "[deploy]")
+    except DeploymentError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
     if not sup.children:
         print(f"{prog}: host {host!r} runs no component of {dep.path}", file=sys.stderr)
         return 2
@@ -82,10 +97,10 @@ def cmd_status(args: argparse.Namespace, prog: str) -> int:
     robot = args.robot or ""
     try:
         if args.file:
-            dep = load_deployment(args.file)
+            dep = with_routers(load_deployment(args.file), args.router)
             robot = robot or dep.robot
             connect = args.connect or [h.router for h in dep.hosts] or ([dep.router] if dep.router else [])
-            zc = tool_session_config(replace(dep, robot=robot), connect=connect) if connect else \
+            zc = tool_session_config(replace(dep, robot=robot), connect=connect, user=args.user) if connect else \
                 client_config(namespace=robot)
         else:
             zc = client_config(connect=args.connect, scouting=not args.connect, namespace=robot,
@@ -154,6 +169,21 @@ def cmd_down(args: argparse.Namespace, prog: str) -> int:
     return 0
 
 
+def cmd_certs(args: argparse.Namespace, prog: str) -> int:
+    from .certs import make_credentials, users_of
+
+    try:
+        dep = load_deployment(args.file)
+        folder = make_credentials(dep, force=args.force, extra_names=tuple(args.name))
+    except DeploymentError as exc:
+        print(f"{prog}: {exc}", file=sys.stderr)
+        return 2
+    print(f"{prog}: the secure profile of {dep.robot or dep.path.stem} in {folder}: a CA, a router certificate "
+          f"per host, passwords for {', '.join(users_of(dep))}. Copy the folder to every host of the robot (not "
+          f"ca.key); people log in as operator (--secure {folder} --user operator).")
+    return 0
+
+
 #: the deployment ``run`` uses unless --deployment or $RC_DEPLOYMENT says otherwise
 DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[2] / "deploy" / "sim" / "robot.yaml"
 
@@ -206,17 +236,24 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
     up.add_argument("--console", action="store_true", help="the components' output to this terminal, not log files")
     up.add_argument("--log-dir", type=os.path.abspath, default=None,
                     help="where the log files go (default ~/.local/state/rclaser/<robot>/<host>/)")
-    up.add_argument("--router", default=None, help="a one-host file: run the router on this endpoint instead "
-                    "(e.g. tcp/127.0.0.1:7448 when another robot holds 7447)")
+    up.add_argument("--router", action="append", default=[], help="another router endpoint: EP for a one-host "
+                    "file (e.g. tcp/127.0.0.1:7448 when another robot holds 7447), HOST=EP for a host (repeatable)")
     st = sub.add_parser("status", help="every live component of the robot on the network, and the hosts' clocks")
     st.add_argument("file", nargs="?", help="a deployment file: its robot name and routers")
     st.add_argument("--robot", help="the robot's name (its Zenoh namespace)")
     st.add_argument("--connect", action="append", default=[], help="a router to connect to (repeatable)")
+    st.add_argument("--router", action="append", default=[], help="with FILE: HOST=EP, another host's router")
+    st.add_argument("--user", default="operator", help="the secure profile's login (default operator)")
     st.add_argument("--json", action="store_true", help="print JSON")
     st.add_argument("--wait", type=float, default=0.5, help="seconds to let discovery settle")
     down = sub.add_parser("down", help="stop a host's components (the supervisor started by up)")
     down.add_argument("file", help="the deployment YAML file")
     down.add_argument("--host", help="which host of the file")
+    certs = sub.add_parser("certs", help="make the secure profile's credentials for a new robot")
+    certs.add_argument("file", help="the deployment YAML file (its secure: folder)")
+    certs.add_argument("--force", action="store_true", help="replace existing credentials")
+    certs.add_argument("--name", action="append", default=[], help="another name or address the routers' "
+                       "certificates hold (repeatable)")
     run = sub.add_parser("run", add_help=False,
                          help="run one component of a deployment here, as up runs it (deploy/run)")
     run.add_argument("name", nargs="?", help="its name on the bus (none: list the deployment's components)")
@@ -232,7 +269,8 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
     if args.cmd == "run" and args.help and not args.name:
         run.print_help()
         args.help = False
-    return {"up": cmd_up, "status": cmd_status, "down": cmd_down, "run": cmd_run}[args.cmd](args, prog)
+    return {"up": cmd_up, "status": cmd_status, "down": cmd_down, "run": cmd_run,
+            "certs": cmd_certs}[args.cmd](args, prog)
 
 
 if __name__ == "__main__":

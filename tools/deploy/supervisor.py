@@ -28,12 +28,13 @@ from typing import IO
 import zenoh
 
 from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable, RemoteError
+from rclaser.components.runtime.conf import ConfigError
 from rclaser.components.runtime.deployment import ComponentEntry, Deployment, DeploymentError
 from rclaser.components.runtime.session import SessionError, client_config, open_session
 from rclaser.interfaces.codec import DecodeError
 
 from ..bus import discover, remote
-from .secure import router_session_config, tool_session_config
+from .secure import component_zenoh_file, router_session_config, tool_session_config
 
 #: how long a component has to stop after SIGTERM before it is killed, s
 STOP_TIMEOUT_S = 5.0
@@ -64,12 +65,17 @@ def command_path(name: str) -> str:
 def component_argv(dep: Deployment, entry: ComponentEntry, *, host: str = "") -> list[str]:
     """The command line a supervisor runs a component (or tool) of ``dep`` with, on ``host``:
     ``COMMAND CONF --deployment FILE [--set KEY=VALUE ...]`` (a tool: ``COMMAND ARGS`` and the bus options,
-    run in the file's folder)."""
+    run in the file's folder; with the secure profile logged in as the operator, a component as its host)."""
     router = dep.router_of(entry)
     if entry.is_tool:
         bus = ["--connect", router, "--no-scouting"] if router else []
+        if dep.secure is not None:
+            bus += ["--secure", str(dep.secure), "--user", "operator"]
         return [command_path(entry.command), *entry.args, *bus, *(["--robot", dep.robot] if dep.robot else [])]
     sets = [f"--set={e.key}={e.value}" for e in entry.overrides]
+    login = component_zenoh_file(dep, host=host or entry.host, folder=state_dir(dep))
+    if login is not None:
+        sets.append(f"--set=Zenoh.Config={login}")
     if router:
         sets.append(f"--set=Zenoh.Connect={router}")
     if host:
@@ -220,12 +226,13 @@ class Supervisor:
         try:
             if router:
                 links = [self.dep.host(h).router for h in host.links] if host else []
-                router_session = open_session(router_session_config(self.dep, listen=router, connect=links))
-                bus = open_session(tool_session_config(self.dep, connect=[router]))
+                router_session = open_session(router_session_config(self.dep, listen=router, connect=links,
+                                                                    host=self.host))
+                bus = open_session(tool_session_config(self.dep, connect=[router], user=self.host or "local"))
             else:
                 router_session = None
                 bus = open_session(client_config(scouting=True, namespace=self.dep.robot))
-        except (SessionError, DeploymentError) as exc:
+        except (SessionError, DeploymentError, ConfigError) as exc:
             hint = " -- stop it, or choose another port with --router tcp/127.0.0.1:PORT" if router else ""
             print(f"rc-deploy: {exc}{hint}", file=sys.stderr)
             return 2
