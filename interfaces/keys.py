@@ -11,6 +11,7 @@ Component names are one key chunk: letters, digits, ``_ . -``; ``alive`` is rese
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 PREFIX = "rc"
@@ -29,6 +30,19 @@ def check_name(name: str, *, what: str = "component name") -> str:
 def member_key(component: str, interface: str, member: str) -> str:
     """Key of a method queryable or a stream publisher."""
     return f"{PREFIX}/{component}/{interface}/{member}"
+
+
+def chunk_patterns(globs: Sequence[str]) -> list[str]:
+    """fnmatch globs of component names as key-chunk patterns (``camera-*`` -> ``camera-$*``; a glob with
+    ``?`` or ``[`` widens to ``*``), deduplicated; ``*`` alone if any pattern is ``*``."""
+    out: list[str] = []
+    for g in globs:
+        p = "*" if ("?" in g or "[" in g or g in ("", "*", "auto")) else g.replace("*", "$*")
+        if p == "*":
+            return ["*"]
+        if p not in out:
+            out.append(p)
+    return out
 
 
 def component_of(key: str) -> str:

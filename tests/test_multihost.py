@@ -161,10 +161,13 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
         b0, t0 = link_bytes(ns_a, veth_a), time.monotonic()
         time.sleep(5)
         rate = (link_bytes(ns_a, veth_a) - b0) / (time.monotonic() - t0)
-        scans = fused(status())["rates"].get("received/laserrgbd-1/Laser/pushLaserDataRemote", 0)
+        now = status()
+        scans = fused(now)["rates"].get("received/laserrgbd-1/Laser/pushLaserDataRemote", 0)
         print(json.dumps({"link_bytes_per_s": round(rate), "scans_per_s": scans}))
         assert scans > 5, diag()
-        assert rate < 150_000, f"{rate:.0f} B/s crossed the link"
+        # the target with hierarchical fusion: <= 100 kB/s for 360-beam scans at 30 Hz (measured here ~77 kB/s
+        # in all, the scans ~2.6 kB each; raw depth would be ~55 MB/s, full TLaserData ~190 kB/s)
+        assert rate <= 100_000, f"{rate:.0f} B/s crossed the link"
 
         # laptop1's fuser crashes: its supervisor restarts it and laptop2 fuses its scans again
         before = pids("laptop1")

@@ -243,8 +243,10 @@ class LaserRGBD(Worker):
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
         # one subscription to every camera's frames (configured or discovered: no declaration per camera)
+        # (only the configured cameras' and the RGBDProxies pattern's: other hosts' depth never crosses the link)
+        wanted = [*(cam.component for cam in s.cameras), *([s.auto_pattern] if s.auto_pattern else [])]
         self.rt.subscribe_any(CAMERA_RGBD_SIMPLE, self.cfg["DepthStream"], self._on_any_depth,
-                              max_bytes=self._depth_limit)
+                              max_bytes=self._depth_limit, components=wanted or ["*"])
         for spec_in in s.lasers:
             src = LaserSource("laser", spec_in.component, spec_in.node_id)
             self.others.append(src)

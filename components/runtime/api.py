@@ -21,7 +21,7 @@ import contextvars
 import dataclasses
 import logging
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, TypeVar
 
@@ -300,11 +300,13 @@ class Runtime(abc.ABC):
         return _Handle(self._inbound, undeclare, self.log)
 
     def subscribe_any(self, interface: Interface, stream: str, callback: Callable[[str, object, Arrival], None], *,
-                      max_bytes: Callable[[str], int | None]) -> Subscription:
-        """One subscription to ``stream`` of every component: ``callback(component, message, arrival)``
-        under the lock. ``max_bytes(component)``, asked before decoding: the largest payload accepted from
-        it, or None for a component not wanted now (its messages are dropped undecoded, counted as
-        'ignored/<Interface>/<stream>'). Discovery with one declaration, whatever joins and leaves."""
+                      max_bytes: Callable[[str], int | None], components: Sequence[str] = ("*",)) -> Subscription:
+        """One subscription to ``stream`` of every component (or of those ``components`` names: names or
+        fnmatch globs): ``callback(component, message, arrival)`` under the lock. ``max_bytes(component)``,
+        asked before decoding: the largest payload accepted from it, or None for a component not wanted
+        now (its messages are dropped undecoded, counted as 'ignored/<Interface>/<stream>'). Discovery with
+        one declaration per pattern, whatever joins and leaves; a pattern keeps other components' streams
+        from being routed to this one at all (from another host: across the link)."""
         cls = interface.stream(stream)
         counter = f"{interface.name}/{stream}"
 
@@ -314,9 +316,10 @@ class Runtime(abc.ABC):
         def limit(key: str) -> int | None:
             return max_bytes(keys.component_of(key))
 
-        undeclare = self._subscribe(keys.member_key("*", interface.name, stream), cls, counter, deliver, limit,
-                                    wanted=True)
-        return _Handle(self._inbound, undeclare, self.log)
+        patterns = keys.chunk_patterns(components)
+        undeclares = [self._subscribe(keys.member_key(p, interface.name, stream), cls, counter, deliver, limit,
+                                      wanted=True) for p in patterns]
+        return _Handle(self._inbound, lambda: [u() for u in undeclares], self.log)
 
     def watch(self, interface: Interface, *, on_join: Callable[[keys.Peer], None],
               on_leave: Callable[[keys.Peer], None], component: str = "*") -> Subscription:

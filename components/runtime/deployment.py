@@ -114,10 +114,11 @@ class Deployment:
         if self.robot:
             extra.append(Entry("Zenoh.Namespace", self.robot, None, origin=f"{self.path} (robot)", shared=True))
         router = self.router_of(entry) if entry is not None or not self.hosts else ""
-        if router:
-            extra += [Entry("Zenoh.Connect", router, None, origin=where, shared=True),
-                      Entry("Zenoh.Scouting", "false", None, origin=where, shared=True)]
-        if self.hosts and entry is not None:
+        if router:  # (a component of a multi-host file started by hand gets its host's router by --set)
+            extra.append(Entry("Zenoh.Connect", router, None, origin=where, shared=True))
+        if router or self.hosts:
+            extra.append(Entry("Zenoh.Scouting", "false", None, origin=where, shared=True))
+        if self.hosts:  # every session a client of its host's router: no direct links between hosts
             extra.append(Entry("Zenoh.Mode", "client", None, origin=where, shared=True))
         return [*self.settings, *extra]
 
