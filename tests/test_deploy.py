@@ -154,3 +154,51 @@ def test_bad_deployment_files_are_refused_with_the_key(tmp_path, text, message):
     (tmp_path / "d.yaml").write_text(text)
     out = rc("rclaser.tools.deploy.cli", "up", str(tmp_path / "d.yaml"), "--host", "a" if "hosts" in text else "")
     assert out.returncode == 2 and message in out.stderr, out.stderr
+
+
+def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_their_own_base(tmp_path):
+    """Same component names, same InnerModel node ids, one network: each robot's namespace keeps its laserrgbd
+    to its own camera and a command to its base off the other's."""
+    port = free_port()
+    (tmp_path / "sim.conf").write_text("Period = 50\n")
+    (tmp_path / "cam.conf").write_text("Name = camera-front\nCameraID = rgbd_front\nPeriod = 100\n"
+                                       "PublishImage = false\n")
+    (tmp_path / "laser.conf").write_text((REPO / "deploy" / "conf" / "sim-laserrgbd.conf").read_text())
+    ups = []
+    for robot, bus in (("r1", f"router: tcp/127.0.0.1:{port}\n"), ("r2", "")):
+        f = tmp_path / f"{robot}.yaml"
+        f.write_text(f"robot: {robot}\n{bus}status_every_s: 0\nsettings:\n  World: arena5x5\n"
+                     f"  InnerModelPath: {REPO}/deploy/innermodel/sim_robot.xml\n"
+                     + ("" if bus else f"  Zenoh.Connect: tcp/127.0.0.1:{port}\n") +
+                     "components:\n  - {command: simulator, conf: sim.conf}\n"
+                     "  - {command: camerargbd-sim, conf: cam.conf, requires: [simulator]}\n"
+                     "  - {command: laserrgbd, conf: laser.conf, requires: [simulator]}\n")
+        ups.append(subprocess.Popen([sys.executable, "-m", "rclaser.tools.deploy.cli", "up", str(f), "--log-dir",
+                                     str(tmp_path / robot)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    try:
+        sessions = {r: wait_for(lambda r=r: try_open(port, namespace=r), timeout=20, step=0.2) for r in ("r1", "r2")}
+        for r, s in sessions.items():
+            assert wait_for(lambda s=s: {p.component for p in discover(s, timeout_s=0.5)} ==
+                            {"simulator", "camera-front", "laserrgbd"}, timeout=40), r
+        time.sleep(3)
+        for r, s in sessions.items():
+            from rclaser.components.runtime import CommonBehaviorPrx
+
+            st = remote(s, CommonBehaviorPrx, "laserrgbd").getState()
+            frames = st.counters()["camera/rgbd_front/frames"][1]
+            assert 5 < frames < 14, (r, frames)             # its own camera's 10 Hz, not both robots' 20 Hz
+        remote(sessions["r1"], DifferentialRobotPrx, "simulator", sender="rc-teleop").setSpeedBase(200.0, 0.0)
+        assert wait_for(lambda: remote(sessions["r1"], DifferentialRobotPrx, "simulator").getBaseState().advVz > 0,
+                        timeout=5)
+        assert remote(sessions["r2"], DifferentialRobotPrx, "simulator").getBaseState().advVz == 0.0
+        out = rc("rclaser.tools.status", "--robot", "r2", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting",
+                 "--json")
+        assert out.returncode == 0 and set(json.loads(out.stdout)) == {"simulator", "camera-front", "laserrgbd"}, \
+            out.stdout + out.stderr
+        for s in sessions.values():
+            s.close()
+    finally:
+        for up in ups:
+            up.send_signal(signal.SIGTERM)
+        for up in ups:
+            up.wait(30)
