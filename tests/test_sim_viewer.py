@@ -102,8 +102,8 @@ def viewer(tmp_path):
     def start(name: str, module: str, text: str, *, listen: bool = False) -> None:
         procs.append(start_on_loopback(tmp_path, name, module, text, endpoint=ep, listen=listen))
 
-    start("simulator", "rclaser.components.simulator.worker", "World = arena5x5\nInnerModelPath = robot.xml\n",
-          listen=True)
+    start("simulator", "rclaser.components.simulator.worker", "World = arena5x5\nInnerModelPath = robot.xml\n"
+          "EmergencyStopFile = estop.json\n", listen=True)
     time.sleep(0.3)
     session = client_session(port)
     stop = threading.Event()
@@ -123,7 +123,7 @@ def viewer(tmp_path):
         threading.Thread(target=publish, daemon=True).start()
         log = tmp_path / "sim-viewer.log"
         assert wait_for(lambda: "open http://" in log.read_text(), timeout=30), log.read_text()
-        yield f"http://127.0.0.1:{web}/", tmp_path
+        yield f"http://127.0.0.1:{web}/", tmp_path, session
     finally:
         stop.set()
         stop_processes(procs, timeout=5)
@@ -134,7 +134,7 @@ def test_the_scene_is_legible_in_headless_chromium(viewer):
     if not CHROMIUM.exists():
         pytest.skip(f"{CHROMIUM} is absent (Debian's chromium package): cannot test the page in a browser")
     sync_api = pytest.importorskip("playwright.sync_api", reason="the playwright package is absent (pip: .[dev])")
-    url, folder = viewer
+    url, folder, session = viewer
     shot = folder / "sim-viewer.png"
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
@@ -158,6 +158,13 @@ def test_the_scene_is_legible_in_headless_chromium(viewer):
                 if legible(stats):
                     break
                 time.sleep(1.0)
+            # the base's emergency stop shows in the panel
+            assert "emergency stop released" in page.inner_text("body")
+            payload, attachment = codec.encode(m.TEmergencyStop(engaged=True, reason="test"))
+            session.put(keys.member_key("estop", "EmergencyStop", "pushEmergencyStop"), payload,
+                        attachment=attachment)
+            page.wait_for_function("() => document.body.innerText.includes('EMERGENCY STOP engaged')",
+                                   timeout=10_000)
         finally:
             browser.close()
     for name in ("scan hit", "scan free", "scan unknown", "scan remembered", "camera rgbd_front",

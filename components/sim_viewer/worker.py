@@ -34,7 +34,7 @@ from rclaser.components.runtime import (
 )
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, LASER, NAVIGATION_CONTROL, SIMULATOR
+from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, GENERIC_BASE, LASER, NAVIGATION_CONTROL, SIMULATOR
 
 
 class SimViewer(Worker):
@@ -82,6 +82,10 @@ class SimViewer(Worker):
         self.subscribed: set[str] = set()
         self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
+        # the base's emergency stop, shown in the panel (its flags in pushBaseState)
+        self.base_flags: tuple[str, ...] | None = None
+        self.estop_text = self.server.gui.add_markdown("base: waiting for its state")
+        self.rt.subscribe(cfg["SimulatorProxy"], GENERIC_BASE, "pushBaseState", self._on_base)
         self.nav_status: m.TNavStatus | None = None
         self.clicked: tuple[float, float] | None = None
         self.nav_markers = NavMarkers(self.server.scene)
@@ -106,6 +110,9 @@ class SimViewer(Worker):
 
     def _on_scan(self, msg: m.TLaserData) -> None:
         self.scan = msg
+
+    def _on_base(self, msg: m.TBaseState) -> None:
+        self.base_flags = tuple(msg.flags)
 
     def _on_nav(self, msg: m.TNavStatus) -> None:
         self.nav_status = msg
@@ -141,6 +148,12 @@ class SimViewer(Worker):
         if status is not None and self.drawn.get("nav") is not status:
             self.drawn["nav"] = status
             self.nav_markers.show(status, (truth.robotX, truth.robotZ, truth.robotAlpha))
+        flags = self.base_flags
+        if flags is not None and self.drawn.get("flags") != flags:
+            self.drawn["flags"] = flags
+            self.estop_text.content = ("**EMERGENCY STOP engaged**: no command moves the base "
+                                       "(`rc-estop --release` releases it)" if "emergency-stop" in flags
+                                       else "base: running (emergency stop released)")
         clicked, self.clicked = self.clicked, None
         if clicked is not None:
             try:
