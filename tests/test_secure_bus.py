@@ -115,8 +115,19 @@ def test_strangers_cannot_connect_a_sensor_host_cannot_command_and_the_operator_
         assert "received/DifferentialRobot/setSpeedBase" not in st.counters()  # never reached the base
 
         # the operator drives, reconfigures, and engages the emergency stop through the secure profile
-        base.setSpeedBase(200.0, 0.0)
-        assert wait_for(lambda: remote(op, DifferentialRobotPrx, "base").getBaseState().advVz > 0, timeout=5)
+        teleop = subprocess.Popen([sys.executable, "-m", "rclaser.tools.teleop", "base", "--robot", "sec",
+                                   "--connect", endpoint, "--secure", str(folder)], stdin=subprocess.PIPE,
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        try:
+            teleop.stdin.write(b"w\nw\n")
+            teleop.stdin.flush()
+            assert wait_for(lambda: base.getBaseState().advVz > 0, timeout=10)
+            teleop.stdin.write(b"q\n")
+            teleop.stdin.flush()
+            assert teleop.wait(10) == 0
+        finally:
+            if teleop.poll() is None:
+                teleop.kill()
         estop = subprocess.run([sys.executable, "-m", "rclaser.tools.estop", "--robot", "sec", "--connect",
                                 endpoint, "--secure", str(folder)], capture_output=True, text=True, timeout=30)
         assert estop.returncode == 0 and "ENGAGED on base" in estop.stdout, estop.stdout + estop.stderr
