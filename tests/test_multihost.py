@@ -114,7 +114,8 @@ def link_bytes(ns: str, dev: str) -> int:
 
 
 def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_hosts, tmp_path):
-    """deploy/gualzru/sim.yaml on two namespaces: discovery across the link, laptop1's scan fused on laptop2,
+    """deploy/gualzru/sim.yaml on two namespaces, on its secure profile (TLS, logins, access control at both
+    routers): discovery across the link, laptop1's scan fused on laptop2,
     a crashed fuser restarted by laptop1's supervisor, the link cut (laptop1's beams unknown on laptop2,
     never stale) and restored (fresh again, no process restarted), and the bytes crossing it."""
     import json
@@ -125,7 +126,11 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
 
     ns_a, ns_b, veth_a = two_hosts
     dep = str(REPO / "deploy" / "gualzru" / "sim.yaml")
-    routers = ["--router", f"laptop1=tcp/{HOST_A}:7447", "--router", f"laptop2=tcp/{HOST_B}:7447"]
+    routers = ["--router", f"laptop1=tls/{HOST_A}:7447", "--router", f"laptop2=tls/{HOST_B}:7447",
+               "--secure", str(tmp_path / "secure")]       # the secure profile, credentials of the test's own
+    made = subprocess.run([sys.executable, "-m", "rclaser.tools.deploy.cli", "certs", dep, *routers],
+                          capture_output=True, text=True, timeout=60)
+    assert made.returncode == 0, made.stderr
     sups = {}
     for ns, host in ((ns_a, "laptop1"), (ns_b, "laptop2")):
         sups[host] = subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, "-m", "rclaser.tools.deploy.cli",
@@ -134,7 +139,7 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
     state_dir = os.path.join(os.environ["XDG_STATE_HOME"], "rclaser", "gualzru")
 
     def status() -> dict:
-        out = in_ns(ns_b, "rclaser.tools.deploy.cli", "status", dep, *routers, "--connect", f"tcp/{HOST_B}:7447",
+        out = in_ns(ns_b, "rclaser.tools.deploy.cli", "status", dep, *routers, "--connect", f"tls/{HOST_B}:7447",
                     "--json", "--wait", "0.3")
         return json.loads(out.stdout) if out.returncode == 0 else {"components": [], "error": out.stderr}
 

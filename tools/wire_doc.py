@@ -30,7 +30,8 @@ def wire_markdown() -> str:
         for stream, cls in iface.streams:
             out.append(f"| {iface.name} | `{stream}` | publisher | | {cls.__name__} |")
     out.append("")
-    out.append("Messages (CDR, little-endian, fields in this order; attachment `<Module>/<Type>@<version>`):")
+    out.append("Messages (CDR, little-endian, fields in this order; attachment `<Module>/<Type>@<version>`, a "
+               "request's followed by a space and its sender's name, by which a base arbitrates its commanders):")
     out.append("")
     for cls in ALL_MESSAGES:
         fields = "; ".join(f"{_idl(f)} {f.name}" for f in codec._fields(cls))

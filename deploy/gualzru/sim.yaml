@@ -2,11 +2,13 @@
 # simulator named `base`, on laptop2, in the paper's arena): the same fusers and navigator, no
 # hardware. Two laptops (edit the addresses), or two network namespaces on one machine
 # (tests/test_multihost.py). Shared memory is off: on one machine it would let the "laptops" exchange
-# large messages through /dev/shm instead of the link. The plain (not secure) bus: the test variant.
+# large messages through /dev/shm instead of the link. The secure profile, as the real robot's:
+# `rc-deploy certs deploy/gualzru/sim.yaml` once (the test makes its own: --secure DIR).
 robot: gualzru
+secure: secure
 hosts:
-  laptop1: {router: tcp/192.168.1.11:7447}
-  laptop2: {router: tcp/192.168.1.12:7447, links: [laptop1]}
+  laptop1: {router: tls/192.168.1.11:7447}
+  laptop2: {router: tls/192.168.1.12:7447, links: [laptop1]}
 status_every_s: 30
 settings:
   InnerModelPath: ../innermodel/sim_robot.xml

@@ -57,6 +57,14 @@ def _host(dep: Deployment, name: str | None, prog: str) -> str:
                           f"say which with {prog} ... --host NAME")
 
 
+def load(args: argparse.Namespace, path: str) -> Deployment:
+    """The deployment file with the command line's --router and --secure overrides."""
+    dep = with_routers(load_deployment(path), getattr(args, "router", []))
+    if getattr(args, "secure", None):
+        dep = replace(dep, secure=Path(args.secure).resolve())
+    return dep
+
+
 def with_routers(dep: Deployment, routers: Sequence[str]) -> Deployment:
     """``dep`` with other router endpoints: ``EP`` (a one-host file) or ``HOST=EP`` (repeatable)."""
     for item in routers:
@@ -73,7 +81,7 @@ def with_routers(dep: Deployment, routers: Sequence[str]) -> Deployment:
 
 def cmd_up(args: argparse.Namespace, prog: str) -> int:
     try:
-        dep = with_routers(load_deployment(args.file), args.router)
+        dep = load(args, args.file)
         host = _host(dep, args.host, prog)
         for entry in dep.on_host(host or None):
             command_path(entry.command)
@@ -97,7 +105,7 @@ def cmd_status(args: argparse.Namespace, prog: str) -> int:
     robot = args.robot or ""
     try:
         if args.file:
-            dep = with_routers(load_deployment(args.file), args.router)
+            dep = load(args, args.file)
             robot = robot or dep.robot
             connect = args.connect or [h.router for h in dep.hosts] or ([dep.router] if dep.router else [])
             zc = tool_session_config(replace(dep, robot=robot), connect=connect, user=args.user) if connect else \
@@ -132,7 +140,7 @@ def _alive(pid: int) -> bool:
 
 def cmd_down(args: argparse.Namespace, prog: str) -> int:
     try:
-        dep = load_deployment(args.file)
+        dep = load(args, args.file)
         host = _host(dep, args.host, prog)
     except DeploymentError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
@@ -173,7 +181,7 @@ def cmd_certs(args: argparse.Namespace, prog: str) -> int:
     from .certs import make_credentials, users_of
 
     try:
-        dep = load_deployment(args.file)
+        dep = load(args, args.file)
         folder = make_credentials(dep, force=args.force, extra_names=tuple(args.name))
     except DeploymentError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
@@ -190,7 +198,7 @@ DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[2] / "deploy" / "sim" / "r
 
 def cmd_run(args: argparse.Namespace, prog: str) -> int:
     try:
-        dep = load_deployment(args.deployment)
+        dep = load(args, args.deployment)
         host = args.host or ""
         names = check_deployment(dep)
     except DeploymentError as exc:
@@ -238,20 +246,27 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
                     help="where the log files go (default ~/.local/state/rclaser/<robot>/<host>/)")
     up.add_argument("--router", action="append", default=[], help="another router endpoint: EP for a one-host "
                     "file (e.g. tcp/127.0.0.1:7448 when another robot holds 7447), HOST=EP for a host (repeatable)")
+    secure_help = "the secure profile's folder instead of the file's secure: (e.g. one made for a test)"
+    up.add_argument("--secure", metavar="DIR", help=secure_help)
     st = sub.add_parser("status", help="every live component of the robot on the network, and the hosts' clocks")
     st.add_argument("file", nargs="?", help="a deployment file: its robot name and routers")
     st.add_argument("--robot", help="the robot's name (its Zenoh namespace)")
     st.add_argument("--connect", action="append", default=[], help="a router to connect to (repeatable)")
     st.add_argument("--router", action="append", default=[], help="with FILE: HOST=EP, another host's router")
+    st.add_argument("--secure", metavar="DIR", help=secure_help)
     st.add_argument("--user", default="operator", help="the secure profile's login (default operator)")
     st.add_argument("--json", action="store_true", help="print JSON")
     st.add_argument("--wait", type=float, default=0.5, help="seconds to let discovery settle")
     down = sub.add_parser("down", help="stop a host's components (the supervisor started by up)")
     down.add_argument("file", help="the deployment YAML file")
     down.add_argument("--host", help="which host of the file")
+    down.add_argument("--secure", metavar="DIR", help=secure_help)
     certs = sub.add_parser("certs", help="make the secure profile's credentials for a new robot")
     certs.add_argument("file", help="the deployment YAML file (its secure: folder)")
     certs.add_argument("--force", action="store_true", help="replace existing credentials")
+    certs.add_argument("--secure", metavar="DIR", help="write them here instead of the file's secure: folder")
+    certs.add_argument("--router", action="append", default=[], help="HOST=EP: another host's router address "
+                       "(its certificate names it)")
     certs.add_argument("--name", action="append", default=[], help="another name or address the routers' "
                        "certificates hold (repeatable)")
     run = sub.add_parser("run", add_help=False,
@@ -261,6 +276,7 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
     run.add_argument("--deployment", default=os.environ.get("RC_DEPLOYMENT") or str(DEFAULT_DEPLOYMENT),
                      help="the deployment file (default $RC_DEPLOYMENT, else deploy/sim/robot.yaml)")
     run.add_argument("--host", help="the host it runs as (default: the host the file gives it)")
+    run.add_argument("--secure", metavar="DIR", help=secure_help)
     run.add_argument("-h", "--help", action="store_true", help="say what it runs, then the component's help")
     args = parser.parse_args(argv)
 
