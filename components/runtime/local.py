@@ -89,6 +89,7 @@ class LocalBus:
     def subscribe(self, pattern: str, callback: Callable[[Any, str], None]) -> Callable[[], None]:
         """Deliver the messages of a key, or of the keys a pattern with ``*`` chunks matches, to
         ``callback(message, key)``; the function that ends it."""
+        pattern = pattern.replace("$*", "*")  # Zenoh's in-chunk wildcard, as fnmatch spells it
         subs = (self.patterns if "*" in pattern else self.subscribers).setdefault(pattern, [])
         subs.append(callback)
         return lambda: subs.remove(callback) if callback in subs else None
