@@ -194,6 +194,18 @@ class Publisher(abc.ABC):
         """Withdraw the publisher."""
 
 
+class ForeignPublisher(abc.ABC):
+    """Puts raw payloads on one foreign key (``Runtime.foreign_publisher``)."""
+
+    @abc.abstractmethod
+    def put(self, payload: bytes, *, attachment: bytes | None = None) -> None:
+        """Send one sample."""
+
+    @abc.abstractmethod
+    def undeclare(self) -> None:
+        """Withdraw the publisher."""
+
+
 class _Handle:
     """A declared entity in one of the runtime's registries; ``undeclare`` withdraws it once."""
 
@@ -379,6 +391,49 @@ class Runtime(abc.ABC):
         if not isinstance(result, method.response):
             raise TypeError(f"{method.name} returned {type(result).__name__}, not {method.response.__name__}")
         return result
+
+    # ------------------------------------------------------------------ foreign keys
+    def foreign_publisher(self, key: str, *, encoding: str = "") -> ForeignPublisher:
+        """A publisher of raw payloads on ``key``, a key outside this project's scheme (another middleware's:
+        the ROS 2 bridge's ``0/scan/sensor_msgs::msg::dds_::LaserScan_/RIHS01_...``), on a session without
+        the robot's namespace (a namespace would hide the key from that middleware)."""
+        pub = self._foreign_publisher(key, encoding)
+        _Handle(self._outbound, pub.undeclare, self.log)
+        return pub
+
+    def foreign_subscribe(self, key: str, callback: Callable[[bytes, bytes | None, str], None], *,
+                          max_bytes: int, counter: str = "") -> Subscription:
+        """``callback(payload, attachment, key)`` under the lock for each sample of ``key`` (a foreign key or
+        pattern, no namespace); a payload larger than ``max_bytes`` is dropped (counted, logged) unread.
+        ``counter`` names it in the counters (default: the key)."""
+        name = counter or key
+
+        def deliver(payload: bytes, attachment: bytes | None, where: str) -> None:
+            self.stats.count(f"received/{name}")
+            self._enter(f"errors/{name}", callback, payload, attachment, where)
+
+        return _Handle(self._inbound, self._foreign_subscribe(key, deliver, max_bytes, name), self.log)
+
+    def foreign_token(self, key: str) -> Subscription:
+        """A liveliness token on a foreign key (no namespace), withdrawn when the component stops."""
+        return _Handle(self._outbound, self._foreign_token(key), self.log)
+
+    def foreign_session_id(self) -> str:
+        """The id of the session that carries the foreign keys (Zenoh's zid, lowercase hex)."""
+        return self._foreign_session_id()
+
+    def _foreign_publisher(self, key: str, encoding: str) -> ForeignPublisher:
+        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
+
+    def _foreign_subscribe(self, key: str, deliver: Callable[[bytes, bytes | None, str], None], max_bytes: int,
+                           name: str) -> Callable[[], None]:
+        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
+
+    def _foreign_token(self, key: str) -> Callable[[], None]:
+        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
+
+    def _foreign_session_id(self) -> str:
+        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
 
     # ------------------------------------------------------------------ the transport
     @abc.abstractmethod

@@ -47,8 +47,9 @@ def build_config(settings: dict[str, Any], *, base: zenoh.Config | None = None,
     return zc
 
 
-def zenoh_config(cfg: Config) -> zenoh.Config:
-    """The zenoh.Config of a component from its checked ``.conf`` (``Zenoh.*`` keys)."""
+def zenoh_config(cfg: Config, *, namespace: bool = True) -> zenoh.Config:
+    """The zenoh.Config of a component from its checked ``.conf`` (``Zenoh.*`` keys); ``namespace`` False: without
+    its ``Zenoh.Namespace`` (the session of its foreign keys)."""
     path = cfg["Zenoh.Config"]
     base = None
     if path:
@@ -69,7 +70,7 @@ def zenoh_config(cfg: Config) -> zenoh.Config:
         # more than 500 ms ahead), so receivers measure each sender's clock offset from it
         "timestamping/enabled": False,
     }
-    if cfg["Zenoh.Namespace"]:
+    if cfg["Zenoh.Namespace"] and namespace:
         try:
             keys.check_name(cfg["Zenoh.Namespace"], what="robot name")
         except ValueError as exc:

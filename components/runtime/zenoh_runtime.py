@@ -17,10 +17,11 @@ import zenoh
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces.idsl import Interface, Method
 
-from .api import Arrival, Publisher, Runtime, Worker
+from .api import Arrival, ForeignPublisher, Publisher, Runtime, Worker
 from .clock import Clock, RealClock
 from .conf import Config
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
+from .session import zenoh_config
 
 P = TypeVar("P", bound=Prx)
 
@@ -41,6 +42,21 @@ class ZenohPublisher(Publisher):
         now = self._clock.now_ns()
         stamp = zenoh.Timestamp(zenoh.NTP64(now // 1_000_000_000, now % 1_000_000_000), self._stamp_id)
         self._pub.put(payload, attachment=attachment, timestamp=stamp)
+
+    def undeclare(self) -> None:
+        """Undeclare the Zenoh publisher."""
+        self._pub.undeclare()
+
+
+class ZenohForeignPublisher(ForeignPublisher):
+    """Raw payloads on a foreign key."""
+
+    def __init__(self, session: zenoh.Session, key: str, encoding: str) -> None:
+        self._pub = session.declare_publisher(key, encoding=zenoh.Encoding(encoding) if encoding else None)
+
+    def put(self, payload: bytes, *, attachment: bytes | None = None) -> None:
+        """Send one sample."""
+        self._pub.put(payload, attachment=attachment)
 
     def undeclare(self) -> None:
         """Undeclare the Zenoh publisher."""
@@ -84,6 +100,8 @@ class ZenohRuntime(Runtime):
     def __init__(self, worker_cls: type[Worker], cfg: Config, session: zenoh.Session, *,
                  clock: Clock | None = None) -> None:
         self.session = session
+        self._foreign: zenoh.Session | None = None
+        self._own_foreign = False
         super().__init__(worker_cls, cfg, clock=clock or RealClock())
 
     def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
@@ -156,6 +174,37 @@ class ZenohRuntime(Runtime):
 
         return self.session.declare_subscriber(key, on_sample).undeclare
 
+    # foreign keys: on this session, or (the robot in a namespace) on a second one without it
+    @property
+    def foreign_session(self) -> zenoh.Session:
+        if self._foreign is None:
+            if not self.cfg["Zenoh.Namespace"]:
+                self._foreign = self.session
+            else:
+                self._foreign = zenoh.open(zenoh_config(self.cfg, namespace=False))
+                self._own_foreign = True
+        return self._foreign
+
+    def _foreign_publisher(self, key: str, encoding: str) -> ForeignPublisher:
+        return ZenohForeignPublisher(self.foreign_session, key, encoding)
+
+    def _foreign_subscribe(self, key: str, deliver: Callable[[bytes, bytes | None, str], None], max_bytes: int,
+                           name: str) -> Callable[[], None]:
+        def on_sample(sample: zenoh.Sample) -> None:
+            if len(sample.payload) > max_bytes:
+                self.drop(f"size/{name}", f"{len(sample.payload)} bytes from {sample.key_expr}, at most {max_bytes}")
+                return
+            att = sample.attachment.to_bytes() if sample.attachment is not None else None
+            deliver(sample.payload.to_bytes(), att, str(sample.key_expr))
+
+        return self.foreign_session.declare_subscriber(key, on_sample).undeclare
+
+    def _foreign_token(self, key: str) -> Callable[[], None]:
+        return self.foreign_session.liveliness().declare_token(key).undeclare
+
+    def _foreign_session_id(self) -> str:
+        return str(self.foreign_session.info.zid())
+
     def _watch(self, interface: Interface, component: str,
                on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:
         def on_sample(sample: zenoh.Sample) -> None:
@@ -185,3 +234,5 @@ class ZenohRuntime(Runtime):
                 self.stop_event.wait(max(0.0, next_at - self.clock.monotonic()))
         finally:
             self.close()
+            if self._own_foreign and self._foreign is not None:
+                self._foreign.close()
