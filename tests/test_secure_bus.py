@@ -48,7 +48,9 @@ def robot(tmp_path):
                  f"settings:\n  World: arena5x5\n  InnerModelPath: {REPO}/deploy/innermodel/sim_robot.xml\n"
                  "components:\n  - {command: laser-replay, conf: laser.conf, host: laptop1}\n"
                  "  - {command: simulator, conf: sim.conf, host: laptop2}\n"
-                 "  - {command: navigator, conf: nav.conf, host: laptop2, requires: [laser, base]}\n")
+                 "  - {command: navigator, conf: nav.conf, host: laptop2, requires: [laser, base]}\n"
+                 "  - {command: ros2-bridge, conf: ros.conf, host: laptop2, requires: [laser, base]}\n")
+    (tmp_path / "ros.conf").write_text("LaserProxy = laser\nDifferentialRobotProxy = base\n")
     cli = [sys.executable, "-m", "rclaser.tools.deploy.cli"]
     made = subprocess.run([*cli, "certs", str(f)], capture_output=True, text=True, timeout=30)
     assert made.returncode == 0, made.stderr
@@ -132,6 +134,45 @@ def test_strangers_cannot_connect_a_sensor_host_cannot_command_and_the_operator_
                                 endpoint, "--secure", str(folder)], capture_output=True, text=True, timeout=30)
         assert estop.returncode == 0 and "ENGAGED on base" in estop.stdout, estop.stdout + estop.stderr
         remote(op, CommonBehaviorPrx, "navigator").setParameterList({"Period": "100"})
+        subprocess.run([sys.executable, "-m", "rclaser.tools.estop", "--release", "--robot", "sec", "--connect",
+                        endpoint, "--secure", str(folder)], capture_output=True, timeout=30)
+
+    # ROS 2 nodes log in as ros: they read the bridge's /scan and their /cmd_vel drives the base; a sensor
+    # host's /cmd_vel (a key outside its rights) never reaches the bridge
+    from rclaser.components.ros2_bridge import convert as cv
+    from rclaser.components.ros2_bridge import rmw
+
+    twist = cv.typestore().types[cv.TWIST]
+    vec = cv.typestore().types["geometry_msgs/msg/Vector3"]
+    payload = cv.cdr(twist(linear=vec(x=0.2, y=0.0, z=0.0), angular=vec(x=0.0, y=0.0, z=0.0)), cv.TWIST)
+    cmd = rmw.topic_key(domain=0, topic="/sec/cmd_vel", ros_type=cv.TWIST, type_hash=cv.type_hash(cv.TWIST))
+    scan_key = rmw.topic_key(domain=0, topic="/sec/scan", ros_type=cv.LASER_SCAN,
+                             type_hash=cv.type_hash(cv.LASER_SCAN))
+    att = rmw.attachment(seq=1, source_ns=time.time_ns(), publisher_gid=bytes(16))
+    with open_as(endpoint, folder, "operator") as op:
+        bridge = remote(op, CommonBehaviorPrx, "ros2-bridge")
+        with zenoh.open(_plain_as(endpoint, folder, "laptop1")) as sensor:  # its login, no namespace
+            for _ in range(5):
+                sensor.put(cmd, payload, attachment=att)
+                time.sleep(0.05)
+        time.sleep(0.5)
+        assert "forwarded/cmd_vel" not in bridge.getState().counters()
+        scans = []
+        with zenoh.open(_plain_as(endpoint, folder, "ros")) as ros:
+            sub = ros.declare_subscriber(scan_key, lambda s: scans.append(s.payload.to_bytes()))
+            for _ in range(5):
+                ros.put(cmd, payload, attachment=att)
+                time.sleep(0.05)
+            assert wait_for(lambda: len(scans) >= 2, timeout=10)
+            sub.undeclare()
+        assert wait_for(lambda: bridge.getState().counters().get("forwarded/cmd_vel", (0,))[0] == 5, timeout=5)
+        assert cv.from_cdr(scans[-1], cv.LASER_SCAN).header.frame_id
+
+
+def _plain_as(endpoint, folder, user):
+    """A client config logged in as ``user``, without the robot's namespace (ROS 2's keys)."""
+    zc = client_config(mode="client", connect=[endpoint], scouting=False)
+    return build_config(login_settings(folder, user), base=zc)
 
 
 def _try(endpoint, folder, user):

@@ -22,6 +22,7 @@ process, simulated clock) and by a component given ``--deployment FILE``.
         host: laptop1              # with hosts: the host it runs on
         requires: [simulator]      # optional: components (by bus name) alive before it starts
         restart: on-failure        # optional: never | on-failure (default) | always, with back-off
+        optional: true             # optional: started only when asked (rc-deploy up --with NAME)
       - tool: rc-calibrate         # a tool of this project, supervised like a component (never in
         name: calibration          # lockstep runs): its name, its arguments (run in this file's
         args: [../conf/sim-laserrgbd.conf, --port, "8081"]   # folder; the bus options are added)
@@ -66,6 +67,7 @@ class ComponentEntry:
     restart: str = "on-failure"
     name: str = ""
     args: tuple[str, ...] = ()
+    optional: bool = False
 
     @property
     def is_tool(self) -> bool:
@@ -251,7 +253,7 @@ def _hosts(doc: Any, *, path: Path) -> tuple[Host, ...]:
 
 
 def _component(item: Any, *, where: str, path: Path, lines: dict, index: int, hosts: set[str]) -> ComponentEntry:
-    common = {"host", "requires", "restart"}
+    common = {"host", "requires", "restart", "optional"}
     is_tool = isinstance(item, dict) and "tool" in item
     if is_tool:
         if set(item) - {"tool", "name", "args", *common} or not isinstance(item.get("name"), str) \
@@ -288,10 +290,14 @@ def _component(item: Any, *, where: str, path: Path, lines: dict, index: int, ho
         raise DeploymentError(f"{where}.restart: expected one of {', '.join(RESTART)}")
     overrides = _entries(item.get("set"), where=f"{where}.set", path=path, lines=lines,
                          prefix=("components", str(index), "set"), shared=False)
+    optional = item.get("optional", False)
+    if not isinstance(optional, bool):
+        raise DeploymentError(f"{where}.optional: expected true or false")
     if is_tool:
         return ComponentEntry(str(item["tool"]), None, (), False, host, tuple(requires), restart, item["name"],
-                              tuple(map(str, item.get("args") or [])))
-    return ComponentEntry(str(item["command"]), conf, overrides, lockstep, host, tuple(requires), restart)
+                              tuple(map(str, item.get("args") or [])), optional)
+    return ComponentEntry(str(item["command"]), conf, overrides, lockstep and not optional, host, tuple(requires),
+                          restart, optional=optional)
 
 
 def worker_class(command: str) -> type[Worker]:

@@ -10,6 +10,7 @@
 # `rc-estop --robot sim --connect tcp/127.0.0.1:7447`. Drive by hand instead of the navigator: remove
 # the navigator and mission entries (teleop takes the base over the navigator in any case).
 # One component by hand, as the supervisor runs it: `deploy/run laserrgbd` (deploy/run --help).
+# ROS 2 (nav2, RViz on rmw_zenoh) sees it with `bash deploy/main --with ros2-bridge` (README: ROS 2).
 # The same file is the robot of lockstep runs (`Lockstep.from_deployment`, rc-experiment,
 # rc-sim-bench with the wander in the navigator's place); the replayed real recordings are
 # deploy/replay.yaml.
@@ -43,6 +44,10 @@ components:                               # in start order; stopped in reverse o
   - command: sim-viewer
     conf: ../conf/sim-viewer.conf
     lockstep: false                       # a web server: not part of lockstep runs
+  - command: ros2-bridge                  # ROS 2 (rmw_zenoh) sees the robot: bash deploy/main --with ros2-bridge
+    conf: ../conf/sim-ros2-bridge.conf
+    requires: [laserrgbd, simulator]
+    optional: true
   - tool: rc-calibrate                    # the calibration panel, live on laserrgbd's cameras
     name: calibration
     args: [../conf/sim-laserrgbd.conf, --deployment, robot.yaml, --laserrgbd, laserrgbd, --port, "8081"]

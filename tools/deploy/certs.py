@@ -6,7 +6,8 @@ names (``secure:``), made once and copied to every host of the robot.
     router-<host>.pem/.key   each host's router certificate, signed by the CA, naming the host's router
                              address (IP or DNS name of its endpoint), 127.0.0.1 and localhost
     credentials.txt          the routers' user:password dictionary: one user per host (its components),
-                             <host>-link per host (its router's links to the others), and ``operator``
+                             <host>-link per host (its router's links to the others), ``operator``, and
+                             ``ros`` (ROS 2 nodes, on the ros2-bridge's topics only)
     passwords/<user>         each user's password, alone (0600), for the sessions that log in as it
     ids.json                 each router's Zenoh id (fixed, so the others recognise its links)
 
@@ -35,9 +36,10 @@ VALID_DAYS = 3650
 
 
 def users_of(dep: Deployment) -> list[str]:
-    """The users of a deployment's secure profile: each host, each host's router links, the operator."""
+    """The users of a deployment's secure profile: each host, each host's router links, the operator, and
+    ``ros`` (ROS 2 nodes on rmw_zenoh reaching the robot through ros2-bridge's topics)."""
     hosts = [h.name for h in dep.hosts] or ["local"]
-    return [*hosts, *(f"{h}-link" for h in hosts), "operator"]
+    return [*hosts, *(f"{h}-link" for h in hosts), "operator", "ros"]
 
 
 def endpoint_host(endpoint: str) -> str:

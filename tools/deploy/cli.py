@@ -90,8 +90,13 @@ def cmd_up(args: argparse.Namespace, prog: str) -> int:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
     try:
+        unknown = [n for n in args.with_ if n not in names or not dep.components[names.index(n)].optional]
+        if unknown:
+            optional = [n for n, e in zip(names, dep.components, strict=True) if e.optional]
+            raise DeploymentError(f"--with {', '.join(unknown)}: not an optional component of {dep.path} "
+                                  f"(its optional ones: {', '.join(optional) or 'none'})")
         sup = Supervisor(dep, names, host=host, console=args.console, log_dir=args.log_dir,
-                         prefix="[launch]" if prog == "rc-launch" else "[deploy]")
+                         prefix="[launch]" if prog == "rc-launch" else "[deploy]", with_optional=tuple(args.with_))
     except DeploymentError as exc:
         print(f"{prog}: {exc}", file=sys.stderr)
         return 2
@@ -248,6 +253,8 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "rc-deploy") -> int:
                     "file (e.g. tcp/127.0.0.1:7448 when another robot holds 7447), HOST=EP for a host (repeatable)")
     secure_help = "the secure profile's folder instead of the file's secure: (e.g. one made for a test)"
     up.add_argument("--secure", metavar="DIR", help=secure_help)
+    up.add_argument("--with", dest="with_", action="append", default=[], metavar="NAME",
+                    help="also start this optional component (e.g. --with ros2-bridge; repeatable)")
     st = sub.add_parser("status", help="every live component of the robot on the network, and the hosts' clocks")
     st.add_argument("file", nargs="?", help="a deployment file: its robot name and routers")
     st.add_argument("--robot", help="the robot's name (its Zenoh namespace)")

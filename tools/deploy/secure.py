@@ -100,6 +100,14 @@ def access_control(dep: Deployment) -> dict[str, Any]:
         {"id": "commanders", "usernames": [*commander_hosts(dep), "operator"]},
         {"id": "trusted", "usernames": ["operator", *(f"{h}-link" for h in hosts)]},
     ]
+    domains = ros_domains(dep)
+    if domains:  # ROS 2 nodes (user ros) and the bridge's hosts on the ROS keys (rmw_zenoh's, outside rc/)
+        bridges = sorted({e.host or "local" for e in dep.components if e.command == "ros2-bridge"})
+        rules.append({"id": "ros", "permission": "allow", "flows": ["ingress", "egress"], "messages": _ALL_MESSAGES,
+                      "key_exprs": [*(f"{d}/**" for d in domains), "@ros2_lv/**"]})
+        subjects.append({"id": "ros", "usernames": sorted({*bridges, "ros", "operator",
+                                                           *(f"{h}-link" for h in hosts)})})
+        subjects[0]["usernames"].append("ros")
     ids = router_ids(dep)
     if ids:  # the far side of a link this router opened carries no user name: its router id names it
         subjects.append({"id": "routers", "zids": sorted(ids.values())})
@@ -108,9 +116,19 @@ def access_control(dep: Deployment) -> dict[str, Any]:
         {"id": "hosts", "rules": ["publish", "internal"], "subjects": ["hosts"]},
         {"id": "commanders", "rules": ["base"], "subjects": ["commanders"]},
         {"id": "trusted", "rules": ["all"], "subjects": ["trusted", *(["routers"] if ids else [])]},
+        *([{"id": "ros", "rules": ["ros"], "subjects": ["ros", *(["routers"] if ids else [])]}] if domains else []),
     ]
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
             "policies": policies}
+
+
+def ros_domains(dep: Deployment) -> list[int]:
+    """The ROS domain ids of the deployment's ros2-bridge components (their DomainId)."""
+    from rclaser.components.runtime.component_conf import config_of
+    from rclaser.components.runtime.deployment import worker_class
+
+    return sorted({config_of(worker_class(e.command), dep.conf_of(e))["DomainId"] for e in dep.components
+                   if e.command == "ros2-bridge"})
 
 
 def _folder(dep: Deployment) -> Path:

@@ -122,14 +122,14 @@ class Supervisor:
     """Runs one host's components (see the module's text)."""
 
     def __init__(self, dep: Deployment, names: list[str], *, host: str = "", console: bool = False,
-                 log_dir: Path | None = None, prefix: str = "[deploy]") -> None:
+                 log_dir: Path | None = None, prefix: str = "[deploy]", with_optional: tuple[str, ...] = ()) -> None:
         self.dep, self.host, self.console, self.prefix = dep, host, console, prefix
         self.stop = threading.Event()
         self.dir = state_dir(dep)
         self.log_dir = log_dir or self.dir / (host or "local")
         by_entry = dict(zip(dep.components, names, strict=True))
         self.children = [Child(e, by_entry[e], self._argv(e), None if console else self.log_dir / f"{by_entry[e]}.log")
-                         for e in dep.on_host(host or None)]
+                         for e in dep.on_host(host or None) if not e.optional or by_entry[e] in with_optional]
         self.started: list[Child] = []   # in start order (stopped in reverse)
         self.failed = False
 
