@@ -10,6 +10,9 @@ names (``secure:``), made once and copied to every host of the robot.
                              ``ros`` (ROS 2 nodes, on the ros2-bridge's topics only)
     passwords/<user>         each user's password, alone (0600), for the sessions that log in as it
     ids.json                 each router's Zenoh id (fixed, so the others recognise its links)
+    ros-session.json5        a Zenoh session config for ROS 2 nodes on rmw_zenoh (ZENOH_SESSION_CONFIG_URI):
+                             a client of the robot's routers over TLS, logged in as ``ros`` (its paths are
+                             this folder's: regenerate or edit them where the folder is copied)
 
 Every secret file is written 0600. Refuses to overwrite an existing folder's files without ``--force``
 (new certificates and passwords invalidate the copies on the other hosts).
@@ -115,4 +118,9 @@ def make_credentials(dep: Deployment, *, force: bool = False, extra_names: tuple
         _write(folder / "passwords" / user, password.encode(), secret=True)
     ids = {name: secrets.token_hex(16) for name, _ in hosts}
     _write(folder / "ids.json", json.dumps(ids, indent=1).encode(), secret=False)
+    ros = {"mode": "client", "connect": {"endpoints": [e for _, e in hosts]},
+           "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},
+           "transport": {"link": {"tls": {"root_ca_certificate": str(folder / "ca.pem")}},
+                         "auth": {"usrpwd": {"user": "ros", "password": passwords["ros"]}}}}
+    _write(folder / "ros-session.json5", json.dumps(ros, indent=1).encode(), secret=True)
     return folder
