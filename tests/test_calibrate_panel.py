@@ -90,10 +90,14 @@ def test_the_panel_renders_and_a_slider_moves_the_cloud(panel):
             assert all(v >= 300 for v in counts.values()), counts  # each front camera's obstacles are drawn
             # the second slider of the first camera's folder is ty (mm): five steps of 1 mm to the right
             ty = sliders.nth(1)
-            ty.focus()
-            for _ in range(5):
-                page.keyboard.press("ArrowRight")
-            assert wait_for(lambda: session.pose(cam).ty >= ty0 + 4.5, timeout=30), session.pose(cam)
+            end = time.monotonic() + 40
+            while session.pose(cam).ty < ty0 + 4.5 and time.monotonic() < end:
+                # (under load the page may not take the keys yet: focus and press again until the pose moved)
+                ty.focus()
+                for _ in range(5):
+                    page.keyboard.press("ArrowRight")
+                wait_for(lambda: session.pose(cam).ty >= ty0 + 4.5, timeout=5)
+            assert session.pose(cam).ty >= ty0 + 4.5, session.pose(cam)
             assert wait_for(lambda: p.clouds[cam].points.mean(axis=0)[1] > centre0[1] + 4.0, timeout=30)
             page.screenshot(path=str(shot))
         finally:

@@ -24,6 +24,16 @@ def rc(*args: str, timeout: float = 30) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", *args], capture_output=True, text=True, timeout=timeout)
 
 
+def tool(capsys, module: str, *args: str) -> subprocess.CompletedProcess:
+    """A tool's main() in this process (its own Zenoh session; no interpreter start-up): exit status and output."""
+    import importlib
+
+    capsys.readouterr()
+    code = importlib.import_module(module).main(list(args))
+    out = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, out.out, out.err)
+
+
 @pytest.fixture()
 def robot(tmp_path):
     port = free_port()
@@ -60,7 +70,7 @@ def alive(session, name: str) -> bool:
     return any(p.component == name for p in discover(session, timeout_s=0.5))
 
 
-def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander_drives(robot, tmp_path):
+def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander_drives(robot, tmp_path, capsys):
     f, port, up, s = robot
     bus = ["--robot", "t1", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting"]
     assert wait_for(lambda: alive(s, "simulator") and alive(s, "laser"), timeout=30), "components did not come up"
@@ -78,7 +88,7 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     with pytest.raises(RemoteError, match="commanded by rc-teleop"):
         nav.setSpeedBase(100.0, 0.0)
 
-    out = rc("rclaser.tools.estop", *bus, "--reason", "test")
+    out = tool(capsys, "rclaser.tools.estop", *bus, "--reason", "test")
     assert out.returncode == 0 and "ENGAGED on simulator" in out.stdout, out.stdout + out.stderr
     with pytest.raises(RemoteError, match="emergency stop engaged"):
         teleop.setSpeedBase(50.0, 0.0)
@@ -93,7 +103,7 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     state = remote(s, DifferentialRobotPrx, "simulator").getBaseState()
     assert "emergency-stop" in state.flags and state.advVz == 0.0
 
-    st = rc("rclaser.tools.deploy.cli", "status", str(f), "--json")
+    st = tool(capsys, "rclaser.tools.deploy.cli", "status", str(f), "--json")
     assert st.returncode == 0, st.stderr
     doc = json.loads(st.stdout)
     comps = {c["name"]: c for c in doc["components"]}
@@ -103,15 +113,15 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     assert "DifferentialRobot" in sim["interfaces"] and "EmergencyStop" in sim["interfaces"]
     assert any(k.startswith("published/") for k in comps["laser"]["rates"])
     assert len(doc["clocks"]) == 1 and abs(doc["clocks"][0]["offset_ms"]) < 5
-    text = rc("rclaser.tools.deploy.cli", "status", str(f)).stdout
+    text = tool(capsys, "rclaser.tools.deploy.cli", "status", str(f)).stdout
     assert "E-STOP ENGAGED" in text and "clock of" in text
 
-    out = rc("rclaser.tools.estop", "--release", *bus)
+    out = tool(capsys, "rclaser.tools.estop", "--release", *bus)
     assert out.returncode == 0 and "released on simulator" in out.stdout, out.stdout + out.stderr
     nav.setSpeedBase(100.0, 0.0)                        # a fresh command after the release moves it
     assert wait_for(lambda: remote(s, DifferentialRobotPrx, "simulator").getBaseState().advVz > 0, timeout=5)
 
-    down = rc("rclaser.tools.deploy.cli", "down", str(f))
+    down = tool(capsys, "rclaser.tools.deploy.cli", "down", str(f))
     assert down.returncode == 0, down.stdout + down.stderr
     text = up.communicate(timeout=30)[0]
     assert up.returncode == 1, text                     # a component crashed during the run
@@ -124,17 +134,17 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     assert "simulator: stopped" in (logs / "simulator.log").read_text()
     assert "EMERGENCY STOP still engaged" in (logs / "simulator.log").read_text()
     assert not state_file.exists()
-    assert "is not running" in rc("rclaser.tools.deploy.cli", "down", str(f)).stderr
+    assert "is not running" in tool(capsys, "rclaser.tools.deploy.cli", "down", str(f)).stderr
 
 
-def test_deploy_run_says_which_conf_it_runs_and_refuses_unknown_names():
+def test_deploy_run_says_which_conf_it_runs_and_refuses_unknown_names(capsys):
     out = subprocess.run(["bash", str(REPO / "deploy" / "run"), "laserrgbd", "--help"], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert "deploy/conf/sim-laserrgbd.conf" in out.stdout and "usage: laserrgbd" in out.stdout
-    listing = subprocess.run(["bash", str(REPO / "deploy" / "run")], capture_output=True, text=True, timeout=60)
+    listing = tool(capsys, "rclaser.tools.deploy.cli", "run")        # what deploy/run runs, in this process
     assert "camera-front" in listing.stdout and "calibration" in listing.stdout
-    bad = subprocess.run(["bash", str(REPO / "deploy" / "run"), "nope"], capture_output=True, text=True, timeout=60)
+    bad = tool(capsys, "rclaser.tools.deploy.cli", "run", "nope")
     assert bad.returncode == 2 and "no component 'nope'" in bad.stderr
 
 
@@ -156,7 +166,7 @@ def test_bad_deployment_files_are_refused_with_the_key(tmp_path, text, message):
     assert out.returncode == 2 and message in out.stderr, out.stderr
 
 
-def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_their_own_base(tmp_path):
+def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_their_own_base(tmp_path, capsys):
     """Same component names, same InnerModel node ids, one network: each robot's namespace keeps its laserrgbd
     to its own camera and a command to its base off the other's."""
     port = free_port()
@@ -180,7 +190,7 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
         for r, s in sessions.items():
             assert wait_for(lambda s=s: {p.component for p in discover(s, timeout_s=0.5)} ==
                             {"simulator", "camera-front", "laserrgbd"}, timeout=40), r
-        time.sleep(3)
+        time.sleep(2)
         for r, s in sessions.items():
             from rclaser.components.runtime import CommonBehaviorPrx
 
@@ -191,8 +201,8 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
         assert wait_for(lambda: remote(sessions["r1"], DifferentialRobotPrx, "simulator").getBaseState().advVz > 0,
                         timeout=5)
         assert remote(sessions["r2"], DifferentialRobotPrx, "simulator").getBaseState().advVz == 0.0
-        out = rc("rclaser.tools.status", "--robot", "r2", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting",
-                 "--json")
+        out = tool(capsys, "rclaser.tools.status", "--robot", "r2", "--connect", f"tcp/127.0.0.1:{port}",
+                   "--no-scouting", "--json")
         assert out.returncode == 0 and set(json.loads(out.stdout)) == {"simulator", "camera-front", "laserrgbd"}, \
             out.stdout + out.stderr
         for s in sessions.values():
@@ -202,3 +212,22 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
             up.send_signal(signal.SIGTERM)
         for up in ups:
             up.wait(30)
+
+
+def test_clock_offsets_beyond_5_ms_between_hosts_are_warned_about():
+    from rclaser.tools.deploy.netstatus import ComponentStatus, HostClock, clock_warnings, render
+
+    near = [HostClock("laptop1", 0.2, 0.3), HostClock("laptop2", -1.5, 0.4)]
+    far = [HostClock("laptop1", 0.2, 0.3), HostClock("laptop2", 9.0, 0.4)]
+    assert clock_warnings(near) == []
+    (warning,) = clock_warnings(far)
+    assert "laptop1 and laptop2 differ by 8.8 ms" in warning and "chrony" in warning
+    text = render([ComponentStatus("base", {"DifferentialRobot": "robot"}, state="Running", host="laptop2",
+                                   gauges={"base/emergency_stop": 1.0})], far, robot="r1")
+    assert "robot r1: 1 component(s) on 1 host(s)" in text and "E-STOP ENGAGED" in text and "WARNING" in text
+
+
+def test_optional_components_start_only_when_asked(capsys):
+    out = tool(capsys, "rclaser.tools.deploy.cli", "up", str(REPO / "deploy" / "sim" / "robot.yaml"), "--with",
+               "navigator", "--seconds", "0")
+    assert out.returncode == 2 and "not an optional component" in out.stderr and "ros2-bridge" in out.stderr

@@ -67,8 +67,24 @@ def write_robot(folder: Path, *, conf_name: str = "fuse.conf", xml_path: str | N
     return conf
 
 
-def run_tool(*args: str, cwd: Path | None = None, json_out: bool = True) -> subprocess.CompletedProcess:
+def run_tool(*args: str, cwd: Path | None = None, json_out: bool = True,
+             in_process: bool = False) -> subprocess.CompletedProcess:
+    """laserrgbd-fuse as a process (``in_process``: its main() here, sparing an interpreter's start-up; the
+    tool's own process behaviour is tested by the other tests)."""
     extra = ["--json"] if json_out and "--json" not in args else []
+    if in_process:
+        import contextlib
+        import io
+
+        from rclaser.tools import laserrgbd_fuse
+
+        out, err = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = laserrgbd_fuse.main([*map(str, args), *extra])
+            except SystemExit as exc:
+                code = int(exc.code or 0)
+        return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
     return subprocess.run([sys.executable, "-m", "rclaser.tools.laserrgbd_fuse", *map(str, args), *extra],
                           capture_output=True, text=True, timeout=120, cwd=cwd,
                           env=dict(os.environ, PYTHONUNBUFFERED="1"))
@@ -122,7 +138,7 @@ def test_real_frames_match_the_reference(tmp_path, folder, image, key, scan):
     s = SCANS[scan]
     png, spec, k = real(folder, image, key)
     conf = write_robot(tmp_path, laser_size=s["laser_size"], fov=s["fov"], decimation=s["decimation"])
-    angle, dist, state = parse(run_tool(conf, "--frame", f"{s['node']}={png}:{spec}", "--json"))
+    angle, dist, state = parse(run_tool(conf, "--frame", f"{s['node']}={png}:{spec}", "--json", in_process=True))
     depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
     pose = {"front": FRONT, "side": SIDE}[s["node"]]
     ref = reference_scan([ref_frame(depth, k, T_of(pose))], laser_size=s["laser_size"],
@@ -136,7 +152,7 @@ def test_tum_depth_units_are_applied(tmp_path):
     png, spec, k = real("open3d_single_frames", "TUM_depth.png", "TUM_depth")
     assert k["depth_units_per_meter"] == 5000
     conf = write_robot(tmp_path)
-    _, dist, state = parse(run_tool(conf, "--frame", f"front={png}:{spec}"))
+    _, dist, state = parse(run_tool(conf, "--frame", f"front={png}:{spec}", in_process=True))
     depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
     wrong = reference_scan([dict(ref_frame(depth, k, T_of(FRONT)), depth_factor=1.0)], laser_size=360,
                            fov=2 * math.pi, **LIMITS)
@@ -153,7 +169,7 @@ def test_without_intrinsics_node_focal_and_centre(tmp_path):
     scene = Scene(boxes=[Box(-400, 600, 0, 1000, 1500, 1900)], cylinders=[person(-900, 2400)])
     depth = render_depth(scene, T_base_cam=T, width=SW, height=SH, fx=SF, fy=SF, cx=SW / 2, cy=SH / 2)
     cv2.imwrite(str(tmp_path / "small.png"), depth)
-    got = parse(run_tool(conf, "--frame", f"small={tmp_path / 'small.png'}"))
+    got = parse(run_tool(conf, "--frame", f"small={tmp_path / 'small.png'}", in_process=True))
     ref = reference_scan([dict(depth=depth, depth_factor=1.0, fx=SF, fy=SF, cx=SW / 2, cy=SH / 2, T_base_cam=T)],
                          laser_size=360, fov=2 * math.pi, **LIMITS)
     assert_scans_match(ref, got)
@@ -168,7 +184,7 @@ def test_five_people_hand_checked(tmp_path):
     png, spec, k = real("pcl_single_frames", "five_people_depth.png", "five_people")
     limits = dict(LIMITS, min_height=200.0, min_height_neg=-200.0)
     conf = write_robot(tmp_path, limits=limits)
-    angle, dist, state = parse(run_tool(conf, "--frame", f"front={png}:{spec}"))
+    angle, dist, state = parse(run_tool(conf, "--frame", f"front={png}:{spec}", in_process=True))
     assert len(dist) == 360
     step = 2 * np.pi / 360
     beam = {col: int((math.atan((col - k["cx"]) / k["fx"]) + np.pi) // step) for col in (80, 195, 330, 420, 540)}

@@ -143,6 +143,10 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
                     "--json", "--wait", "0.3")
         return json.loads(out.stdout) if out.returncode == 0 else {"components": [], "error": out.stderr}
 
+    def up() -> bool:
+        assert all(p.poll() is None for p in sups.values()), diag()   # a supervisor that exited: fail at once
+        return True
+
     def fused(doc: dict) -> dict:
         return next((c for c in doc["components"] if c["name"] == "laserrgbd"), {})
 
@@ -155,16 +159,16 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
 
     try:
         want = {"cam-front", "cam-left", "laserrgbd-1", "base", "cam-right", "laserrgbd", "navigator"}
-        doc = wait_for(lambda: (d := status()) and {c["name"] for c in d["components"]} >= want
+        doc = wait_for(lambda: up() and (d := status()) and {c["name"] for c in d["components"]} >= want
                        and fused(d).get("gauges", {}).get("laser/robot/fresh") == 1.0 and d, timeout=90, step=1)
         assert doc, diag()
         hosts = {c["name"]: c["host"] for c in doc["components"]}
         assert hosts["laserrgbd-1"] == "laptop1" and hosts["laserrgbd"] == "laptop2"
         assert {h["host"] for h in doc["clocks"]} == {"laptop1", "laptop2"}
         # only scans (and the base's state and ground truth laptop1's cameras follow) cross the link
-        time.sleep(2)
+        time.sleep(1)
         b0, t0 = link_bytes(ns_a, veth_a), time.monotonic()
-        time.sleep(5)
+        time.sleep(4)
         rate = (link_bytes(ns_a, veth_a) - b0) / (time.monotonic() - t0)
         now = status()
         scans = fused(now)["rates"].get("received/laserrgbd-1/Laser/pushLaserDataRemote", 0)

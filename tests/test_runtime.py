@@ -77,7 +77,9 @@ def test_the_deployment_states_shared_settings_once(tmp_path):
     conf = dep.conf_of(dep.components[1])
     assert conf.entries["World"].value == "arena5x5" and conf.entries["Zenoh.Connect"].value == dep.router
     assert conf.folder_of("InnerModelPath") == LOCAL.parent  # relative to the deployment file
-    assert [c.command for c in dep.components][-4:] == ["navigator", "mission", "sim-viewer", "rc-calibrate"]
+    assert [c.command for c in dep.components][-5:] == ["navigator", "mission", "sim-viewer", "ros2-bridge",
+                                                         "rc-calibrate"]
+    assert [c.command for c in dep.components if c.optional] == ["ros2-bridge"]
     assert dep.robot == "sim" and conf.entries["Zenoh.Namespace"].value == "sim"
     wander = next(c for c in load_deployment(WANDER).components if c.command == "wander")
     assert worker_class("wander").NAME == "wander" and worker_class("navigator").NAME == "navigator"

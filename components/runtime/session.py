@@ -43,7 +43,8 @@ def build_config(settings: dict[str, Any], *, base: zenoh.Config | None = None,
         try:
             zc.insert_json5(key, json.dumps(value))
         except Exception as exc:
-            raise ConfigError(f"Zenoh rejects {key}={value!r}: {exc}", path=where) from None
+            shown = repr(value) if len(repr(value)) <= 120 else repr(value)[:117] + "..."
+            raise ConfigError(f"Zenoh rejects {key}={shown}: {' '.join(str(exc).split())[:400]}", path=where) from None
     return zc
 
 

@@ -62,6 +62,14 @@ def _san(names: list[str]) -> x509.SubjectAlternativeName:
     return x509.SubjectAlternativeName(out)
 
 
+def router_id() -> str:
+    """A random Zenoh id: 32 hex digits, not starting with 0 (Zenoh refuses leading zeros)."""
+    while True:
+        zid = secrets.token_hex(16)
+        if zid[0] != "0":
+            return zid
+
+
 def _write(path: Path, data: bytes, *, secret: bool) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600 if secret else 0o644)
@@ -116,7 +124,7 @@ def make_credentials(dep: Deployment, *, force: bool = False, extra_names: tuple
     _write(folder / "credentials.txt", "".join(f"{u}:{p}\n" for u, p in passwords.items()).encode(), secret=True)
     for user, password in passwords.items():
         _write(folder / "passwords" / user, password.encode(), secret=True)
-    ids = {name: secrets.token_hex(16) for name, _ in hosts}
+    ids = {name: router_id() for name, _ in hosts}
     _write(folder / "ids.json", json.dumps(ids, indent=1).encode(), secret=False)
     ros = {"mode": "client", "connect": {"endpoints": [e for _, e in hosts]},
            "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}},

@@ -233,7 +233,8 @@ class Supervisor:
                 router_session = None
                 bus = open_session(client_config(scouting=True, namespace=self.dep.robot))
         except (SessionError, DeploymentError, ConfigError) as exc:
-            hint = " -- stop it, or choose another port with --router tcp/127.0.0.1:PORT" if router else ""
+            hint = " -- stop it, or choose another port with --router tcp/127.0.0.1:PORT" \
+                if router and "already in use" in str(exc) else ""
             print(f"rc-deploy: {exc}{hint}", file=sys.stderr)
             return 2
         if not self.console:
