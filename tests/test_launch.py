@@ -92,7 +92,7 @@ def test_the_simulated_robot_stops_in_reverse_order_without_a_traceback(tmp_path
     picture = f"sim-simulator.conf\n    set: {{PicturePath: {tmp_path}/run.png}}\n"
     text = (tmp_path / "l.yaml").read_text().replace("sim-simulator.conf\n", picture)
     (tmp_path / "l.yaml").write_text(text)
-    out = run(str(tmp_path / "l.yaml"), "--seconds", "14", timeout=120)
+    out = run(str(tmp_path / "l.yaml"), "--seconds", "10", timeout=120)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     err = out.stderr
     for bad in ("Traceback", " ERROR ", "Undeclared", "could not stop the base"):

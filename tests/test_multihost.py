@@ -100,9 +100,26 @@ def test_silent_link_loss_is_noticed_within_a_second(two_hosts, tmp_path):
             p.wait(5)
 
 
-def in_ns(ns: str, *args: str, timeout: float = 30) -> subprocess.CompletedProcess:
-    return subprocess.run(["ip", "netns", "exec", ns, sys.executable, "-m", *args], capture_output=True, text=True,
-                          timeout=timeout)
+PROBER = r"""
+import json, sys, time
+from dataclasses import asdict
+from rclaser.tools.deploy.cli import load
+from rclaser.tools.deploy.netstatus import network_status
+from rclaser.tools.deploy.secure import tool_session_config
+import argparse, zenoh
+args = argparse.Namespace(router=[a for a in sys.argv[2:] if "=" in a],
+                          secure=sys.argv[sys.argv.index("--secure") + 1])
+dep = load(args, sys.argv[1])
+while True:
+    try:
+        session = zenoh.open(tool_session_config(dep, connect=[dep.host("laptop2").router]))
+        break
+    except zenoh.ZError:
+        time.sleep(0.3)
+for _ in sys.stdin:
+    comps, clocks = network_status(session)
+    print(json.dumps({"components": [asdict(c) for c in comps], "clocks": [asdict(h) for h in clocks]}), flush=True)
+"""
 
 
 def link_bytes(ns: str, dev: str) -> int:
@@ -138,10 +155,16 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
                                       stdout=open(tmp_path / f"{host}.out", "wb"), stderr=subprocess.STDOUT)
     state_dir = os.path.join(os.environ["XDG_STATE_HOME"], "rclaser", "gualzru")
 
+    # rc-deploy status's own code on one session in laptop2's namespace, asked line by line (an interpreter
+    # start-up per look would cost more than the test's waits)
+    prober = subprocess.Popen(["ip", "netns", "exec", ns_b, sys.executable, "-c", PROBER, dep, *routers],
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
     def status() -> dict:
-        out = in_ns(ns_b, "rclaser.tools.deploy.cli", "status", dep, *routers, "--connect", f"tls/{HOST_B}:7447",
-                    "--json", "--wait", "0.3")
-        return json.loads(out.stdout) if out.returncode == 0 else {"components": [], "error": out.stderr}
+        prober.stdin.write("\n")
+        prober.stdin.flush()
+        line = prober.stdout.readline()
+        return json.loads(line) if line else {"components": [], "error": "the prober died"}
 
     def up() -> bool:
         assert all(p.poll() is None for p in sups.values()), diag()   # a supervisor that exited: fail at once
@@ -198,6 +221,7 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
                         step=0.5), diag()
         assert {h: pids(h) for h in sups} == kept        # reconnected, nothing restarted
     finally:
+        prober.kill()
         for p in sups.values():
             p.send_signal(signal.SIGTERM)
         for p in sups.values():
