@@ -71,6 +71,8 @@ class Ros2Bridge(Worker):
         Param("BaseFrame", "str", "base_link", "the base's frame id (the base's InnerModel node, REP-103 axes)"),
         Param("ScanFrame", "str", "", "the scan's frame id (default: BaseFrame when the scan is in the base's "
               "node, else the scan's node id)"),
+        Param("BaseNode", "str", "robot", "the base's InnerModel node until its state names one (its header's "
+              "nodeId): a scan in it is in BaseFrame"),
         Param("InnerModelPath", "path", "", "the robot's InnerModel: the scan's /tf_static when its node is not "
               "the base's"),
         Param("Reliability", "str", "reliable", "the publishers' QoS reliability (ROS's default: reliable)",
@@ -116,7 +118,7 @@ class Ros2Bridge(Worker):
         self.static: list[object] = []
         self.static_frames: tuple[str, str] | None = None
         self.static_at = 0.0
-        self.base_node = ""
+        self.base_node = cfg["BaseNode"]
         if cfg["CmdVelTopic"]:
             topic = rmw.qualified(cfg["CmdVelTopic"], self.ns)
             self.rt.foreign_subscribe(rmw.topic_key(domain=self.domain, topic=topic, ros_type=cv.TWIST,
@@ -164,11 +166,10 @@ class Ros2Bridge(Worker):
         self._put("scan", ros)
         if "near" in self.pubs:
             self._put("near", near)
-        if frame != self.cfg["BaseFrame"]:
-            self.static_frames = (scan.header.nodeId, frame)
+        self.static_frames = (scan.header.nodeId, frame) if frame != self.cfg["BaseFrame"] else None
 
     def _on_base_state(self, state: m.TBaseState) -> None:
-        self.base_node = state.header.nodeId
+        self.base_node = state.header.nodeId or self.base_node
         odom, tf = cv.odometry(state, odom_frame=self.cfg["OdomFrame"], base_frame=self.cfg["BaseFrame"])
         self._put("odom", odom)
         self._put("tf", cv.tf_message([tf]))
