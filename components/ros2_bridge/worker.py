@@ -44,8 +44,6 @@ MAX_TWIST_BYTES = 4096
 #: /tf_static is re-sent this often (a late subscriber gets it within this; see the README), s
 TF_STATIC_EVERY_S = 1.0
 
-QOS_PARAMS = ("Reliability", "Depth")
-
 
 class Ros2Bridge(Worker):
     """The virtual laser, odometry and velocity commands as ROS 2 topics on rmw_zenoh's wire format."""
@@ -106,7 +104,9 @@ class Ros2Bridge(Worker):
         self.entities = 0
         self.rt.foreign_token(rmw.node_token(domain=self.domain, zid=self.zid, node_id=0, namespace=self.ns,
                                              node=cfg["NodeName"]))
-        self.pubs: dict[str, tuple[object, bytes, list[int]]] = {}
+        #: name -> (its publisher, its GID, its sequence number (a one-item list), its ROS type)
+        self.pubs: dict[str, tuple[object, bytes, list[int], str]] = {}
+        self.im = InnerModel.load(cfg["InnerModelPath"]) if cfg["InnerModelPath"] else None
         self._publisher("scan", cfg["ScanTopic"], cv.LASER_SCAN)
         if cfg["NearScanTopic"]:
             self._publisher("near", cfg["NearScanTopic"], cv.LASER_SCAN)
@@ -201,16 +201,15 @@ class Ros2Bridge(Worker):
 
     def _send_static(self) -> None:
         node, frame = self.static_frames
-        if not self.cfg["InnerModelPath"] or not self.base_node:
+        if self.im is None or not self.base_node:
             self.rt.drop("tf_static/no-innermodel", f"the scan is in {node}, not the base's node: set InnerModelPath")
             self.static_at = time.monotonic()
             return
         if "tf_static" not in self.pubs:
             self._publisher("tf_static", self.cfg["TfStaticTopic"], cv.TF_MESSAGE,
                             qos=rmw.QoS(durability="transient_local", depth=1))
-        im = InnerModel.load(self.cfg["InnerModelPath"])
         try:
-            matrix = im.transformation_matrix(self.base_node, node)
+            matrix = self.im.transformation_matrix(self.base_node, node)
         except Exception as exc:  # an unknown node
             self.rt.drop("tf_static/node", exc)
             self.static_at = time.monotonic()

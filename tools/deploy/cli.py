@@ -232,7 +232,8 @@ def cmd_run(args: argparse.Namespace, prog: str) -> int:
               f"(another .conf: deploy/run {args.name} CONF; another deployment: --deployment FILE or "
               f"$RC_DEPLOYMENT).\nThe component's own help follows.\n", flush=True)
         argv = [argv[0], "--help"]
-    os.chdir(dep.path.parent) if entry.is_tool else None
+    if entry.is_tool:  # a tool's arguments are relative to the deployment file, as the supervisor runs it
+        os.chdir(dep.path.parent)
     os.execv(argv[0], argv)
     return 0  # not reached
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +39,15 @@ import zenoh
 from rclaser.components.runtime.deployment import Deployment, DeploymentError
 from rclaser.components.runtime.session import build_config, client_config, router_config
 from rclaser.interfaces import keys
-from rclaser.interfaces.idsl import COMMON_BEHAVIOR, DIFFERENTIAL_ROBOT, EMERGENCY_STOP, ESTOP_COMPONENT, INTERFACES
+from rclaser.interfaces.idsl import (
+    COMMON_BEHAVIOR,
+    DIFFERENTIAL_ROBOT,
+    EMERGENCY_STOP,
+    ESTOP_COMPONENT,
+    INTERFACES,
+    Interface,
+    Method,
+)
 
 #: the commands whose component makes its host a commander of the base
 COMMANDERS = ("navigator", "wander", "ros2-bridge")
@@ -66,12 +74,11 @@ def access_control(dep: Deployment) -> dict[str, Any]:
     rc = _prefix(dep)
     every = [f"{rc}/**"]
 
-    def methods(pred) -> list[str]:  # noqa: ANN001 - (interface, method) -> bool
+    def methods(pred: Callable[[Interface, Method], bool]) -> list[str]:
         return sorted({f"{rc}/*/{i.name}/{mt.name}" for i in INTERFACES.values() for mt in i.methods if pred(i, mt)})
 
     reads = methods(lambda i, mt: mt.name.startswith("get") or i is EMERGENCY_STOP)
     base = methods(lambda i, mt: i is DIFFERENTIAL_ROBOT and not mt.name.startswith("get"))
-    operator_only = methods(lambda i, mt: i is COMMON_BEHAVIOR and not mt.name.startswith("get"))
     internal = methods(lambda i, mt: not mt.name.startswith("get") and i not in (DIFFERENTIAL_ROBOT, COMMON_BEHAVIOR,
                                                                                   EMERGENCY_STOP))
     streams = sorted({f"{rc}/*/{i.name}/{s}" for i in INTERFACES.values() for s, _ in i.streams})
@@ -93,7 +100,8 @@ def access_control(dep: Deployment) -> dict[str, Any]:
         {"id": "all", "permission": "allow", "flows": ["ingress", "egress"], "messages": _ALL_MESSAGES,
          "key_exprs": every},
     ]
-    assert operator_only  # reached through "all" only
+    # CommonBehavior's commands (setParameterList, killYourSelf, reloadConfig, setPeriod) are in no allow-list
+    # but the operator's "all"
     subjects = [
         {"id": "everyone", "usernames": users},
         {"id": "hosts", "usernames": hosts},

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -54,8 +55,6 @@ def command_path(name: str) -> str:
     exe = Path(sys.executable).parent / name
     if exe.exists():
         return str(exe)
-    import shutil
-
     found = shutil.which(name)
     if not found:
         raise DeploymentError(f"no such command {name!r} (is the project installed in this environment?)")
