@@ -164,9 +164,10 @@ class World:
             if x1 - x0 < 2 * r or z1 - z0 < 2 * r:
                 break
             x, z = float(rng.uniform(x0 + r, x1 - r)), float(rng.uniform(z0 + r, z1 - r))
-            if self.circle_collides(x, z, r) or np.any(robot.circle_hits(x, z, r)):
-                continue
+            # the cheap test first (the draws, and so the starts, are the same whatever the order)
             if any(math.hypot(x - px, z - pz) < 2 * r + 100.0 for px, pz in starts):
+                continue
+            if self.circle_collides(x, z, r) or np.any(robot.circle_hits(x, z, r)):
                 continue
             starts.append((x, z))
         if len(starts) < people.count:
