@@ -120,26 +120,25 @@ class Ros2Bridge(Worker):
         self.static_at = 0.0
         self.base_node = cfg["BaseNode"]
         if cfg["CmdVelTopic"]:
-            topic = rmw.qualified(cfg["CmdVelTopic"], self.ns)
-            self.rt.foreign_subscribe(rmw.topic_key(domain=self.domain, topic=topic, ros_type=cv.TWIST,
-                                                    type_hash=cv.type_hash(cv.TWIST)), self._on_twist,
-                                      max_bytes=MAX_TWIST_BYTES, counter="ros/cmd_vel")
-            self.rt.foreign_token(self._token("MS", topic, cv.TWIST, self.qos))
+            token, key = self._endpoint("MS", cfg["CmdVelTopic"], cv.TWIST, self.qos)
+            self.rt.foreign_subscribe(key, self._on_twist, max_bytes=MAX_TWIST_BYTES, counter="ros/cmd_vel")
+            self.rt.foreign_token(token)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
         self.rt.subscribe(cfg["DifferentialRobotProxy"], GENERIC_BASE, "pushBaseState", self._on_base_state)
         self.log.info("ROS 2 node %s in namespace %s (domain %d, rmw_zenoh, session %s): %s", cfg["NodeName"],
                       self.ns, self.domain, self.zid, ", ".join(sorted(p for p in self.pubs)))
 
-    def _token(self, kind: str, topic: str, ros_type: str, qos: rmw.QoS) -> str:
+    def _endpoint(self, kind: str, topic: str, ros_type: str, qos: rmw.QoS) -> tuple[str, str]:
+        """(liveliness token, data key) of a new publisher (MP) or subscription (MS) of this node."""
         self.entities += 1
-        return rmw.endpoint_token(kind=kind, domain=self.domain, zid=self.zid, node_id=0, entity_id=self.entities,
-                                  namespace=self.ns, node=self.cfg["NodeName"], topic=topic, ros_type=ros_type,
-                                  type_hash=cv.type_hash(ros_type), qos=qos)
+        topic, type_hash = rmw.qualified(topic, self.ns), cv.type_hash(ros_type)
+        token = rmw.endpoint_token(kind=kind, domain=self.domain, zid=self.zid, node_id=0, entity_id=self.entities,
+                                   namespace=self.ns, node=self.cfg["NodeName"], topic=topic, ros_type=ros_type,
+                                   type_hash=type_hash, qos=qos)
+        return token, rmw.topic_key(domain=self.domain, topic=topic, ros_type=ros_type, type_hash=type_hash)
 
     def _publisher(self, name: str, topic: str, ros_type: str, *, qos: rmw.QoS | None = None) -> None:
-        topic = rmw.qualified(topic, self.ns)
-        token = self._token("MP", topic, ros_type, qos or self.qos)
-        key = rmw.topic_key(domain=self.domain, topic=topic, ros_type=ros_type, type_hash=cv.type_hash(ros_type))
+        token, key = self._endpoint("MP", topic, ros_type, qos or self.qos)
         self.rt.foreign_token(token)
         self.pubs[name] = (self.rt.foreign_publisher(key, encoding="application/cdr"), rmw.gid(token), [0], ros_type)
 

@@ -86,10 +86,6 @@ def cmd_up(args: argparse.Namespace, prog: str) -> int:
         for entry in dep.on_host(host or None):
             command_path(entry.command)
         names = check_deployment(dep)
-    except DeploymentError as exc:
-        print(f"{prog}: {exc}", file=sys.stderr)
-        return 2
-    try:
         unknown = [n for n in args.with_ if n not in names or not dep.components[names.index(n)].optional]
         if unknown:
             optional = [n for n, e in zip(names, dep.components, strict=True) if e.optional]
@@ -143,6 +139,15 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def _terminate(pid: int, *, timeout_s: float) -> bool:
+    """SIGTERM ``pid`` and wait for it to go; True if it went within ``timeout_s``."""
+    os.kill(pid, signal.SIGTERM)
+    deadline = time.monotonic() + timeout_s
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return not _alive(pid)
+
+
 def cmd_down(args: argparse.Namespace, prog: str) -> int:
     try:
         dep = load(args, args.file)
@@ -160,11 +165,7 @@ def cmd_down(args: argparse.Namespace, prog: str) -> int:
     n = max(1, len(comps))
     if _alive(pid):
         print(f"{prog}: stopping the supervisor of {host or 'local'} (pid {pid}) and its {len(comps)} component(s)")
-        os.kill(pid, signal.SIGTERM)
-        deadline = time.monotonic() + n * STOP_TIMEOUT_S + 5
-        while _alive(pid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        if not _alive(pid):
+        if _terminate(pid, timeout_s=n * STOP_TIMEOUT_S + 5):
             return 0
         print(f"{prog}: the supervisor did not stop in time: stopping its components directly", file=sys.stderr)
         os.kill(pid, signal.SIGKILL)
@@ -172,11 +173,7 @@ def cmd_down(args: argparse.Namespace, prog: str) -> int:
         if not _alive(cpid):
             continue
         print(f"{prog}: stopping {name} (pid {cpid})")
-        os.kill(cpid, signal.SIGTERM)
-        deadline = time.monotonic() + STOP_TIMEOUT_S
-        while _alive(cpid) and time.monotonic() < deadline:
-            time.sleep(0.1)
-        if _alive(cpid):
+        if not _terminate(cpid, timeout_s=STOP_TIMEOUT_S):
             os.kill(cpid, signal.SIGKILL)
     path.unlink(missing_ok=True)
     return 0
