@@ -10,13 +10,18 @@ of raw depth (three 640x480 cameras at 30 Hz) would fill a link.
 * ``png``: OpenCV's 16-bit PNG (compression level 1).
 
 Every decoder is given the image's size and refuses a payload that does not decode to exactly
-width x height pixels (``DepthCodecError``); the size itself is bounded by the caller before decoding.
+width x height pixels (``DepthCodecError``), allocating nothing beyond that image whatever the payload
+claims (a decompression bomb is refused, not expanded).
 """
 
 from __future__ import annotations
 
+import struct
+
 import numba
 import numpy as np
+
+from .messages.camera_rgbd import MAX_DEPTH_SIDE
 
 CODECS = ("", "rvl", "zstd", "lz4", "png")
 
@@ -153,8 +158,32 @@ def encode(depth: np.ndarray, codec: str) -> bytes:
     raise ValueError(f"unknown depth codec {codec!r} (known: {', '.join(c or 'raw' for c in CODECS)})")
 
 
+#: the PNG signature and the IHDR chunk that must follow it (13 bytes of data: width, height, bit depth, colour type,
+#: compression, filter, interlace)
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_IHDR = struct.Struct(">I4sIIBBBBB")
+
+
+def png_header(data: memoryview) -> tuple[int, int, int, int]:
+    """(width, height, bit depth, colour type) of a PNG payload, read from its IHDR chunk before anything is
+    decoded; DepthCodecError when it is not a PNG."""
+    if len(data) < len(PNG_SIGNATURE) + _PNG_IHDR.size or bytes(data[:8]) != PNG_SIGNATURE:
+        raise DepthCodecError("the payload is not a PNG (no PNG signature and IHDR chunk)")
+    length, kind, width, height, depth, colour, *_ = _PNG_IHDR.unpack_from(data, 8)
+    if length != 13 or kind != b"IHDR":
+        raise DepthCodecError("the PNG payload does not start with its IHDR chunk")
+    return width, height, depth, colour
+
+
 def decode(payload: bytes | memoryview | np.ndarray, codec: str, *, width: int, height: int) -> np.ndarray:
-    """The (height, width) uint16 image of a payload; DepthCodecError unless it is exactly that."""
+    """The (height, width) uint16 image of a payload; DepthCodecError unless it is exactly that.
+
+    Nothing is allocated beyond the declared image (width x height x 2 bytes, sides at most MAX_DEPTH_SIDE)
+    whatever the payload claims: lz4 and zstd are read at most one byte past it (a zstd frame that states a
+    larger content size is refused before decoding), a PNG's own header must state this very size, and RVL
+    decodes into the image itself."""
+    if not (0 <= width <= MAX_DEPTH_SIDE and 0 <= height <= MAX_DEPTH_SIDE):
+        raise DepthCodecError(f"{width}x{height}: sides are 0..{MAX_DEPTH_SIDE} px")
     n = width * height
     data = memoryview(np.asarray(payload, np.uint8)) if isinstance(payload, np.ndarray) else memoryview(payload)
     try:
@@ -170,14 +199,25 @@ def decode(payload: bytes | memoryview | np.ndarray, codec: str, *, width: int, 
         elif codec == "zstd":
             import zstandard
 
-            raw = zstandard.ZstdDecompressor().decompress(bytes(data), max_output_size=2 * n)
+            stated = zstandard.frame_content_size(bytes(data[:18]))  # -1: not stated in the frame header
+            if stated > 2 * n:
+                raise DepthCodecError(f"the zstd frame states {stated} bytes, {width}x{height} needs {2 * n}")
+            with zstandard.ZstdDecompressor().stream_reader(bytes(data)) as reader:
+                raw = reader.read(2 * n + 1)
         elif codec == "lz4":
             import lz4.frame
 
-            raw = lz4.frame.decompress(bytes(data))
+            decompressor = lz4.frame.LZ4FrameDecompressor()
+            raw = decompressor.decompress(bytes(data), max_length=2 * n + 1)
+            if len(raw) == 2 * n and not decompressor.eof:
+                raise DepthCodecError(f"the lz4 frame holds more than the {2 * n} bytes of {width}x{height}")
         elif codec == "png":
             import cv2
 
+            w, h, depth, colour = png_header(data)
+            if (w, h, depth, colour) != (width, height, 16, 0):
+                raise DepthCodecError(f"the PNG payload is a {w}x{h} image of {depth} bits, colour type {colour}: "
+                                      f"not {width}x{height} 16-bit grey")
             img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
             if img is None or img.dtype != np.uint16 or img.shape != (height, width):
                 raise DepthCodecError(f"the PNG payload is not a {width}x{height} 16-bit image")

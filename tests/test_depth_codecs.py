@@ -43,7 +43,7 @@ def test_corrupt_and_oversized_payloads_are_refused():
             depthcodec.decode(payload, name, width=w // 2, height=h)
     msg = m.TDepth.from_array(frame.depth, codec="rvl")
     msg.width = msg.height = 5000  # a decoded size that would be 50 MB: refused before decoding
-    with pytest.raises(ValueError, match="pixels"):
+    with pytest.raises(ValueError, match="longer than 4096 px"):
         msg.validate()
     ok = m.TDepth.from_array(frame.depth, codec="zstd")
     ok.compressed = False

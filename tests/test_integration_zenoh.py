@@ -15,6 +15,7 @@ import zenoh
 
 from helpers import client_session, free_port, shared, start_component, wait_for
 from rclaser.components.runtime import ProxyUnavailable, RemoteError, Worker
+from rclaser.components.runtime.component_conf import conf_params
 from rclaser.components.runtime.conf import parse_conf_text, resolve
 from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx
 from rclaser.components.runtime.zenoh_runtime import ZenohRuntime, remote
@@ -147,12 +148,12 @@ class Listener(Worker):
 
     def start(self) -> None:
         self.scans: list[m.TLaserData] = []
-        self.rt.subscribe("laser1", LASER, "pushLaserData", self.scans.append)
+        self.rt.subscribe("laser1", LASER, "pushLaserData", lambda msg, _arrival: self.scans.append(msg))
 
 
 def test_truncated_and_foreign_messages_on_the_bus_are_dropped_and_counted(server):
     proc, session, log = server
-    cfg = resolve(parse_conf_text("Period = 0\n", path="listener.conf"), Listener.all_params())
+    cfg = resolve(parse_conf_text("Period = 0\n", path="listener.conf"), conf_params(Listener))
     rt = ZenohRuntime(Listener, cfg, session)
     rt.worker.start()
     assert wait_for(lambda: len(rt.worker.scans) >= 2, timeout=15), log.read_text()
@@ -173,7 +174,7 @@ def test_discovery_watch_sees_join_and_leave(tmp_path):
     conf = write_conf(tmp_path, port, name="late")  # skips without ../shared: before any session is open
     session = client_session(port)  # connects; the server below listens on the port when it starts
     joined, left = [], []
-    cfg = resolve(parse_conf_text("Period = 0\n", path="w.conf"), Listener.all_params())
+    cfg = resolve(parse_conf_text("Period = 0\n", path="w.conf"), conf_params(Listener))
     rt = ZenohRuntime(Listener, cfg, session)
     rt.watch(LASER, on_join=joined.append, on_leave=left.append)
     proc = start_component(MODULE, conf, log=tmp_path / "late.log")

@@ -45,7 +45,7 @@ class Listener(Worker):
         self.rt.subscribe("laserrgbd", LASER, "pushLaserData", self._on_scan)
         self.stopped_base = False
 
-    def _on_scan(self, msg: m.TLaserData) -> None:
+    def _on_scan(self, msg: m.TLaserData, _arrival) -> None:
         self.scans += 1
 
     def stop(self) -> None:

@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from rclaser.components.runtime.api import ZENOH_PARAMS
 from rclaser.components.runtime.conf import ConfigError, parse_conf_text, resolve
 from rclaser.components.runtime.session import zenoh_config
+from rclaser.components.runtime.zenoh_keys import ZENOH_PARAMS
 
 
 def config(text: str, tmp_path):

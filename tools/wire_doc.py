@@ -1,6 +1,7 @@
 """rc-wire-doc: print the wire format (keys, interfaces, message layouts) as Markdown.
 
-The README's wire-format section is this output; tests/test_docs.py keeps them equal.
+interfaces/README.md's wire-format section is this output (``rc-wire-doc --update interfaces/README.md``);
+tests/test_docs.py keeps them equal.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ BEGIN, END = "<!-- wire-doc:begin -->\n", "<!-- wire-doc:end -->"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Print the Markdown, or with ``--update README.md`` rewrite that file's section."""
+    """Print the Markdown, or with ``--update interfaces/README.md`` rewrite that file's section."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--update"] and len(argv) == 2:
         path = Path(argv[1])
@@ -53,7 +54,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         path.write_text(text[:a] + wire_markdown() + text[b:])
         return 0
     if argv:
-        print("usage: rc-wire-doc [--update README.md]", file=sys.stderr)
+        print("usage: rc-wire-doc [--update interfaces/README.md]", file=sys.stderr)
         return 2
     sys.stdout.write(wire_markdown())
     return 0

@@ -21,7 +21,7 @@ import serial
 
 from rclaser.components.lib.base_command import CommandLimits, CommandShaper, Odometer
 from rclaser.components.lib.base_guard import GUARD_PARAMS, guard_of
-from rclaser.components.runtime import Config, Param, Worker, current_caller, run_component
+from rclaser.components.runtime import Arrival, Config, Param, Worker, current_caller, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, EMERGENCY_STOP, ESTOP_COMPONENT, GENERIC_BASE, Interface
 
@@ -250,7 +250,7 @@ class DifferentialRobotSerial(Worker):
             self.errors_logged.add(kind)
             self.log.warning(text)
 
-    def _on_estop(self, msg: m.TEmergencyStop) -> None:
+    def _on_estop(self, msg: m.TEmergencyStop, _arrival: Arrival) -> None:
         self.setEmergencyStop(msg)
 
     # ------------------------------------------------------------------ DifferentialRobot

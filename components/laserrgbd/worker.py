@@ -252,15 +252,14 @@ class LaserRGBD(Worker):
             self.others.append(src)
             compact = self.cfg["LaserStream"] == "pushLaserDataRemote"
             self.rt.subscribe(spec_in.component, LASER, self.cfg["LaserStream"], lambda msg, a, src=src, c=compact:
-                              self._on_other(src, msg.laser_data() if c else msg, a), with_meta=True,
-                              max_bytes=MAX_SCAN_BYTES)
+                              self._on_other(src, msg.laser_data() if c else msg, a), max_bytes=MAX_SCAN_BYTES)
         for spec_in in s.point_sensors:
             src = PointsSource("points", spec_in.component, spec_in.node_id)
             self.others.append(src)
             self.rt.subscribe(spec_in.component, POINT_CLOUD, "pushPoints", lambda msg, a, src=src: self._on_other(
-                src, msg, a), with_meta=True, max_bytes=MAX_POINTS_BYTES)
+                src, msg, a), max_bytes=MAX_POINTS_BYTES)
         if s.odometry:
-            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state, with_meta=True,
+            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state,
                               max_bytes=MAX_BASE_STATE_BYTES)
         else:
             self.policy.assume_start()  # no odometry: the robot is taken as standing at the origin

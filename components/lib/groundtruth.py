@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rclaser.components.runtime import Param, Worker
+from rclaser.components.runtime import Arrival, Param, Worker
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import SIMULATOR
 
@@ -24,11 +24,10 @@ class GroundTruthFollower:
         self.worker = worker
         self.truth: m.TGroundTruth | None = None
         self.arrival_s = -np.inf
-        worker.rt.subscribe(worker.cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth,
-                            with_arrival=True)
+        worker.rt.subscribe(worker.cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth)
 
-    def _on_truth(self, msg: m.TGroundTruth, arrival_s: float) -> None:
-        self.truth, self.arrival_s = msg, arrival_s
+    def _on_truth(self, msg: m.TGroundTruth, arrival: Arrival) -> None:
+        self.truth, self.arrival_s = msg, arrival.monotonic_s
 
     def fresh(self) -> m.TGroundTruth | None:
         """The newest ground truth, or None (counted: none yet; dropped: older than MaxTruthAge)."""

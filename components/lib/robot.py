@@ -15,7 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from rclaser.components.runtime import DifferentialRobotPrx, ProxyUnavailable, RemoteError, Runtime
+from rclaser.components.runtime import Arrival, DifferentialRobotPrx, ProxyUnavailable, RemoteError, Runtime
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import GENERIC_BASE, LASER
 
@@ -80,20 +80,20 @@ class BusRobot:
         self._scan: m.TLaserData | None = None
         self._scan_s = -math.inf
         self._state: RobotState | None = None
-        rt.subscribe(laser, LASER, "pushLaserData", self._on_scan, with_arrival=True)
+        rt.subscribe(laser, LASER, "pushLaserData", self._on_scan)
         if odometry:
-            rt.subscribe(base, GENERIC_BASE, "pushBaseState", self._on_base, with_arrival=True)
+            rt.subscribe(base, GENERIC_BASE, "pushBaseState", self._on_base)
 
-    def _on_scan(self, msg: m.TLaserData, arrival_s: float) -> None:
-        self._scan, self._scan_s = msg, arrival_s
+    def _on_scan(self, msg: m.TLaserData, arrival: Arrival) -> None:
+        self._scan, self._scan_s = msg, arrival.monotonic_s
 
-    def _on_base(self, msg: m.TBaseState, arrival_s: float) -> None:
+    def _on_base(self, msg: m.TBaseState, arrival: Arrival) -> None:
         pose = (float(msg.correctedX), float(msg.correctedZ), float(msg.correctedAlpha)) if self.corrected else \
             (float(msg.x), float(msg.z), float(msg.alpha))
         if not all(math.isfinite(v) for v in (*pose, msg.advVz, msg.rotV)):
             self.rt.drop("odometry", f"a base state that is not finite: {pose}")
             return
-        self._state = RobotState(t_s=arrival_s, pose=pose, adv=float(msg.advVz), rot=float(msg.rotV))
+        self._state = RobotState(t_s=arrival.monotonic_s, pose=pose, adv=float(msg.advVz), rot=float(msg.rotV))
 
     def now_s(self) -> float:
         """The runtime's monotonic clock."""

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from rclaser.components.lib.world.conf import world_of
 from rclaser.components.lib.world.goals import GoalSampler
 from rclaser.components.runtime import (
+    Arrival,
     Config,
     DifferentialRobotPrx,
     Param,
@@ -103,14 +104,14 @@ class Mission(Worker):
         self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth)
         self.rt.subscribe(cfg["NavigatorProxy"], NAVIGATION_CONTROL, "pushNavState", self._on_nav)
 
-    def _on_truth(self, msg: m.TGroundTruth) -> None:
+    def _on_truth(self, msg: m.TGroundTruth, _arrival: Arrival) -> None:
         self.truth = msg
         xz = (float(msg.robotX), float(msg.robotZ))
         if self.current is not None and self.last_xz is not None:
             self.current.path_mm += math.hypot(xz[0] - self.last_xz[0], xz[1] - self.last_xz[1])
         self.last_xz = xz
 
-    def _on_nav(self, msg: m.TNavStatus) -> None:
+    def _on_nav(self, msg: m.TNavStatus, _arrival: Arrival) -> None:
         self.nav_state = msg.nav.state
 
     def _call(self, what: str, fn, *args) -> bool:  # noqa: ANN001 - a proxy method

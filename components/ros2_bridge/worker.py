@@ -24,8 +24,10 @@ from collections.abc import Sequence
 
 from innermodel import InnerModel, InnerModelError
 from rclaser.components.runtime import (
+    Arrival,
     Config,
     DifferentialRobotPrx,
+    ForeignKeys,
     LaserPrx,
     Param,
     ProxyUnavailable,
@@ -97,12 +99,16 @@ class Ros2Bridge(Worker):
     def start(self) -> None:
         """The ROS node, its publishers and subscription (tokens and keys); the robot's streams."""
         cfg = self.cfg
-        robot = cfg["Zenoh.Namespace"]
+        foreign = self.rt.capability(ForeignKeys)
+        if foreign is None:
+            raise RuntimeError("ros2-bridge needs a Zenoh session (rmw_zenoh's keys): it cannot run in process")
+        self.foreign = foreign
+        robot = foreign.namespace
         self.ns = cfg["RosNamespace"] or (f"/{robot}" if robot else "/")
-        self.domain, self.zid = cfg["DomainId"], self.rt.foreign_session_id()
+        self.domain, self.zid = cfg["DomainId"], foreign.session_id()
         self.qos = rmw.QoS(reliability=cfg["Reliability"], depth=cfg["Depth"])
         self.entities = 0
-        self.rt.foreign_token(rmw.node_token(domain=self.domain, zid=self.zid, node_id=0, namespace=self.ns,
+        foreign.token(rmw.node_token(domain=self.domain, zid=self.zid, node_id=0, namespace=self.ns,
                                              node=cfg["NodeName"]))
         #: name -> (its publisher, its GID, its sequence number (a one-item list), its ROS type)
         self.pubs: dict[str, tuple[object, bytes, list[int], str]] = {}
@@ -121,8 +127,8 @@ class Ros2Bridge(Worker):
         self.base_node = cfg["BaseNode"]
         if cfg["CmdVelTopic"]:
             token, key = self._endpoint("MS", cfg["CmdVelTopic"], cv.TWIST, self.qos)
-            self.rt.foreign_subscribe(key, self._on_twist, max_bytes=MAX_TWIST_BYTES, counter="ros/cmd_vel")
-            self.rt.foreign_token(token)
+            foreign.subscribe(key, self._on_twist, max_bytes=MAX_TWIST_BYTES, counter="ros/cmd_vel")
+            foreign.token(token)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
         self.rt.subscribe(cfg["DifferentialRobotProxy"], GENERIC_BASE, "pushBaseState", self._on_base_state)
         self.log.info("ROS 2 node %s in namespace %s (domain %d, rmw_zenoh, session %s): %s", cfg["NodeName"],
@@ -139,8 +145,8 @@ class Ros2Bridge(Worker):
 
     def _publisher(self, name: str, topic: str, ros_type: str, *, qos: rmw.QoS | None = None) -> None:
         token, key = self._endpoint("MP", topic, ros_type, qos or self.qos)
-        self.rt.foreign_token(token)
-        self.pubs[name] = (self.rt.foreign_publisher(key, encoding="application/cdr"), rmw.gid(token), [0], ros_type)
+        self.foreign.token(token)
+        self.pubs[name] = (self.foreign.publisher(key, encoding="application/cdr"), rmw.gid(token), [0], ros_type)
 
     def _put(self, name: str, msg: object) -> None:
         pub, gid, seq, ros_type = self.pubs[name]
@@ -150,7 +156,7 @@ class Ros2Bridge(Worker):
         self.rt.stats.count(f"published/ros/{name}")
 
     # ------------------------------------------------------------------ inputs
-    def _on_scan(self, scan: m.TLaserData) -> None:
+    def _on_scan(self, scan: m.TLaserData, _arrival: Arrival) -> None:
         conf = self.laser_conf
         if conf is None:
             self.rt.drop("scan/no-laser-conf", f"{self.cfg['LaserProxy']}'s getLaserConfData not answered yet")
@@ -167,7 +173,7 @@ class Ros2Bridge(Worker):
             self._put("near", near)
         self.static_frames = (scan.header.nodeId, frame) if frame != self.cfg["BaseFrame"] else None
 
-    def _on_base_state(self, state: m.TBaseState) -> None:
+    def _on_base_state(self, state: m.TBaseState, _arrival: Arrival) -> None:
         self.base_node = state.header.nodeId or self.base_node
         odom, tf = cv.odometry(state, odom_frame=self.cfg["OdomFrame"], base_frame=self.cfg["BaseFrame"])
         self._put("odom", odom)

@@ -7,6 +7,7 @@ modules that import Zenoh, and they are loaded only by ``run_component``.
 
 from .api import Arrival, Publisher, Runtime, Subscription, Worker, current_caller
 from .conf import Config, ConfigError, Param
+from .foreign import ForeignKeys
 from .proxies import (
     CameraRGBDSimplePrx,
     CommonBehaviorPrx,
@@ -32,6 +33,6 @@ def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> in
 
 
 __all__ = ["Arrival", "CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
-           "GenericBasePrx", "JointMotorPrx", "LaserPrx", "NavigationControlPrx", "Param", "PointCloudPrx",
-           "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx", "Subscription",
-           "TrajectoryRobot2DPrx", "Worker", "current_caller", "run_component"]
+           "ForeignKeys", "GenericBasePrx", "JointMotorPrx", "LaserPrx", "NavigationControlPrx", "Param",
+           "PointCloudPrx", "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx",
+           "Subscription", "TrajectoryRobot2DPrx", "Worker", "current_caller", "run_component"]

@@ -34,20 +34,6 @@ from .conf import Config, Param
 from .proxies import Caller, Prx
 from .stats import Stats
 
-ZENOH_PARAMS: tuple[Param, ...] = (
-    Param("Zenoh.Mode", "str", "peer", "Zenoh session mode", choices=("peer", "client", "router")),
-    Param("Zenoh.Connect", "list", [], "endpoints to connect to, e.g. tcp/192.168.1.10:7447"),
-    Param("Zenoh.Listen", "list", [], "endpoints to listen on, e.g. tcp/0.0.0.0:7447 (Zenoh's default if empty)"),
-    Param("Zenoh.Scouting", "bool", True, "multicast scouting: find peers on the LAN by themselves"),
-    Param("Zenoh.LeaseMs", "int", 1000, "link lease, ms: a silent peer is declared dead after it", min=100),
-    Param("Zenoh.SharedMemory", "bool", True, "shared-memory transport between processes of one host"),
-    Param("Zenoh.MaxMessageBytes", "int", 16 * 1024 * 1024, "the largest message this session accepts, bytes "
-          "(Zenoh drops larger ones before buffering them)", min=65536, max=1 << 30),
-    Param("Zenoh.Namespace", "str", "", "the robot's name: a Zenoh namespace prefixed to every key of this session "
-          "(two robots on one network stay apart; empty: none)"),
-    Param("Zenoh.Config", "path", "", "a Zenoh JSON5 config file applied first (the keys above override it)"),
-)
-
 RUNTIME_PARAMS: tuple[Param, ...] = (
     Param("Name", "str", "", "component name on the bus (key chunk); default: the component's own name"),
     Param("HostName", "str", "", "the host it runs on, as a deployment names it (rc-deploy up sets it); default: "
@@ -56,10 +42,10 @@ RUNTIME_PARAMS: tuple[Param, ...] = (
           editable=True),
     Param("ProxyTimeoutMs", "int", 1000, "how long a proxy call waits for an answer, ms", min=1, max=60_000,
           editable=True),
-    *ZENOH_PARAMS,
 )
 
 P = TypeVar("P", bound=Prx)
+C = TypeVar("C")
 
 _CALLER: contextvars.ContextVar[str] = contextvars.ContextVar("rclaser_caller", default="")
 
@@ -72,6 +58,19 @@ def current_caller() -> str:
 
 #: a drop reason is logged at most once per this many seconds (counted always)
 DROP_LOG_EVERY_S = 10.0
+
+
+def message_cap(cls: type, max_bytes: int | None, *, what: str) -> int | None:
+    """The largest payload a subscriber of ``cls`` messages accepts, bytes (None: any the transport carries):
+    ``max_bytes`` if given, else the message's own ``MAX_BYTES``; TypeError for a message sized by its sender
+    (``SIZED_BY_SENDER``: depth and colour frames, point clouds) without ``max_bytes``, whose decoder would
+    otherwise be handed whatever a sender puts on the bus."""
+    if max_bytes is not None:
+        return int(max_bytes)
+    if getattr(cls, "SIZED_BY_SENDER", False):
+        raise TypeError(f"{what} carries {cls.__name__}, sized by its sender: subscribe with max_bytes (for depth: "
+                        "TDepth.max_message_bytes(width, height) of the camera's node)")
+    return getattr(cls, "MAX_BYTES", None)
 
 
 @dataclass(frozen=True)
@@ -194,18 +193,6 @@ class Publisher(abc.ABC):
         """Withdraw the publisher."""
 
 
-class ForeignPublisher(abc.ABC):
-    """Puts raw payloads on one foreign key (``Runtime.foreign_publisher``)."""
-
-    @abc.abstractmethod
-    def put(self, payload: bytes, *, attachment: bytes | None = None) -> None:
-        """Send one sample."""
-
-    @abc.abstractmethod
-    def undeclare(self) -> None:
-        """Withdraw the publisher."""
-
-
 class _Handle:
     """A declared entity in one of the runtime's registries; ``undeclare`` withdraws it once."""
 
@@ -288,27 +275,23 @@ class Runtime(abc.ABC):
         """A typed proxy (``DifferentialRobotPrx``, ...) to ``component`` (timeout: ProxyTimeoutMs)."""
         return cls(self._caller(cls.INTERFACE, keys.check_name(component)))
 
-    def subscribe(self, component: str, interface: Interface, stream: str, callback: Callable[..., None], *,
-                  with_arrival: bool = False, with_meta: bool = False, max_bytes: int | None = None) -> Subscription:
-        """Call ``callback(message)`` (under the lock) for each message of ``component``'s stream --
-        ``callback(message, arrival_s)`` with ``with_arrival``, arrival_s being the monotonic time the
-        message arrived, before decoding and waiting for the lock; ``callback(message, arrival)`` with
-        ``with_meta``, an ``Arrival``. A payload that does not decode, or is larger than ``max_bytes``
-        (checked before decoding), is dropped, counted and logged. Returns the subscription
-        (``undeclare()`` ends it)."""
+    def subscribe(self, component: str, interface: Interface, stream: str, callback: Callable[[Any, Arrival], None],
+                  *, max_bytes: int | None = None) -> Subscription:
+        """Call ``callback(message, arrival)`` (under the lock) for each message of ``component``'s stream;
+        ``arrival`` says when it arrived (this host's clocks, before decoding and waiting for the lock) and when
+        it was sent. A payload larger than ``max_bytes`` (checked before decoding; default the message's own
+        ``MAX_BYTES``, if it declares one) or that does not decode is dropped, counted and logged. A stream of
+        images (a message whose size follows the sender's frames: ``SIZED_BY_SENDER``) needs ``max_bytes``.
+        Returns the subscription (``undeclare()`` ends it)."""
         cls = interface.stream(stream)
         key = keys.member_key(keys.check_name(component), interface.name, stream)
         counter = f"{component}/{interface.name}/{stream}"
+        limit = message_cap(cls, max_bytes, what=key)
 
         def deliver(msg: object, arrival: Arrival, _key: str) -> None:
-            if with_meta:
-                self._enter(f"errors/{counter}", callback, msg, arrival)
-            elif with_arrival:
-                self._enter(f"errors/{counter}", callback, msg, arrival.monotonic_s)
-            else:
-                self._enter(f"errors/{counter}", callback, msg)
+            self._enter(f"errors/{counter}", callback, msg, arrival)
 
-        undeclare = self._subscribe(key, cls, counter, deliver, (lambda _key: max_bytes))
+        undeclare = self._subscribe(key, cls, counter, deliver, (lambda _key: limit))
         return _Handle(self._inbound, undeclare, self.log)
 
     def subscribe_any(self, interface: Interface, stream: str, callback: Callable[[str, object, Arrival], None], *,
@@ -392,48 +375,12 @@ class Runtime(abc.ABC):
             raise TypeError(f"{method.name} returned {type(result).__name__}, not {method.response.__name__}")
         return result
 
-    # ------------------------------------------------------------------ foreign keys
-    def foreign_publisher(self, key: str, *, encoding: str = "") -> ForeignPublisher:
-        """A publisher of raw payloads on ``key``, a key outside this project's scheme (another middleware's:
-        the ROS 2 bridge's ``0/scan/sensor_msgs::msg::dds_::LaserScan_/RIHS01_...``), on a session without
-        the robot's namespace (a namespace would hide the key from that middleware)."""
-        pub = self._foreign_publisher(key, encoding)
-        _Handle(self._outbound, pub.undeclare, self.log)
-        return pub
-
-    def foreign_subscribe(self, key: str, callback: Callable[[bytes, bytes | None, str], None], *,
-                          max_bytes: int, counter: str = "") -> Subscription:
-        """``callback(payload, attachment, key)`` under the lock for each sample of ``key`` (a foreign key or
-        pattern, no namespace); a payload larger than ``max_bytes`` is dropped (counted, logged) unread.
-        ``counter`` names it in the counters (default: the key)."""
-        name = counter or key
-
-        def deliver(payload: bytes, attachment: bytes | None, where: str) -> None:
-            self.stats.count(f"received/{name}")
-            self._enter(f"errors/{name}", callback, payload, attachment, where)
-
-        return _Handle(self._inbound, self._foreign_subscribe(key, deliver, max_bytes, name), self.log)
-
-    def foreign_token(self, key: str) -> Subscription:
-        """A liveliness token on a foreign key (no namespace), withdrawn when the component stops."""
-        return _Handle(self._outbound, self._foreign_token(key), self.log)
-
-    def foreign_session_id(self) -> str:
-        """The id of the session that carries the foreign keys (Zenoh's zid, lowercase hex)."""
-        return self._foreign_session_id()
-
-    def _foreign_publisher(self, key: str, encoding: str) -> ForeignPublisher:
-        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
-
-    def _foreign_subscribe(self, key: str, deliver: Callable[[bytes, bytes | None, str], None], max_bytes: int,
-                           name: str) -> Callable[[], None]:
-        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
-
-    def _foreign_token(self, key: str) -> Callable[[], None]:
-        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
-
-    def _foreign_session_id(self) -> str:
-        raise NotImplementedError(f"{type(self).__name__} has no foreign keys (they need a Zenoh session)")
+    # ------------------------------------------------------------------ capabilities
+    def capability(self, kind: type[C]) -> C | None:
+        """What this runtime offers beyond the contract, asked for by the worker that needs it: an instance of
+        ``kind`` (e.g. ``foreign.ForeignKeys``, keys of another middleware, which only a Zenoh session has),
+        or None when this runtime has none (the worker then says it cannot run here)."""
+        return None
 
     # ------------------------------------------------------------------ the transport
     @abc.abstractmethod

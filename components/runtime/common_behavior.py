@@ -12,7 +12,7 @@ import numpy as np
 
 from rclaser.interfaces import messages as m
 
-from .component_conf import config_of
+from .component_conf import conf_params, config_of
 from .conf import ConfigError, convert, load_conf
 
 if TYPE_CHECKING:
@@ -41,7 +41,7 @@ class CommonBehaviorServant:
 
     def getParameterList(self) -> m.TParameterList:
         """Every declared key with its current value, kind and editability."""
-        params = self.rt.worker.all_params()
+        params = conf_params(type(self.rt.worker))
         values = self.rt.cfg.values
         out = m.TParameterList()
         for p in params:

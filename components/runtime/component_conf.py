@@ -9,7 +9,14 @@ import dataclasses
 from rclaser.interfaces import keys
 
 from .api import Worker
-from .conf import ConfFile, Config, ConfigError, load_conf, resolve
+from .conf import ConfFile, Config, ConfigError, Param, load_conf, resolve
+from .zenoh_keys import ZENOH_PARAMS
+
+
+def conf_params(worker_cls: type[Worker]) -> tuple[Param, ...]:
+    """Every key a component's ``.conf`` may hold: the worker's, the runtime's (``Worker.all_params``) and the live
+    transport's (``zenoh_keys``: every ``.conf`` is a live component's; in process its Zenoh keys go unused)."""
+    return (*worker_cls.all_params(), *ZENOH_PARAMS)
 
 
 def keys_help(worker_cls: type[Worker]) -> str:
@@ -21,6 +28,8 @@ def keys_help(worker_cls: type[Worker]) -> str:
                      "port ignored over Zenoh)")
     lines.append("runtime keys (every component):")
     lines += [p.describe() for p in worker_cls.all_params()[len(worker_cls.PARAMS):]]
+    lines.append("Zenoh keys (every component, live):")
+    lines += [p.describe() for p in ZENOH_PARAMS]
     return "\n".join(lines)
 
 
@@ -39,7 +48,7 @@ def config_of(worker_cls: type[Worker], conf: ConfFile) -> Config:
                 entries[key] = dataclasses.replace(entries.pop(alias), key=key)
         conf = copy.copy(conf)
         conf.entries = entries
-    cfg = resolve(conf, worker_cls.all_params(),
+    cfg = resolve(conf, conf_params(worker_cls),
                   endpoints=["CommonBehavior.Endpoints", *(f"{a}.Endpoints" for _, a in worker_cls.IMPLEMENTS)])
     if cfg["Name"]:
         try:

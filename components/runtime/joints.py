@@ -12,7 +12,7 @@ from innermodel import InnerModel
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import JOINT_MOTOR
 
-from .api import Worker
+from .api import Arrival, Worker
 from .conf import Param
 
 JOINT_PARAMS = (
@@ -29,7 +29,7 @@ def follow_joints(worker: Worker, im: InnerModel, proxy: str) -> None:
         return
     kinds = {n.id: n.type for n in (*im.nodes_of_type("joint"), *im.nodes_of_type("prismaticjoint"))}
 
-    def on_motors(msg: m.TMotorStateMap) -> None:
+    def on_motors(msg: m.TMotorStateMap, _arrival: Arrival) -> None:
         for name, pos in zip(msg.names, msg.pos, strict=True):
             kind = kinds.get(name)
             if kind is None or not np.isfinite(pos):

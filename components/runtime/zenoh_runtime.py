@@ -17,9 +17,10 @@ import zenoh
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces.idsl import Interface, Method
 
-from .api import Arrival, ForeignPublisher, Publisher, Runtime, Worker
+from .api import Arrival, C, Publisher, Runtime, Worker, _Handle
 from .clock import Clock, RealClock
 from .conf import Config
+from .foreign import ForeignKeys, ForeignPublisher, Withdrawable
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
 from .session import zenoh_config
 
@@ -63,6 +64,50 @@ class ZenohForeignPublisher(ForeignPublisher):
         self._pub.undeclare()
 
 
+class ZenohForeignKeys(ForeignKeys):
+    """A ZenohRuntime's foreign keys: its own session when the robot has no namespace, else a second session
+    without it (``Zenoh.Namespace`` off), closed after the runtime."""
+
+    def __init__(self, rt: ZenohRuntime) -> None:
+        self.rt = rt
+        self.namespace = rt.cfg["Zenoh.Namespace"]
+        self.session = rt.session if not self.namespace else zenoh.open(zenoh_config(rt.cfg, namespace=False))
+
+    def publisher(self, key: str, *, encoding: str = "") -> ForeignPublisher:
+        """A publisher on ``key``, withdrawn with the component's publishers."""
+        pub = ZenohForeignPublisher(self.session, key, encoding)
+        _Handle(self.rt._outbound, pub.undeclare, self.rt.log)
+        return pub
+
+    def subscribe(self, key: str, callback: Callable[[bytes, bytes | None, str], None], *, max_bytes: int,
+                  counter: str = "") -> Withdrawable:
+        """Samples of ``key`` to ``callback`` in the worker; larger than ``max_bytes``: dropped unread."""
+        rt, name = self.rt, counter or key
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            if len(sample.payload) > max_bytes:
+                rt.drop(f"size/{name}", f"{len(sample.payload)} bytes from {sample.key_expr}, at most {max_bytes}")
+                return
+            rt.stats.count(f"received/{name}")
+            att = sample.attachment.to_bytes() if sample.attachment is not None else None
+            rt._enter(f"errors/{name}", callback, sample.payload.to_bytes(), att, str(sample.key_expr))
+
+        return _Handle(rt._inbound, self.session.declare_subscriber(key, on_sample).undeclare, rt.log)
+
+    def token(self, key: str) -> Withdrawable:
+        """A liveliness token, withdrawn with the component's tokens."""
+        return _Handle(self.rt._outbound, self.session.liveliness().declare_token(key).undeclare, self.rt.log)
+
+    def session_id(self) -> str:
+        """The carrying session's zid."""
+        return str(self.session.info.zid())
+
+    def close(self) -> None:
+        """Close the second session, if one was opened."""
+        if self.session is not self.rt.session:
+            self.session.close()
+
+
 class ZenohCaller(Caller):
     """Proxy calls as Zenoh queries (ProxyUnavailable after ``timeout_s``)."""
 
@@ -100,8 +145,7 @@ class ZenohRuntime(Runtime):
     def __init__(self, worker_cls: type[Worker], cfg: Config, session: zenoh.Session, *,
                  clock: Clock | None = None) -> None:
         self.session = session
-        self._foreign: zenoh.Session | None = None
-        self._own_foreign = False
+        self._foreign: ZenohForeignKeys | None = None
         super().__init__(worker_cls, cfg, clock=clock or RealClock())
 
     def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
@@ -174,36 +218,14 @@ class ZenohRuntime(Runtime):
 
         return self.session.declare_subscriber(key, on_sample).undeclare
 
-    # foreign keys: on this session, or (the robot in a namespace) on a second one without it
-    @property
-    def foreign_session(self) -> zenoh.Session:
-        if self._foreign is None:
-            if not self.cfg["Zenoh.Namespace"]:
-                self._foreign = self.session
-            else:
-                self._foreign = zenoh.open(zenoh_config(self.cfg, namespace=False))
-                self._own_foreign = True
-        return self._foreign
-
-    def _foreign_publisher(self, key: str, encoding: str) -> ForeignPublisher:
-        return ZenohForeignPublisher(self.foreign_session, key, encoding)
-
-    def _foreign_subscribe(self, key: str, deliver: Callable[[bytes, bytes | None, str], None], max_bytes: int,
-                           name: str) -> Callable[[], None]:
-        def on_sample(sample: zenoh.Sample) -> None:
-            if len(sample.payload) > max_bytes:
-                self.drop(f"size/{name}", f"{len(sample.payload)} bytes from {sample.key_expr}, at most {max_bytes}")
-                return
-            att = sample.attachment.to_bytes() if sample.attachment is not None else None
-            deliver(sample.payload.to_bytes(), att, str(sample.key_expr))
-
-        return self.foreign_session.declare_subscriber(key, on_sample).undeclare
-
-    def _foreign_token(self, key: str) -> Callable[[], None]:
-        return self.foreign_session.liveliness().declare_token(key).undeclare
-
-    def _foreign_session_id(self) -> str:
-        return str(self.foreign_session.info.zid())
+    def capability(self, kind: type[C]) -> C | None:
+        """Foreign keys (``foreign.ForeignKeys``): on this session, or (the robot in a namespace) on a second
+        one without it, opened when first asked for."""
+        if kind is ForeignKeys:
+            if self._foreign is None:
+                self._foreign = ZenohForeignKeys(self)
+            return self._foreign  # type: ignore[return-value]
+        return None
 
     def _watch(self, interface: Interface, component: str,
                on_token: Callable[[keys.Peer, bool], None]) -> Callable[[], None]:
@@ -234,5 +256,5 @@ class ZenohRuntime(Runtime):
                 self.stop_event.wait(max(0.0, next_at - self.clock.monotonic()))
         finally:
             self.close()
-            if self._own_foreign and self._foreign is not None:
+            if self._foreign is not None:
                 self._foreign.close()

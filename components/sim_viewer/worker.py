@@ -24,6 +24,7 @@ from rclaser.components.lib.scene3d import NavMarkers, RobotScene, floor_point
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT
 from rclaser.components.lib.world.conf import robot_of, world_of
 from rclaser.components.runtime import (
+    Arrival,
     Config,
     Param,
     ProxyUnavailable,
@@ -105,24 +106,26 @@ class SimViewer(Worker):
         self.server.stop()
 
     # ----------------------------------------------------------------- inputs
-    def _on_truth(self, msg: m.TGroundTruth) -> None:
+    def _on_truth(self, msg: m.TGroundTruth, _arrival: Arrival) -> None:
         self.truth = msg
 
-    def _on_scan(self, msg: m.TLaserData) -> None:
+    def _on_scan(self, msg: m.TLaserData, _arrival: Arrival) -> None:
         self.scan = msg
 
-    def _on_base(self, msg: m.TBaseState) -> None:
+    def _on_base(self, msg: m.TBaseState, _arrival: Arrival) -> None:
         self.base_flags = tuple(msg.flags)
 
-    def _on_nav(self, msg: m.TNavStatus) -> None:
+    def _on_nav(self, msg: m.TNavStatus, _arrival: Arrival) -> None:
         self.nav_status = msg
 
     def _on_camera(self, peer: keys.Peer) -> None:
         if peer.node_id not in self.view.cameras or peer.component in self.subscribed:
             return
         self.subscribed.add(peer.component)
+        node = self.im.node(peer.node_id)  # frames of its node's size at most, checked before decoding
         self.rt.subscribe(peer.component, CAMERA_RGBD_SIMPLE, "pushDepth",
-                          lambda msg, node=peer.node_id: self.depth.__setitem__(node, msg))
+                          lambda msg, _arrival, node=peer.node_id: self.depth.__setitem__(node, msg),
+                          max_bytes=m.TDepth.max_message_bytes(int(node.width), int(node.height)))
 
     # ----------------------------------------------------------------- drawing
     def compute(self) -> None:

@@ -89,7 +89,8 @@ class SimulatorWorker(Worker):
         self.truth_pub = self.rt.publisher(SIMULATOR, "pushGroundTruth")
         self.collision_pub = self.rt.publisher(SIMULATOR, "pushCollision")
         self.guard = guard_of(cfg, name=self.rt.name, log=self.log, count=self.rt.stats.count)
-        self.rt.subscribe(ESTOP_COMPONENT, EMERGENCY_STOP, "pushEmergencyStop", self.setEmergencyStop)
+        self.rt.subscribe(ESTOP_COMPONENT, EMERGENCY_STOP, "pushEmergencyStop",
+                          lambda msg, _arrival: self.setEmergencyStop(msg))
         self.last_s: float | None = None
         self.log.info("world %s: %d shapes, %d people, %d goals; robot %s at (%.0f, %.0f, %.2f)", self.world.name,
                       len(self.world.shapes), len(self.sim.people), len(self.sim.goals), self.robot_id,
