@@ -21,6 +21,7 @@ import pytest
 from fusion_reference import assert_scans_match, reference_scan
 from helpers import shared
 from innermodel import InnerModel
+from rclaser.components.laserrgbd.clocks import StreamClock
 from rclaser.components.laserrgbd.fusion import (
     BeamPartial,
     CameraProjector,
@@ -368,7 +369,7 @@ def test_motion_compensation_moves_a_frame_to_the_scan_time(im, pose1):
     # the publication policy compensates every camera to the newest contributing capture: another
     # source (a laser that saw nothing) captured at t1
     later = LaserSource("laser", "lidar", "laser", partial=BeamPartial.empty(spec.laser_size), arrival_s=0.0,
-                        capture_ns=t1, offset_ns=0)
+                        capture_ns=t1, clock=StreamClock(offset_ns=0))
     policy = ScanPolicy(spec=spec, base_id="robot", rules=Rules(max_frame_age_s=1.0, motion_compensation=True))
     for k in range(3):
         policy.add_odometry(t0 + k * 100_000_000, odo.pose_at(t0 + k * 100_000_000))
@@ -547,7 +548,7 @@ def test_a_start_up_backlog_is_not_taken_for_a_clock_offset():
     the clocks close; slow ones (a receiver busy starting up) say nothing until a full window of them
     has been seen over SETTLE_S s, so a camera on this host is not declared off by the delay of its
     first frames (nor by a start-up stall longer than a window: its JIT compiling)."""
-    from rclaser.components.laserrgbd.sources import OFFSET_WINDOW, SAME_CLOCK_NS, SETTLE_S
+    from rclaser.components.laserrgbd.clocks import OFFSET_WINDOW, SAME_CLOCK_NS, SETTLE_S
 
     t = 1_700_000_000 * 10**9
     src = CameraSource("camera", "cam", "level")

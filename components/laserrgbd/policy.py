@@ -26,7 +26,7 @@ tests, and the shell (``worker.py``) only calls them.
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,10 +34,11 @@ from rclaser.components.lib.odometry import OdometryBuffer
 from rclaser.components.lib.pose import Pose, relative
 from rclaser.interfaces import messages as m
 
+from .clocks import StreamClock
 from .freespace import FreeSpaceGrid
 from .fusion import BeamPartial, ScanSpec, combine
 from .memory import LaserMemory
-from .sources import SAME_CLOCK_NS, CameraSource, Source
+from .sources import CameraSource, Source
 
 #: a remembered obstacle is reported in an observed beam only when nearer than its near limit by this, mm (the
 #: very obstacle seen now, remembered a scan ago, is not "in the blind zone")
@@ -61,17 +62,11 @@ class Rules:
 
 @dataclass
 class OdometrySource:
-    """The base's odometry stream: its poses by capture time, and its clock's measured offset."""
+    """The base's odometry stream: its poses by capture time (this host's clock), and its clock (by default one
+    with this host's: offset 0)."""
 
     buffer: OdometryBuffer
-    offset_ns: int | None = None
-    #: measured over a full window (a large offset before that may be a start-up backlog)
-    settled: bool = True
-
-    @property
-    def same_clock(self) -> bool:
-        """Within SAME_CLOCK_NS of this host's clock."""
-        return self.offset_ns is not None and abs(self.offset_ns) <= SAME_CLOCK_NS
+    clock: StreamClock = field(default_factory=lambda: StreamClock(offset_ns=0))
 
 
 class ScanPolicy:
@@ -126,13 +121,13 @@ class ScanPolicy:
         cells = self.grid.forget_observed()
         return [f"free-space grid: {cells} cells of floor seen free forgotten ({why})"] if cells else []
 
-    def add_odometry(self, stamp_ns: int, pose: Pose, *, offset_ns: int | None = 0, settled: bool = True) -> None:
-        """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); offset_ns:
-        the base's clock offset as measured (None: unknown); settled: measured over a full window."""
+    def add_odometry(self, stamp_ns: int, pose: Pose, *, clock: StreamClock | None = None) -> None:
+        """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); ``clock``: the base's
+        stream clock as measured (None: keep the one it has, by default this host's)."""
         first = not len(self.odometry.buffer)
         self.odometry.buffer.add(stamp_ns, pose)
-        self.odometry.offset_ns = offset_ns
-        self.odometry.settled = settled
+        if clock is not None:
+            self.odometry.clock = clock
         if first:
             self.assume_start(pose)  # the robot's start, in the odometry frame
 
@@ -167,11 +162,10 @@ class ScanPolicy:
         odo = self.odometry
         if not (self.rules.motion_compensation and len(odo.buffer)):
             return [s.partial for s in fresh], min(stamps)
-        if not odo.same_clock:
-            if odo.settled:  # else not compensated yet, silently: a start-up backlog looks like an offset
-                why = ("is unmeasured (its messages carry no timestamp)" if odo.offset_ns is None else
-                       f"is {odo.offset_ns / 1e6:+.0f} ms off this host's (or its messages are delayed that long)")
-                self.problems.append(("clock/odometry", f"the odometry's clock {why}: no motion compensation"))
+        if not odo.clock.same_clock:
+            if odo.clock.settled:  # else not compensated yet, silently: a start-up backlog looks like an offset
+                self.problems.append(("clock/odometry", f"the odometry's clock {odo.clock.why_not_same('messages')}: "
+                                      "no motion compensation"))
             return [s.partial for s in fresh], min(stamps)
         scan_ns = max(stamps)
         to_pose = odo.buffer.pose_at(scan_ns)
@@ -181,11 +175,9 @@ class ScanPolicy:
             if isinstance(s, CameraSource):
                 if not s.same_clock:
                     if s.clock_settled:
-                        why = ("is unmeasured (its frames carry no timestamp)" if s.offset_ns is None else
-                               f"is {s.offset_ns / 1e6:+.0f} ms off this host's (or its frames are delayed "
-                               "that long)")
-                        self.problems.append((f"clock/{s.node_id}", f"camera {s.node_id}'s clock {why}: fused "
-                                              "as captured, not motion-compensated"))
+                        self.problems.append((f"clock/{s.node_id}", f"camera {s.node_id}'s clock "
+                                              f"{s.clock.why_not_same('frames')}: fused as captured, not "
+                                              "motion-compensated"))
                 else:
                     motion = relative(odo.buffer.pose_at(s.capture_ns), to_pose)
                     if any(motion):

@@ -1,6 +1,7 @@
-"""What laserrgbd's ``reloadConfig`` needs besides the ``.conf``: the joints it follows held on whatever
-InnerModel is current, and the account of what a re-read InnerModel changed (per sensor node, its pose in
-the LaserBaseID frame, mm and rad). No I/O here.
+"""laserrgbd's reconfiguration, as one transaction: what a new scan geometry or a re-read InnerModel does to every
+source (``plan_switch``, computed before anything changes, so the worker's commit cannot fail half way), the
+account of what changed (per sensor node, its pose in the LaserBaseID frame, mm and rad), and the joints it
+follows held on whatever InnerModel is current. No I/O here.
 """
 
 from __future__ import annotations
@@ -12,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from innermodel import InnerModel, Node
+
+from .fusion import ScanSpec
+from .sources import CameraSource, Rebin, Source
 
 #: pose attributes of a transform-like node (mm, rad)
 POSE_ATTRIBUTES = ("tx", "ty", "tz", "rx", "ry", "rz")
@@ -125,3 +129,78 @@ def node_edits(old: InnerModel, new: InnerModel) -> list[str]:
             if name in vb and va.get(name) != vb[name]:
                 out.append(f"{node_id}.{name} {va.get(name)} -> {vb[name]}")
     return out
+
+
+@dataclass
+class Switch:
+    """What adopting a scan geometry and an InnerModel will do, computed before anything changes
+    (``plan_switch``), so that the worker's commit cannot fail half way.
+
+    rebins: each kept source with its contribution recomputed (``Rebin(None)`` for one whose last message no
+    longer fits: its beams unknown until its next message); failed: those sources and why; lost: cameras whose
+    node is no longer an rgbd node; changes / edits: what the new model changed (sensor poses; node attributes);
+    geometry: the scan's geometry changed; band: its height band changed (what counts as obstacle or floor);
+    reloaded: another model."""
+
+    spec: ScanSpec
+    im: InnerModel
+    rebins: list[tuple[Source, Rebin]]
+    failed: list[tuple[Source, Exception]]
+    lost: list[str]
+    changes: list[PoseChange]
+    edits: list[str]
+    geometry: bool
+    band: bool
+    reloaded: bool
+
+
+def plan_switch(*, cameras: dict[str, CameraSource], others: list[Source], im_now: InnerModel, spec_now: ScanSpec,
+                base_id: str, spec: ScanSpec, im: InnerModel, decimation: int) -> Switch:
+    """What switching from (``spec_now``, ``im_now``) to (``spec``, ``im``) does to the sources (cameras by
+    component, the other inputs), the scan being in ``base_id``'s frame; changes nothing. A source whose last
+    message cannot be re-binned is listed in ``failed``, never raised."""
+    reloaded, geometry = im is not im_now, spec != spec_now
+    rgbd_ids = {n.id for n in im.nodes_of_type("rgbd")}
+    lost = [name for name, src in cameras.items() if src.node_id not in rgbd_ids]
+    sources = [*(src for name, src in cameras.items() if name not in lost), *others]
+    rebins: list[tuple[Source, Rebin]] = []
+    failed: list[tuple[Source, Exception]] = []
+    if geometry or reloaded:
+        for src in sources:
+            try:
+                rebins.append((src, src.rebin(spec=spec, im=im, base_id=base_id, decimation=decimation)))
+            except Exception as exc:  # this source's last message only: never the switch
+                rebins.append((src, Rebin(None)))
+                failed.append((src, exc))
+    nodes = [*(n.id for n in im.nodes_of_type("rgbd")), *(src.node_id for src in others)]
+    band = (spec.min_height, spec.max_height, spec.min_height_neg) != \
+        (spec_now.min_height, spec_now.max_height, spec_now.min_height_neg)
+    return Switch(spec=spec, im=im, rebins=rebins, failed=failed, lost=lost,
+                  changes=pose_changes(im_now, im, base_id=base_id, node_ids=nodes) if reloaded else [],
+                  edits=node_edits(im_now, im) if reloaded else [], geometry=geometry, band=geometry and band,
+                  reloaded=reloaded)
+
+
+def reload_report(switch: Switch, *, path: str, users: dict[str, list[str]]) -> list[str]:
+    """The INFO lines saying what a re-read InnerModel (``path``) changed: each sensor pose (LaserBaseID frame,
+    mm, rad), with who fuses it (``users``: node -> ['camera cam-front', ...])."""
+    if not switch.changes:
+        return [f"InnerModel {path} reloaded: no sensor pose changed"
+                + (f" ({'; '.join(switch.edits)})" if switch.edits else "")]
+    lines = [f"InnerModel {path} reloaded: {len(switch.changes)} sensor pose(s) changed "
+             f"({'; '.join(switch.edits) or 'no node attribute changed'})"]
+    lines += [f"  {', '.join(users.get(c.node_id, ['not fused now']))}: {c.describe()}" for c in switch.changes]
+    return lines
+
+
+def joints_refusal(old: InnerModel, new: InnerModel, *, path: str, follower: str) -> str | None:
+    """Why a re-read model cannot replace the running one while its joints follow ``follower`` (its joints
+    differ), or None."""
+    old_kinds, new_kinds = joint_kinds(old), joint_kinds(new)
+    if old_kinds == new_kinds:
+        return None
+    gone = sorted(set(old_kinds.items()) - set(new_kinds.items()))
+    new_ = sorted(set(new_kinds.items()) - set(old_kinds.items()))
+    return (f"InnerModel {path} not reloaded (the running model is kept): its joints changed (running: "
+            f"{', '.join(f'{i} ({k})' for i, k in gone) or '-'}; in the file: "
+            f"{', '.join(f'{i} ({k})' for i, k in new_) or '-'}) while following {follower}: restart laserrgbd")

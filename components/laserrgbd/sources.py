@@ -24,25 +24,8 @@ from rclaser.interfaces import messages as m
 from rclaser.interfaces.depthcodec import DepthCodecError
 from rclaser.interfaces.messages import BeamState
 
+from .clocks import StreamClock
 from .fusion import BeamPartial, CameraProjector, ScanSpec, points_partial
-
-#: a source whose clock is within this of this host's (measured from each message's transport
-#: timestamp) is on "one clock": its frames are motion-compensated
-SAME_CLOCK_NS = 10_000_000
-#: a capture stamp (in this host's clock) later than its arrival plus this cannot be true: dropped
-FUTURE_NS = 100_000_000
-#: a capture stamp (in this host's clock) older than this at arrival is not a live stream: dropped
-MAX_DELAY_NS = 2_000_000_000
-#: the clock offset of a source is the lowest (arrival - sent) over this many of its latest messages
-OFFSET_WINDOW = 32
-#: ... and not before this many seconds of a stream (a receiver's start-up stall, its JIT compiling,
-#: delays every message of a window and looks like an offset)
-SETTLE_S = 3.0
-
-
-def settled(seen: int, first_s: float | None, last_s: float) -> bool:
-    """Is a stream's clock offset measured: OFFSET_WINDOW messages seen, over SETTLE_S s at least?"""
-    return seen >= OFFSET_WINDOW and first_s is not None and last_s - first_s >= SETTLE_S
 
 
 @dataclass
@@ -63,8 +46,8 @@ class Source:
 
     arrival_s: host monotonic time of the latest accepted message (freshness is judged on this
     host's clock, so unsynchronised laptops still work). capture_ns: its capture stamp in THIS
-    host's clock (the header stamp minus the measured clock offset). offset_ns: how far the
-    source's clock is ahead of this host's (measured, None until measured). gone_s: when it left.
+    host's clock (the header stamp minus the measured clock offset). clock: its clock against this
+    host's (``clocks.StreamClock``). gone_s: when it left.
     """
 
     kind: str
@@ -74,12 +57,8 @@ class Source:
     partial: BeamPartial | None = None
     arrival_s: float = -np.inf
     capture_ns: int = 0
-    offset_ns: int | None = None
+    clock: StreamClock = field(default_factory=StreamClock)
     gone_s: float | None = None
-    _deltas: deque = field(default_factory=lambda: deque(maxlen=OFFSET_WINDOW))
-    _seen: int = 0
-    _first_s: float | None = None
-    _last_s: float = 0.0
 
     def fresh(self, now_s: float, max_age_s: float) -> bool:
         """True if alive and its latest message arrived within max_age_s."""
@@ -106,42 +85,24 @@ class Source:
         self.partial = rebinned.partial
 
     @property
+    def offset_ns(self) -> int | None:
+        """How far the source's clock is ahead of this host's, ns (None: unmeasured)."""
+        return self.clock.offset_ns
+
+    @property
     def same_clock(self) -> bool:
-        """Is the source's clock measured within SAME_CLOCK_NS of this host's (motion compensation)? One
-        message that arrived fast proves it; a clock ahead or behind is told from a backlog of delayed
-        messages (a receiver starting up) only over a full window (``clock_settled``)."""
-        return self.offset_ns is not None and abs(self.offset_ns) <= SAME_CLOCK_NS
+        """Is the source's clock within SAME_CLOCK_NS of this host's (motion compensation)?"""
+        return self.clock.same_clock
 
     @property
     def clock_settled(self) -> bool:
-        """Have OFFSET_WINDOW messages been seen over SETTLE_S s at least (the offset measured over a full
-        window, or found unmeasurable: messages without a timestamp), or was the offset set?"""
-        return settled(self._seen, self._first_s, self._last_s) or (self.offset_ns is not None and not self._deltas)
+        """Is its clock measured over a full window (``StreamClock.settled``)?"""
+        return self.clock.settled
 
     def admit(self, stamp_ns: int, arrival: Arrival) -> int:
-        """Measure the clock offset from a message's transport timestamp and check its capture stamp;
-        the capture time in this host's clock, or FrameRejected('time') for a stamp that cannot be
-        true (from the future, or too old for a live stream). The offset is updated either way: a bad
-        header stamp never moves it (it comes from the transport, not the header)."""
-        self._seen += 1
-        self._first_s = arrival.monotonic_s if self._first_s is None else self._first_s
-        self._last_s = arrival.monotonic_s
-        if arrival.sent_ns is not None:
-            self._deltas.append(arrival.wall_ns - arrival.sent_ns)
-            self.offset_ns = -min(self._deltas)
-        local = int(stamp_ns) - (self.offset_ns or 0)
-        if not stamp_ns:
-            raise FrameRejected("time", "no capture stamp")
-        if local > arrival.wall_ns + FUTURE_NS:
-            raise FrameRejected("time", f"stamped {(local - arrival.wall_ns) / 1e6:.0f} ms after it arrived "
-                                        f"(this host's clock{self._offset_text()})")
-        if local < arrival.wall_ns - MAX_DELAY_NS:
-            raise FrameRejected("time", f"stamped {(arrival.wall_ns - local) / 1e6:.0f} ms before it arrived: "
-                                        f"not a live stream (this host's clock{self._offset_text()})")
-        return local
-
-    def _offset_text(self) -> str:
-        return f"; its clock measured {self.offset_ns / 1e6:+.1f} ms off" if self.offset_ns else ""
+        """Measure the clock from a message and check its capture stamp (``StreamClock.admit``): the capture
+        time in this host's clock, or FrameRejected('time')."""
+        return self.clock.admit(stamp_ns, arrival)
 
 
 @dataclass

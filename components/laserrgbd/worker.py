@@ -1,17 +1,16 @@
-"""laserrgbd: the component shell around the fusion core and its publication policy --
-subscriptions (each bounded in size before decoding; one for all the cameras' frames),
-discovery (a departed camera released after RELEASE_AFTER_S), the checks a frame must pass,
-the clocks of its sources, publication.
-Event-driven: a scan is published each time a new frame arrives (at most PublishRate per
-second), from the cached contribution of every fresh source; compute() publishes when sources
-go stale, releases departed cameras, and says loudly when there is nothing to fuse.
+"""laserrgbd: the component shell. It wires the jobs -- the sources and their clocks (``sources.py``,
+``clocks.py``), the publication policy (``policy.py``) and the output (``publication.py``), the reconfiguration
+transaction (``reload.py``) -- to the bus: subscriptions (each bounded in size before decoding; one for all the
+cameras' frames) and discovery (a departed camera released after RELEASE_AFTER_S).
+Event-driven: a scan is published each time a new frame arrives (at most PublishRate per second), from the cached
+contribution of every fresh source; compute() publishes when sources go stale, releases departed cameras, and says
+loudly when there is nothing to fuse.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import fnmatch
-from collections import deque
 from collections.abc import Sequence
 from typing import Any
 
@@ -33,38 +32,21 @@ from rclaser.interfaces.idsl import (
 )
 
 from . import kernel
+from .clocks import StreamClock
 from .fusion import ScanSpec
-from .overlay import overlay_image
 from .params import PARAMS, SPEC_KEYS, LaserRGBDSettings, fov_degrees, load_settings, spec_of
 from .policy import Rules, ScanPolicy
-from .reload import CurrentModel, PoseChange, carry_joints, joint_kinds, node_edits, pose_changes
-from .sources import (
-    MAX_DELAY_NS,
-    OFFSET_WINDOW,
-    CameraSource,
-    FrameRejected,
-    LaserSource,
-    PointsSource,
-    Rebin,
-    Source,
-    settled,
-)
+from .publication import ScanOutput
+from .reload import CurrentModel, carry_joints, joints_refusal, plan_switch, reload_report
+from .sources import CameraSource, FrameRejected, LaserSource, PointsSource, Source
 
 #: a camera that left is released (its subscription and state) after this long, s
 RELEASE_AFTER_S = 5.0
 #: with no source configured or discovered, say so this often, s
 NO_SOURCE_EVERY_S = 10.0
-#: the largest messages accepted (checked before decoding), bytes: a depth frame is its node's W x H x 2
-#: plus this; a scan, points and a base state at most these
-MESSAGE_SLACK = 64 * 1024
-MAX_SCAN_BYTES = 4 * 1024 * 1024
+#: the largest messages accepted (checked before decoding), bytes: a depth frame is its node's raw frame
+#: (``TDepth.max_message_bytes``); a scan and a base state their messages' own (``MAX_BYTES``); points this
 MAX_POINTS_BYTES = 32 * 1024 * 1024
-MAX_BASE_STATE_BYTES = 64 * 1024
-
-
-#: a clock condition (off, unmeasured) is logged once it has held this long, s: a loaded host's
-#: first seconds (processes starting, kernels compiling) delay whole windows of messages
-CLOCK_WARN_S = 10.0
 
 
 class LaserRGBD(Worker):
@@ -119,14 +101,9 @@ class LaserRGBD(Worker):
         except ConfigError as exc:
             raise ValueError(f"InnerModel {path} not reloaded (the running model is kept): {exc}") from None
         if self.joints is not None:
-            old_kinds, new_kinds = joint_kinds(self.im), joint_kinds(settings.innermodel)
-            if old_kinds != new_kinds:
-                gone = sorted(set(old_kinds.items()) - set(new_kinds.items()))
-                new = sorted(set(new_kinds.items()) - set(old_kinds.items()))
-                raise ValueError(f"InnerModel {path} not reloaded (the running model is kept): its joints changed "
-                                 f"(running: {', '.join(f'{i} ({k})' for i, k in gone) or '-'}; in the file: "
-                                 f"{', '.join(f'{i} ({k})' for i, k in new) or '-'}) while following "
-                                 f"{self.cfg['JointMotorProxy']}: restart laserrgbd")
+            refusal = joints_refusal(self.im, settings.innermodel, path=path, follower=self.cfg["JointMotorProxy"])
+            if refusal:
+                raise ValueError(refusal)
             carry_joints(settings.innermodel, self.joints.moved)  # where the motors are, not the XML's home
         self._switch(spec=spec, settings=settings)
 
@@ -139,81 +116,48 @@ class LaserRGBD(Worker):
 
     def _switch(self, *, spec: ScanSpec, settings: LaserRGBDSettings) -> None:
         """Adopt the editable parameters now in cfg, a scan geometry ``spec`` and the InnerModel of
-        ``settings``: every source's cached contribution is re-binned first (a source whose last message
-        does not fit any more is dropped and counted, its beams unknown until its next message), then all
-        is swapped in together and a scan goes out at once. Learnt state that cannot be kept is reset and
-        logged: the laser memory and the grid's floor seen free when the height band changed, the grid's
-        floor seen free when a sensor's pose changed (its start-up disc and obstacle marks stay)."""
-        im, old_spec = settings.innermodel, self.spec
-        reloaded = im is not self.im
-        geometry = spec != old_spec
-        rgbd_ids = {n.id for n in im.nodes_of_type("rgbd")}
-        lost = [name for name, src in self.cameras.items() if src.node_id not in rgbd_ids]
-        sources = [*(src for name, src in self.cameras.items() if name not in lost), *self.others]
-        rebins: list[tuple[Source, Rebin]] = []
-        failed: list[tuple[Source, Exception]] = []
-        if geometry or reloaded:
-            for src in sources:
-                try:
-                    rebins.append((src, src.rebin(spec=spec, im=im, base_id=self.base_id,
-                                                  decimation=settings.decimation)))
-                except Exception as exc:  # this source's last message only: never the switch
-                    rebins.append((src, Rebin(None)))
-                    failed.append((src, exc))
-        nodes = [*(n.id for n in im.nodes_of_type("rgbd")), *(src.node_id for src in self.others)]
-        changes = pose_changes(self.im, im, base_id=self.base_id, node_ids=nodes) if reloaded else []
-        edits = node_edits(self.im, im) if reloaded else []
+        ``settings``: every source's cached contribution is re-binned first (``reload.plan_switch``: a source
+        whose last message does not fit any more is dropped and counted, its beams unknown until its next
+        message), then all is swapped in together and a scan goes out at once. Learnt state that cannot be kept
+        is reset and logged: the laser memory and the grid's floor seen free when the height band changed, the
+        grid's floor seen free when a sensor's pose changed (its start-up disc and obstacle marks stay)."""
+        plan = plan_switch(cameras=self.cameras, others=self.others, im_now=self.im, spec_now=self.spec,
+                           base_id=self.base_id, spec=spec, im=settings.innermodel, decimation=settings.decimation)
         # ---- commit: nothing below fails
         self.policy.follow(self._rules())
-        reset: list[str] = []
-        if geometry:
-            band = (spec.min_height, spec.max_height, spec.min_height_neg) != \
-                (old_spec.min_height, old_spec.max_height, old_spec.min_height_neg)
-            reset += self.policy.use_spec(spec, band_changed=band)
-        if changes:
+        reset: list[str] = self.policy.use_spec(spec, band_changed=plan.band) if plan.geometry else []
+        if plan.changes:
             reset += self.policy.forget_observed_free("seen from the old sensor poses")
-        for src, rebinned in rebins:
+        for src, rebinned in plan.rebins:
             src.adopt(rebinned)
-        self.spec = spec
-        self.im, self.rgbd_ids = im, rgbd_ids
+        users: dict[str, list[str]] = {}
+        for src in (*self.cameras.values(), *self.others):
+            users.setdefault(src.node_id, []).append(f"{src.kind} {src.component}")
+        self.spec, self.im = spec, plan.im
+        self.rgbd_ids = {n.id for n in plan.im.nodes_of_type("rgbd")}
         self.settings = dataclasses.replace(settings, spec=spec)
-        for name in lost:
+        for name in plan.lost:
             src = self.cameras.pop(name)
             self.log.warning("camera %s released: its node %r is not an rgbd node of the reloaded %s", name,
                              src.node_id, self.cfg["InnerModelPath"])
         for src in self.cameras.values():
-            node = im.node(src.node_id)
-            src.max_bytes = int(node.width) * int(node.height) * 2 + MESSAGE_SLACK
+            src.max_bytes = self._frame_cap(src.node_id)
         # ---- the account
-        for src, exc in failed:
+        for src, exc in plan.failed:
             self.rt.drop(f"{getattr(exc, 'reason', 'failed')}/{src.node_id}",
                          f"its last message no longer fits ({type(exc).__name__}: {exc}): unknown until its next")
-        if reloaded:
-            self._log_reload(changes, edits)
-        if geometry:
+        if plan.reloaded:
+            for line in reload_report(plan, path=self.cfg["InnerModelPath"], users=users):
+                self.log.info("%s", line)
+        if plan.geometry:
             self.log.info("scan geometry now %d beams over %.1f deg, ranges %g-%g mm, obstacles %g-%g mm high or "
                           "below %g mm; %d cached contribution(s) re-binned", spec.laser_size,
                           np.degrees(spec.fov), spec.min_range, spec.max_range, spec.min_height, spec.max_height,
-                          spec.min_height_neg, sum(r.partial is not None for _, r in rebins))
+                          spec.min_height_neg, sum(r.partial is not None for _, r in plan.rebins))
         for what in reset:
             self.log.info("reset: %s", what)
-        if geometry or reloaded:
+        if plan.geometry or plan.reloaded:
             self._publish(self.rt.clock.monotonic(), trigger_s=None)
-
-    def _log_reload(self, changes: list[PoseChange], edits: list[str]) -> None:
-        """Say at INFO what the re-read InnerModel changed: each sensor pose (LaserBaseID frame, mm, rad)."""
-        path = self.cfg["InnerModelPath"]
-        if not changes:
-            self.log.info("InnerModel %s reloaded: no sensor pose changed%s", path,
-                          f" ({'; '.join(edits)})" if edits else "")
-            return
-        users: dict[str, list[str]] = {}
-        for src in (*self.cameras.values(), *self.others):
-            users.setdefault(src.node_id, []).append(f"{src.kind} {src.component}")
-        self.log.info("InnerModel %s reloaded: %d sensor pose(s) changed (%s)", path, len(changes),
-                      "; ".join(edits) or "no node attribute changed")
-        for change in changes:
-            self.log.info("  %s: %s", ", ".join(users.get(change.node_id, ["not fused now"])), change.describe())
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -226,20 +170,14 @@ class LaserRGBD(Worker):
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}
         self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state,
                                   remote=self.cfg["RemoteScan"])
-        self.overlay_pub = self.rt.publisher(LASER_RGBD_DIAGNOSTICS, "pushOverlay")
+        self.output = ScanOutput(self.rt, self.laser)
         self.policy = ScanPolicy(spec=self.spec, base_id=self.base_id, rules=self._rules())
         self.cameras: dict[str, CameraSource] = {}
         self.others: list[Source] = []
         self.base_state = m.TBaseState()
-        self.latencies: deque[float] = deque(maxlen=2000)
         self.configured = {cam.component for cam in s.cameras}
-        self.noticed: set[str] = set()  # clock notices logged once each
-        self.standing_since: dict[str, float] = {}  # clock condition -> since when it holds (monotonic s)
         self.no_source_at = -np.inf
-        self.odometry_offset_ns: int | None = None
-        self.odometry_deltas: deque[int] = deque(maxlen=OFFSET_WINDOW)
-        self.odometry_seen = 0
-        self.odometry_first_s: float | None = None
+        self.odometry_clock: StreamClock | None = StreamClock() if s.odometry else None
         for cam in s.cameras:
             self._add_camera(cam.component, cam.node_id)
         # one subscription to every camera's frames (configured or discovered: no declaration per camera)
@@ -252,15 +190,14 @@ class LaserRGBD(Worker):
             self.others.append(src)
             compact = self.cfg["LaserStream"] == "pushLaserDataRemote"
             self.rt.subscribe(spec_in.component, LASER, self.cfg["LaserStream"], lambda msg, a, src=src, c=compact:
-                              self._on_other(src, msg.laser_data() if c else msg, a), max_bytes=MAX_SCAN_BYTES)
+                              self._on_other(src, msg.laser_data() if c else msg, a))
         for spec_in in s.point_sensors:
             src = PointsSource("points", spec_in.component, spec_in.node_id)
             self.others.append(src)
             self.rt.subscribe(spec_in.component, POINT_CLOUD, "pushPoints", lambda msg, a, src=src: self._on_other(
                 src, msg, a), max_bytes=MAX_POINTS_BYTES)
         if s.odometry:
-            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state,
-                              max_bytes=MAX_BASE_STATE_BYTES)
+            self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state)
         else:
             self.policy.assume_start()  # no odometry: the robot is taken as standing at the origin
             if self.cfg["MotionCompensation"] or self.cfg["MemoryTime"] or self.cfg["FreeSpaceTime"]:
@@ -307,10 +244,14 @@ class LaserRGBD(Worker):
     # ------------------------------------------------------------------ discovery
     def _add_camera(self, component: str, node_id: str) -> CameraSource:
         src = CameraSource("camera", component, node_id, alive=True)
-        node = self.im.node(node_id)
-        src.max_bytes = int(node.width) * int(node.height) * 2 + MESSAGE_SLACK  # a frame of the node's size
+        src.max_bytes = self._frame_cap(node_id)
         self.cameras[component] = src
         return src
+
+    def _frame_cap(self, node_id: str) -> int:
+        """The largest frame message accepted for an rgbd node: a raw frame of the node's size, and its fields."""
+        node = self.im.node(node_id)
+        return m.TDepth.max_message_bytes(int(node.width), int(node.height))
 
     def _depth_limit(self, component: str) -> int | None:
         """The largest frame accepted from a camera, checked before decoding; None: not a camera fused."""
@@ -369,7 +310,7 @@ class LaserRGBD(Worker):
             return
         src.alive = True
         self.rt.stats.count(f"camera/{src.node_id}/frames")
-        self._maybe_overlay(src, arrival.monotonic_s)
+        self.output.overlay(src, rate=self.cfg["OverlayRate"])
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
     def _on_other(self, src: Source, msg: object, arrival: Arrival) -> None:
@@ -385,87 +326,30 @@ class LaserRGBD(Worker):
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
     def _on_base_state(self, msg: m.TBaseState, arrival: Arrival) -> None:
-        """Odometry: its clock measured as a camera's is, its stamp checked, kept in this host's clock."""
-        self.odometry_seen += 1
-        self.odometry_first_s = arrival.monotonic_s if self.odometry_first_s is None else self.odometry_first_s
-        if arrival.sent_ns is not None:
-            self.odometry_deltas.append(arrival.wall_ns - arrival.sent_ns)
-            self.odometry_offset_ns = -min(self.odometry_deltas)
+        """Odometry: its clock measured as a camera's is (one estimator), its stamp checked, kept in this host's
+        clock; an unstamped state is taken at its arrival."""
         pose = (float(msg.x), float(msg.z), float(msg.alpha))
-        stamp = int(msg.header.stampNs) - (self.odometry_offset_ns or 0) if msg.header.stampNs else arrival.wall_ns
-        if not (arrival.wall_ns - MAX_DELAY_NS <= stamp <= arrival.wall_ns + 100_000_000) \
-                or not all(np.isfinite(pose)):
-            ahead_ms = (stamp - arrival.wall_ns) / 1e6
-            self.rt.drop("time/odometry" if all(np.isfinite(pose)) else "odometry",
-                         f"a base state stamped {ahead_ms:+.0f} ms from its arrival, pose {pose}")
+        clock = self.odometry_clock
+        try:
+            stamp = clock.admit(msg.header.stampNs, arrival, unstamped_ok=True)
+        except FrameRejected as exc:
+            self.rt.drop("time/odometry", f"a base state {exc}, pose {pose}")
+            return
+        if not all(np.isfinite(pose)):
+            self.rt.drop("odometry", f"a base state with a pose that is not finite: {pose}")
             return
         self.base_state = msg
-        self.policy.add_odometry(stamp, pose, offset_ns=self.odometry_offset_ns,
-                                 settled=settled(self.odometry_seen, self.odometry_first_s,
-                                                         arrival.monotonic_s))
+        self.policy.add_odometry(stamp, pose, clock=clock)
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
-        if not self.policy.due(now):
-            return
-        self.laser.publish(self.policy.scan((*self.cameras.values(), *self.others), now_s=now,
-                                            now_ns=self.rt.clock.now_ns()))
-        if trigger_s is not None:
-            self.latencies.append((self.rt.clock.monotonic() - trigger_s) * 1000)
-        standing = set()
-        for reason, detail in self.policy.problems:
-            if reason.startswith("clock/"):  # a standing condition: said once when it lasts, shown in getState
-                standing.add(reason)
-                since = self.standing_since.setdefault(reason, now)
-                if reason not in self.noticed and now - since >= CLOCK_WARN_S:
-                    self.noticed.add(reason)
-                    self.log.warning("%s (run clock synchronisation, e.g. chrony, between the hosts)", detail)
-            else:
-                self.rt.drop(reason, detail)
-        for reason in set(self.standing_since) - standing:
-            del self.standing_since[reason]
-        self.policy.problems.clear()
-
-    def _maybe_overlay(self, src: CameraSource, now: float) -> None:
-        rate = self.cfg["OverlayRate"]
-        if rate <= 0 or now - src.overlay_at_s < 1.0 / rate or src.projector is None:
-            return
-        src.overlay_at_s = now
-        labels = src.projector.classify(src.last_depth.array(), depth_factor=src.last_depth.depthFactor)
-        self.overlay_pub.put(overlay_image(labels, node_id=src.node_id, stamp_ns=src.capture_ns))
+        self.output.publish(self.policy, (*self.cameras.values(), *self.others), now=now, trigger_s=trigger_s)
 
     def update_gauges(self) -> None:
-        """Per camera: age of its newest frame (ms) and whether it contributes; scan latency."""
-        now = self.rt.clock.monotonic()
-        max_age = self.policy.rules.max_frame_age_s
-        for src in (*self.cameras.values(), *self.others):
-            age = (now - src.arrival_s) * 1000 if np.isfinite(src.arrival_s) else -1.0
-            self.rt.stats.gauge(f"{src.kind}/{src.node_id}/age_ms", round(age, 1))
-            self.rt.stats.gauge(f"{src.kind}/{src.node_id}/fresh", float(src.fresh(now, max_age)))
-            if isinstance(src, CameraSource) and src.fuse_ms:
-                self.rt.stats.gauge(f"camera/{src.node_id}/fuse_ms_p50", float(np.median(src.fuse_ms)))
-            if src.offset_ns is not None:
-                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/clock_offset_ms", round(src.offset_ns / 1e6, 3))
-                self.rt.stats.gauge(f"{src.kind}/{src.node_id}/same_clock", float(src.same_clock))
-        if self.latencies:
-            lat = np.array(self.latencies)
-            self.rt.stats.gauge("scan/latency_ms_p50", float(np.percentile(lat, 50)))
-            self.rt.stats.gauge("scan/latency_ms_p99", float(np.percentile(lat, 99)))
-        g = self.rt.stats.gauge
-        g("sources/configured", float(len(self.configured) + len(self.others)))
-        g("sources/cameras", float(len(self.cameras)))
-        g("sources/fresh", float(len(self.policy.fresh((*self.cameras.values(), *self.others), now))))
-        if self.odometry_offset_ns is not None:
-            g("odometry/clock_offset_ms", round(self.odometry_offset_ns / 1e6, 3))
-        g("memory/points", float(len(self.policy.memory)))
-        if self.policy.grid is not None:
-            g("freespace/cells", float(self.policy.grid.free_cells(self.rt.clock.now_ns())))
-        scan = self.laser.scan
-        if scan is not None:
-            for st in m.BeamState:
-                g(f"scan/beams_{st.name.lower()}", float((scan.state == st).sum()))
-            seen = (scan.state == m.BeamState.HIT) | (scan.state == m.BeamState.FREE)
-            g("scan/beams_blind", float((seen & (scan.near > self.spec.min_range + 1.0)).sum()))
+        """Per source: age, freshness, binning time and clock; the scan's latency and beams; the memories."""
+        self.output.gauges(policy=self.policy, sources=(*self.cameras.values(), *self.others),
+                           configured=len(self.configured) + len(self.others), cameras=len(self.cameras),
+                           odometry=self.odometry_clock, spec=self.spec, now=self.rt.clock.monotonic())
 
     def _conf(self) -> m.LaserConfData:
         """The scan's geometry: angleIni/angleRes in rad, ranges in mm, maxDegrees in degrees."""

@@ -66,7 +66,7 @@ class LiveCameras:
         if node_id is None or self.frozen():
             return
         node = self.s.im.node(node_id)
-        if len(sample.payload) > int(node.width) * int(node.height) * 2 + 65536:
+        if len(sample.payload) > m.TDepth.max_message_bytes(int(node.width), int(node.height)):
             self._drop("size", f"{len(sample.payload)} bytes from {component}")
             return
         try:
