@@ -1,14 +1,6 @@
 """The navigator's core: a target, one algorithm, the safety rule and the speed ramps, against any
 ``Robot`` (the bus, lockstep, or a fake in a test). Pure: the time is the robot's clock.
 
-Each ``step``: with no target it keeps the base stopped; with no scan newer than MaxScanAge (the
-``Robot`` gives none) or no odometry it stops the base; a target not reached within the timeout
-fails; within GoalTolerance (the paper's d_g) it is reached (and with doRotation the robot then
-turns in place to the target's heading, when turning is allowed). Otherwise the algorithm decides
-(``decision.Algorithm``), the safety rule (``safety.govern``) caps the command, the command is
-ramped (it never speeds up faster than the accelerations), and the capped, ramped command is
-checked again and sent. A cut deeper than the deceleration allows is an emergency brake (counted).
-
 Frames and units: the target and poses in the odometry frame (the base's corrected pose: a
 localiser's correction moves it), mm, rad, s; speeds mm/s and rad/s.
 """
@@ -123,7 +115,17 @@ class Navigator:
 
     # ------------------------------------------------------------------ one cycle
     def step(self, robot: Robot) -> Status:
-        """One cycle against ``robot``; the status (also kept as ``last``)."""
+        """One cycle against ``robot``; the status (also kept as ``last``).
+
+        With no target it keeps the base stopped; with no scan newer than MaxScanAge (the ``Robot``
+        gives none) or no odometry it stops the base; a target not reached within the timeout fails;
+        within GoalTolerance (the paper's d_g) it is reached (and with doRotation the robot then turns in
+        place to the target's heading, when turning is allowed). Otherwise the algorithm decides
+        (``decision.Algorithm``), the safety rule (``safety.govern``) caps the command, the command is
+        ramped (it never speeds up faster than the accelerations), and the capped, ramped command is
+        checked again and sent. A cut deeper than the deceleration allows is an emergency brake
+        (counted).
+        """
         now = robot.now_s()
         dt = self.p.period_s if self.last_s is None else min(max(now - self.last_s, 0.0), 1.0)
         self.last_s = now

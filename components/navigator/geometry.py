@@ -1,22 +1,9 @@
-"""What a scan says about the space around the robot, for the navigation cores.
+"""What a scan says about the space around the robot, for the navigation cores: the footprint
+(``Footprint``) and which space a scan knows free and where its obstacles are (``ScanView``).
 
 Frames and units: the base frame (x right, z forward, mm), RoboComp's laser convention for
 beams (angle rad, 0 ahead, positive towards +X, i.e. clockwise seen from above). A beam's
 ``near`` limit is where it starts to be observed (nearer is a blind zone).
-
-The beam states are used honestly (``messages.BeamState``):
-
-- *hit* and *remembered* beams are obstacles at their dist;
-- a *hit* or *free* beam is known free from its near limit out to its dist, nothing else is;
-- an *unknown* beam is not free anywhere; a *remembered* beam is free only from a near limit below
-  its dist (laserrgbd's free-space grid knew the floor up to the remembered obstacle) to its dist;
-- the robot's own footprint is free (the robot stands there);
-- a beam is also known free from the sensor's minimum range out to its ``freeNear`` (laserrgbd's
-  free-space grid: floor seen lately or assumed at start-up), never past its obstacle;
-- the *body band*, the BODY_BAND (60 mm) beyond the footprint's edge, is where a sensor's minimum
-  range ends (laserrgbd's MinRange 300 mm around a 500 mm base): never observed by design, it is
-  taken as free along a beam observed (or known free by memory) from within it (nothing can stand in
-  a band that thin that the floor beyond was seen from); along any other beam it is not.
 """
 
 from __future__ import annotations
@@ -109,6 +96,20 @@ class ScanView:
     angle, dist, state, near: (N,) arrays as in ``TLaserData``. Raises ValueError when the columns
     differ in length or the scan is empty. A beam with a non-finite or negative distance or near
     limit, or a state that is none of the four, is taken as unknown (never free, never an obstacle).
+
+    The beam states are used honestly (``messages.BeamState``):
+
+    - *hit* and *remembered* beams are obstacles at their dist;
+    - a *hit* or *free* beam is known free from its near limit out to its dist, nothing else is;
+    - an *unknown* beam is not free anywhere; a *remembered* beam is free only from a near limit below
+      its dist (laserrgbd's free-space grid knew the floor up to the remembered obstacle) to its dist;
+    - the robot's own footprint is free (the robot stands there);
+    - a beam is also known free from the sensor's minimum range out to its ``freeNear`` (laserrgbd's
+      free-space grid: floor seen lately or assumed at start-up), never past its obstacle;
+    - the *body band*, the BODY_BAND (60 mm) beyond the footprint's edge, is where a sensor's minimum
+      range ends (laserrgbd's MinRange 300 mm around a 500 mm base): never observed by design, it is
+      taken as free along a beam observed (or known free by memory) from within it (nothing can stand in
+      a band that thin that the floor beyond was seen from); along any other beam it is not.
     """
 
     def __init__(self, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray,

@@ -1,15 +1,6 @@
-"""Moving obstacles, told from consecutive scans, so the robot yields to people (pure; no clock).
-
-The safety rule (``safety.py``) assumes the world stands still while the robot stops; a person
-walking at 1.2 m/s covers a metre in the time a robot takes to notice and brake. So the navigator
-stops for what moves: each scan's hit points are seen from where the previous scan was taken (the
-robot's own motion taken out by the odometry); a point that lies more than ``still_mm`` nearer
-than what the previous scan saw in that direction (free floor, or an obstacle farther) has come
-in: it moved. A static surface is where it was (even at a grazing angle, where its points shift
-along it), what moved away uncovers what stood behind (not a mover), and what the previous scan
-did not see (unknown) tells nothing. When a moved point lies within ``yield_mm`` of the footprint's
-edge ahead of the robot (within ``front`` rad of its heading), or within ``close_mm`` anywhere, the
-robot yields: it stops and waits (a person walking into a stopped robot is not its fault).
+"""Moving obstacles, told from consecutive scans, so the robot yields to people (pure; no clock):
+the safety rule (``safety.py``) assumes the world stands still while the robot stops, and a person
+walking at 1.2 m/s covers a metre in the time a robot takes to notice and brake.
 
 Frames and units: base and odometry frames, mm, rad.
 """
@@ -39,7 +30,17 @@ class YieldParams:
 
 
 class MovingObstacles:
-    """Remembers the previous scan (and its pose) and tells which of the current hits came in."""
+    """Remembers the previous scan (and its pose) and tells which of the current hits came in.
+
+    Each scan's hit points are seen from where the previous scan was taken (the robot's own motion
+    taken out by the odometry); a point that lies more than ``still_mm`` nearer than what the previous
+    scan saw in that direction (free floor, or an obstacle farther) has come in: it moved. A static
+    surface is where it was (even at a grazing angle, where its points shift along it), what moved away
+    uncovers what stood behind (not a mover), and what the previous scan did not see (unknown) tells
+    nothing. When a moved point lies within ``yield_mm`` of the footprint's edge ahead of the robot
+    (within ``front`` rad of its heading), or within ``close_mm`` anywhere, the robot yields: it stops
+    and waits (a person walking into a stopped robot is not its fault).
+    """
 
     def __init__(self, params: YieldParams = YieldParams()) -> None:
         self.p = params

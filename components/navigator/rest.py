@@ -1,13 +1,5 @@
-"""What the robot knew around itself when it came to rest, kept while it stays there (pure).
-
-laserrgbd's free-space grid forgets floor seen longer ago than FreeSpaceTime, and cameras that
-see the floor only from ~1.4 m out never see it again from where the robot stands: a robot that
-waits (for a person, for patience) would lose all knowledge of its blind zone and could never
-move or turn again. So, while the robot stays within ``still_mm`` of where it stopped (it may
-turn), the navigator keeps, per direction (odometry frame), how far the floor was known free from
-the sensor's minimum range when it stopped, cut wherever an obstacle has been seen nearer since.
-It is the grid's own knowledge, frozen for as long as the robot does not move; what enters a
-blind sector unseen while it waits is the same risk the grid takes. Leaving the spot forgets it.
+"""What the robot knew around itself when it came to rest, kept while it stays there (pure), so a
+robot that waits does not lose what it knew of its blind zone.
 
 Frames and units: base and odometry frames, mm, rad.
 """
@@ -30,7 +22,17 @@ def known_reach(view: ScanView) -> np.ndarray:
 
 
 class RestMemory:
-    """Known-free reach per direction, frozen at the pose where the robot stopped."""
+    """Known-free reach per direction, frozen at the pose where the robot stopped.
+
+    laserrgbd's free-space grid forgets floor seen longer ago than FreeSpaceTime, and cameras that see
+    the floor only from ~1.4 m out never see it again from where the robot stands: a robot that waits
+    (for a person, for patience) would lose all knowledge of its blind zone and could never move or turn
+    again. So, while the robot stays within ``still_mm`` of where it stopped (it may turn), the
+    navigator keeps, per direction (odometry frame), how far the floor was known free from the sensor's
+    minimum range when it stopped, cut wherever an obstacle has been seen nearer since. It is the grid's
+    own knowledge, frozen for as long as the robot does not move; what enters a blind sector unseen
+    while it waits is the same risk the grid takes. Leaving the spot forgets it.
+    """
 
     def __init__(self, *, still_mm: float = 30.0) -> None:
         self.still_mm = still_mm

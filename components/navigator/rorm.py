@@ -1,38 +1,9 @@
 """R-ORM: the Obstacle Restriction Method (Minguez 2005), relaxed so it does not halt between close
-obstacles (after Chamorro & Vazquez-Martin 2009), with the paper's three changes. Pure: no clock,
-no bus; time comes in the observation.
+obstacles (after Chamorro & Vazquez-Martin 2009), with the paper's three changes (forget the sub-goal,
+inertia, patience). Pure: no clock, no bus; time comes in the observation.
 
-Each cycle, in the base frame (mm, rad, 0 ahead, + towards +X):
-
-1. **Sub-goal.** The goal itself if it is *reachable*: the tunnel of the robot's width from the
-   robot to it holds no obstacle. Otherwise candidate sub-goals: in each gap between two
-   consecutive beams whose obstacle ranges jump by more than the robot's width (past the nearer
-   edge, clear of it by the robot's half width plus the security distance), and along open
-   beams; the reachable candidate nearest the goal wins. None reachable: blocked.
-2. **Motion constraints.** Each obstacle point at distance d, angle t is on the right (t past the
-   sub-goal direction towards +X) or on the left; it forbids the directions from its tangent
-   bound towards it: ``beta = alpha + gamma``, ``alpha = asin((R + Ds) / d)`` (pi/2 within
-   R + Ds), ``gamma = pi/2 * (1 - (d - R) / Ds)`` clipped to [0, pi/2] (inside the security
-   zone the bound is pushed away further). Right obstacles forbid psi >= t - beta, left ones
-   psi <= t + beta (psi relative to the sub-goal direction); obstacles farther than the
-   sub-goal do not constrain.
-3. **Direction.** Nothing forbids the sub-goal direction: take it. One side constrains: its bound.
-   Both sides, with room between their bounds: the nearer bound to the sub-goal. Both sides
-   with *no* room (a passage narrower than 2 (R + Ds)): plain ORM has no direction and halts.
-   **The relaxation** (R-ORM): the security distance is relaxed, per cycle and for this
-   decision only, to the largest value in [MinClearance, Ds] that leaves room (bisection), and
-   the robot takes the middle of the passage that leaves; it halts only when even MinClearance
-   leaves none. (Chamorro & Vazquez-Martin relax ORM's constraints where both sides restrict
-   the motion; this is this project's reading, stated so its behaviour can be checked.)
-4. **Speeds** (``decision.heading_command``): slower near obstacles and near the goal, slower
-   while turning (a smaller turning radius without faster rotation), a turn in place when the
-   direction is far off.
-
-The paper's three changes (each a switch): **forget the sub-goal** as soon as the final goal is
-reachable (otherwise a kept sub-goal is followed to its end); **inertia**: a new sub-goal is kept
-for Inertia ms (re-chosen only if it becomes unreachable or is reached); **patience**: a robot
-that has not moved for Patience ms spins in place until a different sub-goal is set (or it has
-turned a whole turn).
+Frames and units: the base frame (mm, rad, 0 ahead, + towards +X); the kept sub-goal in the odometry
+frame. One cycle, step by step: ``Rorm``.
 """
 
 from __future__ import annotations
@@ -175,7 +146,40 @@ def orm_direction(px: np.ndarray, pz: np.ndarray, subgoal: tuple[float, float], 
 
 class Rorm:
     """The R-ORM core with the paper's three changes; state: the sub-goal (odometry frame) and the
-    patience clock."""
+    patience clock.
+
+    Each cycle (``decide``), in the base frame:
+
+    1. **Sub-goal.** The goal itself if it is *reachable*: the tunnel of the robot's width from the
+       robot to it holds no obstacle (``tunnel_free``). Otherwise candidate sub-goals
+       (``candidate_subgoals``): in each gap between two consecutive beams whose obstacle ranges jump
+       by more than the robot's width (past the nearer edge, clear of it by the robot's half width plus
+       the security distance), and along open beams; the reachable candidate nearest the goal wins.
+       None reachable: blocked.
+    2. **Motion constraints** (``_bounds``). Each obstacle point at distance d, angle t is on the right
+       (t past the sub-goal direction towards +X) or on the left; it forbids the directions from its
+       tangent bound towards it: ``beta = alpha + gamma``, ``alpha = asin((R + Ds) / d)`` (pi/2 within
+       R + Ds), ``gamma = pi/2 * (1 - (d - R) / Ds)`` clipped to [0, pi/2] (inside the security zone the
+       bound is pushed away further). Right obstacles forbid psi >= t - beta, left ones psi <= t + beta
+       (psi relative to the sub-goal direction); obstacles farther than the sub-goal do not constrain.
+    3. **Direction** (``orm_direction``). Nothing forbids the sub-goal direction: take it. One side
+       constrains: its bound. Both sides, with room between their bounds: the nearer bound to the
+       sub-goal. Both sides with *no* room (a passage narrower than 2 (R + Ds)): plain ORM has no
+       direction and halts. **The relaxation** (R-ORM): the security distance is relaxed, per cycle and
+       for this decision only, to the largest value in [MinClearance, Ds] that leaves room (bisection),
+       and the robot takes the middle of the passage that leaves; it halts only when even MinClearance
+       leaves none. (Chamorro & Vazquez-Martin relax ORM's constraints where both sides restrict the
+       motion; this is this project's reading, stated so its behaviour can be checked.)
+    4. **Speeds** (``decision.heading_command``): slower near obstacles and near the goal, slower while
+       turning (a smaller turning radius without faster rotation), a turn in place when the direction
+       is far off.
+
+    The paper's three changes (each a switch): **forget the sub-goal** as soon as the final goal is
+    reachable (otherwise a kept sub-goal is followed to its end); **inertia**: a new sub-goal is kept
+    for Inertia ms (re-chosen only if it becomes unreachable or is reached); **patience**: a robot that
+    has not moved for Patience ms spins in place until a different sub-goal is set (or it has turned a
+    whole turn).
+    """
 
     NAME = "rorm"
 

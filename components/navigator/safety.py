@@ -1,17 +1,6 @@
-"""The safety rule every navigator command passes through (pure; no clock, no bus).
-
-Never command a speed from which the footprint could not stop inside known free space less
-``safety_distance``: at adv mm/s the robot goes on for the latency (the scan's age, the
-Period and the transport) and then brakes at the weaker of the navigator's and the base's
-deceleration, so it needs ``adv * latency + adv**2 / (2 * deceleration)`` mm of arc. The
-footprint is swept along the commanded arc (braking both wheels keeps the curvature): at every
-pose its edge must be known free (``geometry.ScanView``: observed, beyond each beam's near limit,
-before its obstacle; where the robot stands now is free), and its edge grown by the safety
-distance must be known free wherever it leaves the current footprint grown the same (the margin
-is asked of the space the robot moves into, not of what is beside it already).
-A limited speed keeps the arc: adv and rot are scaled together. Turning in place is allowed
-only when the footprint swept over the rotation it would make before stopping is known free by
-the same rule (``turn_clear``; unknown counts as blocked). The navigator never reverses.
+"""The safety rule every navigator command passes through (pure; no clock, no bus): never command a
+speed from which the footprint could not stop inside known free space (``govern``), never turn in
+place through space not known free (``turn_clear``), never reverse; and the speed ramps (``ramp``).
 
 Frames and units: base frame, mm, rad, s; positive rot turns towards +X (clockwise from above).
 """
@@ -127,7 +116,20 @@ class Allowed:
 
 
 def govern(view: ScanView, footprint: Footprint, adv: float, rot: float, *, limits: SafetyLimits) -> Allowed:
-    """The fastest command along the wanted arc (adv mm/s, rot rad/s) that the rule allows."""
+    """The fastest command along the wanted arc (adv mm/s, rot rad/s) that the rule allows.
+
+    The rule: never command a speed from which the footprint could not stop inside known free space
+    less ``safety_distance``. At adv mm/s the robot goes on for the latency (the scan's age, the Period
+    and the transport) and then brakes at the weaker of the navigator's and the base's deceleration, so
+    it needs ``adv * latency + adv**2 / (2 * deceleration)`` mm of arc (``stopping_distance``). The
+    footprint is swept along the commanded arc (braking both wheels keeps the curvature): at every pose
+    its edge must be known free (``ScanView.known_free``: observed, beyond each beam's near limit, before
+    its obstacle; where the robot stands now is free), and its edge grown by the safety distance must be
+    known free wherever it leaves the current footprint grown the same (the margin is asked of the space
+    the robot moves into, not of what is beside it already). A limited speed keeps the arc: adv and rot
+    are scaled together. A turn in place (adv < 1 mm/s) is allowed only by ``turn_clear``. A negative
+    adv is taken as 0: the navigator never reverses.
+    """
     if not (math.isfinite(adv) and math.isfinite(rot)):
         return Allowed(0.0, 0.0, 0.0, True)
     adv = max(0.0, adv)

@@ -2,29 +2,7 @@
 candidate directions from its valleys, a three-term cost, and an A* look-ahead. Pure: no clock,
 no bus.
 
-In the base frame (mm, rad, 0 ahead, + towards +X), over ``sectors`` equal sectors:
-
-1. **Primary histogram.** Each obstacle point within ``window`` mm (hit and remembered beams, and a
-   virtual point ``unknown_range`` along unknown beams) has magnitude ``1 - (d / window)**2`` (it
-   grows as the obstacle gets closer) and is enlarged by ``asin((R + safety) / d)`` for the
-   footprint and the safety distance (pi/2 within them). A sector takes the *largest* magnitude
-   over it, not VFH's sum: with one beam per degree a sum counts beams, so a thin table leg would
-   weigh less than a wall.
-2. **Binary histogram**, with two thresholds: blocked above ``t_high``, free below ``t_low``, and
-   between them as in the previous cycle (hysteresis).
-3. **Masked histogram**: at the current speed the robot turns on circles of radius v / max_rot;
-   an obstacle inside the right (left) circle, grown by R + safety, blocks every direction right
-   (left) of it.
-4. **Candidates** from each valley (a run of free sectors): a narrow one (at most ``wide``
-   sectors) gives its centre; a wide one its two sides ``wide / 2`` in, and the goal's direction
-   when it lies inside. Obstacles farther than the goal (plus R + safety) are left out, so a goal
-   in front of a wall can be approached.
-5. **Cost** ``mu1 * |c - goal| + mu2 * |c - heading| + mu3 * |c - previous|`` (angles, rad).
-6. **Look-ahead** (VFH*): each candidate is projected ``step`` mm ahead; at the projected pose the
-   histogram is built again from the same points, its candidates projected in turn, to depth
-   ``depth`` (n_g); costs are discounted by ``discount`` per level, and A* with a goal-direction
-   heuristic finds the cheapest branch. Only its first direction is executed. ``depth = 0`` is
-   plain VFH+.
+Frames and units: the base frame (mm, rad, 0 ahead, + towards +X). The steps of one cycle: ``VfhStar``.
 """
 
 from __future__ import annotations
@@ -148,7 +126,32 @@ def cost(c: np.ndarray, *, goal_dir: float, previous: float, p: VfhParams) -> np
 
 
 class VfhStar:
-    """The VFH* core; state: the previous binary histogram and the previous direction."""
+    """The VFH* core; state: the previous binary histogram and the previous direction.
+
+    Each cycle (``decide``), in the base frame, over ``sectors`` equal sectors:
+
+    1. **Primary histogram.** Each obstacle point within ``window`` mm (hit and remembered beams, and a
+       virtual point ``unknown_range`` along unknown beams) has magnitude ``1 - (d / window)**2`` (it
+       grows as the obstacle gets closer) and is enlarged by ``asin((R + safety) / d)`` for the
+       footprint and the safety distance (pi/2 within them). A sector takes the *largest* magnitude
+       over it, not VFH's sum: with one beam per degree a sum counts beams, so a thin table leg would
+       weigh less than a wall.
+    2. **Binary histogram**, with two thresholds: blocked above ``t_high``, free below ``t_low``, and
+       between them as in the previous cycle (hysteresis).
+    3. **Masked histogram**: at the current speed the robot turns on circles of radius v / max_rot;
+       an obstacle inside the right (left) circle, grown by R + safety, blocks every direction right
+       (left) of it.
+    4. **Candidates** from each valley (a run of free sectors): a narrow one (at most ``wide``
+       sectors) gives its centre; a wide one its two sides ``wide / 2`` in, and the goal's direction
+       when it lies inside. Obstacles farther than the goal (plus R + safety) are left out, so a goal
+       in front of a wall can be approached.
+    5. **Cost** ``mu1 * |c - goal| + mu2 * |c - heading| + mu3 * |c - previous|`` (angles, rad).
+    6. **Look-ahead** (VFH*): each candidate is projected ``step`` mm ahead; at the projected pose the
+       histogram is built again from the same points, its candidates projected in turn, to depth
+       ``depth`` (n_g); costs are discounted by ``discount`` per level, and A* with a goal-direction
+       heuristic finds the cheapest branch. Only its first direction is executed. ``depth = 0`` is
+       plain VFH+.
+    """
 
     NAME = "vfhstar"
 

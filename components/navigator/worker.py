@@ -1,12 +1,8 @@
 """navigator: R-ORM or VFH* driving a DifferentialRobot by a Laser scan, as RoboComp's TrajectoryRobot2D.
 
 A thin shell over the pure cores (``core.py``: targets, the safety rule, the ramps; ``rorm.py``,
-``vfhstar.py``: the algorithms). Every Period ms it takes the newest scan from ``LaserProxy``'s
-``pushLaserData`` (none newer than MaxScanAge: the base is stopped) and the odometry from the
-base's ``GenericBase/pushBaseState``, decides, commands ``setSpeedBase`` and publishes
-``NavigationControl/pushNavState``. It serves TrajectoryRobot2D (``go``, ``changeTarget``,
-``getState``, ``stop``; ``goReferenced``, ``goBackwards`` and ``mapBasedTarget`` answer with an
-error saying why a reactive navigator does not do them) and NavigationControl (``setMaxSpeed``).
+``vfhstar.py``: the algorithms): every Period ms the newest scan and the base's odometry in,
+``setSpeedBase`` and ``NavigationControl/pushNavState`` out. Its interfaces and keys: README.md.
 """
 
 from __future__ import annotations
