@@ -1,36 +1,8 @@
-"""The iRobot Create 2 Open Interface (OI), the parts the driver uses.
-
-Source: "iRobot Create 2 Open Interface (OI) Specification based on the iRobot Roomba 600" (iRobot, April
-2015 and later revisions; https://edu.irobot.com/create2 -> Open Interface spec). Each figure below
-is from that document; the mechanics (508.8 encoder counts per wheel revolution, 72 mm wheels, 235 mm
-between them) also agree with libcreate's ``util.h`` / ``types.cpp``.
-
-| opcode | name | data bytes | what |
-|---|---|---|---|
-| 128 | Start | 0 | starts the OI; the robot enters Passive mode |
-| 131 | Safe | 0 | Safe mode: drive commands accepted, cliff and wheel-drop safety kept |
-| 132 | Full | 0 | Full mode: no safety -- **never sent by this driver** |
-| 145 | Drive Direct | 4 | right wheel velocity then left, each signed 16-bit big-endian mm/s, -500..500 |
-| 142 | Sensors | 1 | one packet, once |
-| 148 | Stream | 1 + n | n packet ids: a stream frame every 15 ms |
-| 149 | Query List | 1 + n | n packet ids, once |
-| 150 | Pause/Resume Stream | 1 | 0 pause, 1 resume |
-| 173 | Stop | 0 | stops the OI (the robot no longer listens) -- motion is stopped with Drive Direct 0, 0 instead |
-
-Stream frame: 19, n (the bytes that follow before the checksum), then each packet's id and its data,
-then a checksum byte: the sum of every byte of the frame, 19 and the checksum included, is 0 mod 256.
-
-| packet | bytes | what |
-|---|---|---|
-| 7 | 1 | bumps and wheel drops: bit 0 bump right, 1 bump left, 2 wheel drop right, 3 wheel drop left |
-| 9, 10, 11, 12 | 1 each | cliff left, front left, front right, right (1: cliff) |
-| 35 | 1 | OI mode: 0 Off, 1 Passive, 2 Safe, 3 Full |
-| 43, 44 | 2 each | left, right encoder counts, signed 16-bit big-endian, rolling over |
-
-In Safe mode a cliff or a wheel drop while moving drops the robot to Passive, where drive commands are
-silently ignored: the driver reports it (mode, flags) and re-enters Safe only on request. The robot has
-**no command timeout of its own**: the driver's watchdog stops it, and a killed driver or a pulled
-cable leaves it driving its last command.
+"""The iRobot Create 2 Open Interface (OI), the parts the driver uses: the bytes of its commands (wheel
+speeds, mm/s) and the parsing of its sensor stream (bumps, cliffs, mode, encoder counts); no I/O here.
+Only Safe mode is used, never Full. The robot has **no command timeout of its own**: the driver's
+watchdog stops it, and a killed driver or a pulled cable leaves it driving its last command. The opcode
+and packet tables, with their source: ``Create2``.
 """
 
 from __future__ import annotations
@@ -76,7 +48,39 @@ def stream_frame(values: dict[int, int]) -> bytes:
 
 
 class Create2:
-    """The Create 2 OI as a ``BaseProtocol``: Start, Safe, a stream of the packets in STREAMED."""
+    """The Create 2 OI as a ``BaseProtocol``: Start, Safe, a stream of the packets in STREAMED.
+
+    Source: "iRobot Create 2 Open Interface (OI) Specification based on the iRobot Roomba 600" (iRobot, April
+    2015 and later revisions; https://edu.irobot.com/create2 -> Open Interface spec). Each figure below
+    is from that document; the mechanics (508.8 encoder counts per wheel revolution, 72 mm wheels, 235 mm
+    between them) also agree with libcreate's ``util.h`` / ``types.cpp``.
+
+    | opcode | name | data bytes | what |
+    |---|---|---|---|
+    | 128 | Start | 0 | starts the OI; the robot enters Passive mode |
+    | 131 | Safe | 0 | Safe mode: drive commands accepted, cliff and wheel-drop safety kept |
+    | 132 | Full | 0 | Full mode: no safety -- **never sent by this driver** |
+    | 145 | Drive Direct | 4 | right wheel velocity then left, each signed 16-bit big-endian mm/s, -500..500 |
+    | 142 | Sensors | 1 | one packet, once |
+    | 148 | Stream | 1 + n | n packet ids: a stream frame every 15 ms |
+    | 149 | Query List | 1 + n | n packet ids, once |
+    | 150 | Pause/Resume Stream | 1 | 0 pause, 1 resume |
+    | 173 | Stop | 0 | stops the OI (the robot no longer listens) -- motion is stopped with Drive Direct 0, 0 instead |
+
+    Stream frame: 19, n (the bytes that follow before the checksum), then each packet's id and its data,
+    then a checksum byte: the sum of every byte of the frame, 19 and the checksum included, is 0 mod 256.
+
+    | packet | bytes | what |
+    |---|---|---|
+    | 7 | 1 | bumps and wheel drops: bit 0 bump right, 1 bump left, 2 wheel drop right, 3 wheel drop left |
+    | 9, 10, 11, 12 | 1 each | cliff left, front left, front right, right (1: cliff) |
+    | 35 | 1 | OI mode: 0 Off, 1 Passive, 2 Safe, 3 Full |
+    | 43, 44 | 2 each | left, right encoder counts, signed 16-bit big-endian, rolling over |
+
+    In Safe mode a cliff or a wheel drop while moving drops the robot to Passive, where drive commands
+    are silently ignored: the driver reports it (mode, flags) and re-enters Safe only on request
+    (``resume_safe``).
+    """
 
     counts_modulo = 65536
 

@@ -1,13 +1,8 @@
 """differentialrobot-serial: a real differential base over a serial line, as RoboComp's DifferentialRobot.
 
-A serial thread owns the port: it opens ``Device`` (a path or any pyserial URL), sends the protocol's
-start bytes, then every 1/CommandHz s sends the wheel speeds of the shaped command (the shared
-``CommandShaper``: limits with clamping counted, acceleration/deceleration ramp) and reads the base's
-reports into the wheel odometry. **Watchdog**: no setSpeedBase within WatchdogMs -> a zero-speed command
-at once, skipping the ramp (the braking is the base's). The same immediate stop on stopBase, on shutdown
-(SIGTERM), on an emergency stop (setEmergencyStop, or the stream ``rc/estop/EmergencyStop/
-pushEmergencyStop`` whatever this .conf says), and when the line fails; a lost port is reopened with
-back-off, reports resumed. Garbage and bad checksums are skipped, counted and logged, never a crash.
+A serial thread owns the port (``DifferentialRobotSerial._run``); the servants and the watchdog are
+here, the protocols in ``create2.py`` and ``line.py``, the wheel odometry in ``kinematics.py``. When it
+stops the base, and why: README.md.
 """
 
 from __future__ import annotations
@@ -158,6 +153,12 @@ class DifferentialRobotSerial(Worker):
 
     # ------------------------------------------------------------------ the serial thread
     def _run(self) -> None:
+        """The serial thread, which owns the port: it opens ``Device`` (a path or any pyserial URL), sends
+        the protocol's start bytes, then every 1/CommandHz s sends the wheel speeds of the shaped command
+        (the shared ``CommandShaper``: limits with clamping counted, acceleration/deceleration ramp) and
+        reads the base's reports into the wheel odometry. A lost port is reopened with back-off (RetryMinMs
+        doubling to RetryMaxMs), after a last zero command; garbage and bad checksums are skipped, counted
+        and logged, never a crash."""
         wait = self.cfg["RetryMinMs"] / 1000
         while not self.stopping.is_set():
             try:
