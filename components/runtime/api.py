@@ -2,16 +2,9 @@
 worker of a component, ``Runtime`` what runs it -- serving its interfaces and CommonBehavior,
 liveliness tokens, publishers, subscriptions, typed proxies, discovery, counters, the clock.
 
-No transport here. Two runtimes implement the contract: ``zenoh_runtime.ZenohRuntime`` (live,
-real processes over Zenoh) and ``local.LocalRuntime`` (in one process on a simulated clock,
-stepped by the lockstep scheduler). What they share -- the checks, the delivery of a message
-to the worker under the lock, the servant call, the counters, the order of a clean stop --
-is written here once; a transport only moves bytes or objects.
-
-Every entry into the worker (compute, RPC handlers, stream callbacks, discovery callbacks)
-runs under one re-entrant lock, so a worker needs no locking of its own. Once the runtime
-is closing no callback enters the worker any more, and what the worker uses (its publishers,
-queryables, tokens) is undeclared only after its ``stop()``.
+No transport here: ``zenoh_runtime.ZenohRuntime`` (live) and ``local.LocalRuntime`` (one process,
+simulated clock) implement it, and what they share is written here once. The contract as a component
+writer sees it: components/runtime/README.md, "The contract".
 """
 
 from __future__ import annotations
@@ -231,7 +224,15 @@ class Served:
 
 
 class Runtime(abc.ABC):
-    """Runs one Worker: the API a worker sees (``self.rt``), whatever the transport."""
+    """Runs one Worker: the API a worker sees (``self.rt``), whatever the transport.
+
+    What every transport shares is here -- the checks, the delivery of a message to the worker under
+    the lock, the servant call, the counters, the order of a clean stop; a transport only moves bytes
+    or objects. Every entry into the worker (compute, RPC handlers, stream callbacks, discovery
+    callbacks) runs under one re-entrant lock, so a worker needs no locking of its own. Once the
+    runtime is closing no callback enters the worker any more, and what the worker uses (its
+    publishers, queryables, tokens) is undeclared only after its ``stop()``.
+    """
 
     def __init__(self, worker_cls: type[Worker], cfg: Config, *, clock: Clock) -> None:
         self.cfg = cfg

@@ -1,34 +1,8 @@
 """Deployments as data: one YAML file names the components of a robot, their ``.conf`` files and
-the settings they share -- read by ``rc-launch`` (processes), by the lockstep runner (one
-process, simulated clock) and by a component given ``--deployment FILE``.
-
-    robot: sim                     # optional: the robot's name, the Zenoh namespace of all its sessions
-                                   # (two robots on one network never see each other's keys)
-    router: tcp/127.0.0.1:7447     # optional, one host: rc-deploy up runs a Zenoh router here; every
-                                   # component of the deployment connects to it (scouting off)
-    hosts:                         # optional, several hosts (instead of router): each runs its router,
-      laptop1: {router: tcp/10.77.0.1:7447}                  # its components connect to it as clients,
-      laptop2: {router: tcp/10.77.0.2:7447, links: [laptop1]}  # routers link to the hosts named
-    secure: secure/                # optional: the folder of `rc-deploy certs` (TLS, passwords, access
-                                   # control at the routers; see deploy/README.md)
-    status_every_s: 10             # optional: rc-deploy up prints each component's counters this often
-    settings:                      # optional: .conf keys stated once, for every component that
-      World: arena5x5              # declares them (paths relative to this file)
-    components:                    # in start order (stopped in reverse order)
-      - command: simulator         # a console script of this project
-        conf: conf/sim-simulator.conf
-        set: {Seed: 1}             # optional: keys for this component only (override its .conf)
-        lockstep: false            # optional (default true): leave it out of lockstep runs
-        host: laptop1              # with hosts: the host it runs on
-        requires: [simulator]      # optional: components (by bus name) alive before it starts
-        restart: on-failure        # optional: never | on-failure (default) | always, with back-off
-        optional: true             # optional: started only when asked (rc-deploy up --with NAME)
-      - tool: rc-calibrate         # a tool of this project, supervised like a component (never in
-        name: calibration          # lockstep runs): its name, its arguments (run in this file's
-        args: [../conf/sim-laserrgbd.conf, --port, "8081"]   # folder; the bus options are added)
-
-A ``.conf`` that sets a shared key to another value is an error naming both places. Errors
-are ``DeploymentError`` naming the file and the key.
+the settings they share -- read by ``rc-deploy up`` and ``rc-launch`` (processes), by the lockstep runner
+(one process, simulated clock) and by a component given ``--deployment FILE``. Loading checks it
+(``load_deployment``; errors are ``DeploymentError`` naming the file and the key). The format, key by
+key: deploy/README.md, "Deployments as data".
 """
 
 from __future__ import annotations

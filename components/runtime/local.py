@@ -1,18 +1,7 @@
-"""The in-process runtime: the same Worker classes on a simulated clock, with no network.
-
-A ``LocalBus`` stands in for Zenoh inside one process: streams are delivered to their
-subscribers synchronously, in subscription order, as soon as they are published; proxy
-calls go straight to the servant (under its runtime's lock); liveliness tokens drive the same
-``watch`` callbacks.
-With ``use_codec`` every message -- streams, proxy requests and replies -- passes through the
-wire codec (encode, then decode for each receiver: float32 fields rounded, ``validate()``
-run), as it would live; without it (the default: faster) the published object itself is
-handed over (nothing crosses a process; a publisher never changes a message after
-publishing it). A message published during a delivery is delivered after it, so each key's
-messages arrive in order; unlike live, a component's callbacks run inside the publisher's
-call (there is one thread). ``LocalRuntime`` gives a worker the
-``Runtime`` API over such a bus; a scheduler (the simulator's lockstep) calls
-``compute_due`` in a fixed order, so a run depends only on its inputs.
+"""The in-process runtime: the same Worker classes on a simulated clock, with no network
+(``LocalBus``: streams, proxy calls and liveliness inside one process; ``LocalRuntime``: the
+``Runtime`` API over it; ``SimClock``). A scheduler (the lockstep) calls ``compute_due`` in a fixed
+order, so a run depends only on its inputs.
 """
 
 from __future__ import annotations
@@ -54,7 +43,18 @@ class SimClock:
 
 
 class LocalBus:
-    """Streams, servants and liveliness tokens of the components of one process."""
+    """Streams, servants and liveliness tokens of the components of one process, standing in for Zenoh.
+
+    Streams are delivered to their subscribers synchronously, in subscription order, as soon as they
+    are published; proxy calls go straight to the servant (under its runtime's lock); liveliness tokens
+    drive the same ``watch`` callbacks. With ``use_codec`` every message -- streams, proxy requests and
+    replies -- passes through the wire codec (encode, then decode for each receiver: float32 fields
+    rounded, ``validate()`` run), as it would live; without it (the default: faster) the published
+    object itself is handed over (nothing crosses a process; a publisher never changes a message after
+    publishing it). A message published during a delivery is delivered after it, so each key's messages
+    arrive in order; unlike live, a component's callbacks run inside the publisher's call (there is one
+    thread).
+    """
 
     def __init__(self, *, use_codec: bool = False) -> None:
         self.use_codec = use_codec

@@ -1,15 +1,7 @@
-"""Lockstep: a robot's components in one process on a simulated clock, with no network.
-
-The same Worker classes as live, each on a ``LocalRuntime`` over one ``LocalBus``. Every
-tick (``tick_ms`` of simulated time) each component whose Period has come runs compute()
-in the order they were added; streams are delivered synchronously as they are published.
-Simulated time advances as fast as the machine allows, and a run depends only on its
-inputs (the world, the seeds, the components) -- not on CPU speed.
-
-``Lockstep.from_deployment`` builds the robot from the same deployment YAML, ``.conf``
-files and InnerModel that ``rc-launch`` starts as processes (``deploy/sim/robot.yaml`` is the
-simulated robot, live or in lockstep), with a run's own overrides: per-component keys,
-shared settings (the world, a seed) and the cameras' image size.
+"""Lockstep: a robot's components in one process on a simulated clock, with no network; a run depends
+only on its inputs (the world, the seeds, the components), not on CPU speed. ``Lockstep.from_deployment``
+builds the robot from the same deployment YAML, ``.conf`` files and InnerModel that ``rc-launch`` starts
+as processes. How to use it: components/runtime/README.md, "Lockstep".
 """
 
 from __future__ import annotations
@@ -29,7 +21,13 @@ from .local import LocalBus, LocalRuntime, SimClock
 
 
 class Lockstep:
-    """Components stepped in a fixed order on one simulated clock."""
+    """Components stepped in a fixed order on one simulated clock.
+
+    The same Worker classes as live, each on a ``LocalRuntime`` over one ``LocalBus``. Every tick
+    (``tick_ms`` of simulated time) each component whose Period has come runs compute() in the order
+    they were added; streams are delivered synchronously as they are published. Simulated time advances
+    as fast as the machine allows.
+    """
 
     def __init__(self, *, folder: str | Path, tick_ms: int = 10, use_codec: bool = False) -> None:
         self.folder = Path(folder)
