@@ -4,13 +4,8 @@ through it) can be run and tested end to end without hardware.
 
     rc-base-emulator --protocol create2|line --link PATH [--seconds S] [--garbage BYTES_PER_S] [--cliff-after S]
 
-It creates a pty pair and points the symlink PATH at its slave (use PATH as the driver's ``Device``).
-Wheels follow their commanded speeds with a bounded acceleration (``accel`` mm/s^2) and move the
-encoders. The Create 2 emulator starts Off, obeys Start / Safe / Full / Drive Direct / Stream / Pause /
-Stop, streams a frame every 15 ms, ignores Drive Direct unless in Safe or Full, and -- like the real
-robot -- has no command timeout: it drives its last command until told otherwise; ``--cliff-after S``
-makes it see a cliff (Safe -> Passive, wheels stopped). The line emulator reports every 20 ms and stops
-by its own firmware watchdog. ``--garbage`` writes random bytes between reports.
+PATH is a symlink to the pty's slave: use it as the driver's ``Device``. What each emulator does:
+``BaseEmulator``; how it is used: components/differentialrobot_serial/README.md, "Without hardware".
 """
 
 from __future__ import annotations
@@ -31,7 +26,16 @@ from rclaser.components.differentialrobot_serial.line import checksum, sentence
 
 
 class BaseEmulator:
-    """One emulated base behind ``link``; ``start()`` runs it in a thread, ``close()`` removes the pty."""
+    """One emulated base behind ``link``; ``start()`` runs it in a thread, ``close()`` removes the pty.
+
+    It creates a pty pair and points the symlink PATH at its slave (use PATH as the driver's ``Device``).
+    Wheels follow their commanded speeds with a bounded acceleration (``accel`` mm/s^2) and move the
+    encoders. The Create 2 emulator starts Off, obeys Start / Safe / Full / Drive Direct / Stream / Pause /
+    Stop, streams a frame every 15 ms, ignores Drive Direct unless in Safe or Full, and -- like the real
+    robot -- has no command timeout: it drives its last command until told otherwise; ``--cliff-after S``
+    makes it see a cliff (Safe -> Passive, wheels stopped). The line emulator reports every 20 ms and stops
+    by its own firmware watchdog. ``--garbage`` writes random bytes between reports.
+    """
 
     def __init__(self, *, protocol: str, link: str | Path, mm_per_tick: float | None = None, accel: float = 2000.0,
                  garbage_per_s: float = 0.0, cliff_after_s: float | None = None, seed: int = 0) -> None:

@@ -1,19 +1,9 @@
 """rc-bench: the project's speed figures, printed as one JSON object.
 
-    rc-bench codec     encode+decode of a 640x480 uint16 TDepth (target <= 0.5 ms)
-    rc-bench latency   one-way latency of 640x480 depth frames at 30 Hz between two
-                       processes on loopback (target p99 <= 5 ms)
-    rc-bench fuse      the fusion of three 640x480 frames beside the plain C loop
-                       (../shared/bench/cfuse.c, built with gcc -O2), same frames, same
-                       run: both medians and the ratio (target <= 0.5)
-    rc-bench live      laserrgbd with three replayed 640x480 cameras at 30 Hz, as processes:
-                       CPU share of one core (target <= 35 %, <= 15 % with --decimation 2),
-                       frame arrival -> scan publication p50/p99 (target p99 <= 10 ms),
-                       resident memory start/end and growth per minute (--seconds 600:
-                       the 10-minute run)
-    rc-bench navigator one navigator cycle with 360 beams, per algorithm (target median
-                       <= 1 ms for R-ORM, <= 5 ms for VFH* at n_g = 3)
-    rc-bench all       codec + latency + fuse (the default; live and navigator run on their own)
+    rc-bench [all|codec|latency|fuse|live|navigator|calibrate|depth-codecs|record]
+
+``all`` (the default) is codec + latency + fuse; the others run on their own. What each measures, and
+its target: tools/README.md, "rc-bench".
 """
 
 from __future__ import annotations

@@ -1,14 +1,6 @@
-"""rc-bench calibrate: how fast the calibration panel re-projects, and how well the automatic steps recover
-known poses (synthetic scenes: the simulator's renderer, Kinect-like noise, the shipped robot with
-overlapping cameras in the calibration room).
-
-* ``panel``: one 640x480 camera's pose changed, as a slider does: the re-projection (cloud classified by
-  laserrgbd's projector, the camera's part of the scan by its kernel, the scan merged) plus handing the
-  decimated preview to viser (``reproject_ms``), and until a connected websocket client (viser's own
-  protocol, standing in for the browser, which only draws) has received it (``received_ms``).
-* ``accuracy``: per trial every camera's mount node perturbed by up to +-50 mm and +-5 degrees on each of
-  its six values, then level + align; the errors of each camera's height, pitch and roll, and of each
-  aligned camera's pose relative to the reference, against the true poses.
+"""rc-bench calibrate: how fast the calibration panel re-projects (``panel``), and how well the automatic
+steps recover known poses (``accuracy``), on synthetic scenes: the simulator's renderer, Kinect-like
+noise, the shipped robot with overlapping cameras in the calibration room.
 """
 
 from __future__ import annotations
@@ -83,7 +75,9 @@ def pose_errors(true: InnerModel, got: InnerModel, cameras: list[str], *, base_i
 
 
 def accuracy(*, trials: int = 5, frames_per_camera: int = 1, seed: int = 0) -> dict:
-    """The synthetic check (see the module docstring)."""
+    """The synthetic check: per trial every camera's mount node perturbed by up to +-50 mm and +-5 degrees on
+    each of its six values, then level + align; the errors of each camera's height, pitch and roll, and of
+    each aligned camera's pose relative to the reference, against the true poses."""
     true = InnerModel.load(XML)
     world = load_world("calibration")
     cams = [n.id for n in true.nodes_of_type("rgbd")]
@@ -117,7 +111,11 @@ def accuracy(*, trials: int = 5, frames_per_camera: int = 1, seed: int = 0) -> d
 
 
 def panel(*, repeat: int = 30) -> dict:
-    """The panel's re-projection time for one 640x480 camera (see the module docstring)."""
+    """The panel's re-projection time for one 640x480 camera whose pose is changed as a slider does: the
+    re-projection (cloud classified by laserrgbd's projector, the camera's part of the scan by its kernel,
+    the scan merged) plus handing the decimated preview to viser (``reproject_ms``), and until a connected
+    websocket client (viser's own protocol, standing in for the browser, which only draws) has received
+    it (``received_ms``)."""
     import viser
     from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect

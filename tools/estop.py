@@ -3,13 +3,9 @@
     rc-estop [--robot NAME] [--connect EP] [--reason TEXT]     engage
     rc-estop --release [--robot NAME] [--connect EP]          release
 
-It publishes the stream every base obeys whatever its .conf (``rc/estop/EmergencyStop/pushEmergencyStop``,
-three times), then calls ``setEmergencyStop`` on every base that serves EmergencyStop and says which
-confirmed. While engaged no command moves a base, whoever sends it; it is latched by each base (a base
-restarted by its supervisor comes back engaged) until released; a release resumes nothing (each base
-waits for a fresh command). Not a replacement for a hardware emergency stop: it needs the bus.
-Exit status: 0 when at least one base confirmed, 1 when none did (no base found, or none answered), 2 no
-Zenoh session.
+Latched by each base until released; a release resumes nothing. Not a replacement for a hardware
+emergency stop: it needs the bus. Exit status: 0 when at least one base confirmed, 1 when none did (no
+base found, or none answered), 2 no Zenoh session. The manual: deploy/README.md, "Operating the robot".
 """
 
 from __future__ import annotations

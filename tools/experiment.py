@@ -3,25 +3,9 @@
     rc-experiment WORLD [--navigator rorm|vfhstar|wander] [--sensor rgbd|laser]
                   [--goals N | --hours H] [--seed S] [--conf NAV.conf] [--out DIR] [--json]
 
-The robot of ``deploy/sim/robot.yaml`` (the simulator, its three cameras at 160x120 and 10 Hz,
-laserrgbd, the navigator, the mission) in one process on a simulated clock, with odometry noise
-on. The mission (``components/mission``) plays mission planner and localiser: it corrects the
-odometer from the ground truth once a second and draws each goal uniformly over the arena where
-the footprint fits and can get to (``lib/world/goals.py``), at least 1.5 m from the robot; a goal
-is reached when the robot's true centre comes within GoalTolerance (300 mm, the paper's d_g)
-before Timeout (60 s, t_out), else it fails; an at-fault collision (the robot moving) fails it
-too, the simulator having put the robot back at its last collision-free pose; the run goes on
-from where the robot is. ``--sensor laser`` replaces the cameras with one 2D laser (laser-sim,
-180 degrees, 300 mm above the floor, fused by laserrgbd without memory): the conventional sensor.
-``--navigator wander`` runs the scripted wander (no goals: it only roams; the figures then
-count its collisions). WORLD: a world file, a shipped name (arena5x5, people, office).
-
-Prints a summary, or with ``--json`` one JSON object: goals, reached, failed, collisions (at
-fault), people_bumps (a person walking into the stopped robot), success_rate, mean_time_s,
-path_length_ratio, nodding_per_m (sign changes of the commanded rotation, |rot| >= 0.05 rad/s,
-per metre), min_clearance_mm (footprint edge to the nearest obstacle or person, sampled every
-0.5 s), sim_seconds, wall_seconds, and the settings. A progress bar on stderr; with ``--out`` a
-trajectory picture (goals reached green, failed red) and a per-goal CSV.
+WORLD: a world file or a shipped name (arena5x5, people, office). Prints a summary, or with ``--json``
+one JSON object (goals, reached, failed, collisions, success_rate, ...). What a run holds, when a goal
+is reached or fails, and every figure: tools/README.md, "rc-experiment".
 """
 
 from __future__ import annotations

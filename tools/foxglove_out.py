@@ -4,11 +4,8 @@ Foxglove shows the run without any plugin: the fused scan as ``foxglove.LaserSca
 ``foxglove-sdk`` package).
 
 Frames converted to REP-103 (x forward, y left, z up, angles counter-clockwise), from RoboComp's (X right,
-Y up, Z forward, angles clockwise from above): a beam at RoboComp angle a is at -a; a base at (x, z, alpha)
-mm is at (z, -x) m with yaw -alpha. The scan's beams are written in ascending REP-103 angle. Beam states
-as the ROS 2 bridge (REP-117) writes them: a hit or remembered beam is its range; a free beam observed out
-to the scan's range (its longest beam) is +inf; a free beam observed only nearer, and an unknown beam,
-are NaN -- never drawn as an obstacle, never as free.
+Y up, Z forward, angles clockwise from above): a base at (x, z, alpha) mm is at (z, -x) m with yaw -alpha;
+the scan: ``scan_ranges``.
 """
 
 from __future__ import annotations
@@ -34,7 +31,10 @@ def _stamp(ns: int) -> fm.Timestamp:
 
 
 def scan_ranges(scan: m.TLaserData) -> tuple[float, float, np.ndarray]:
-    """(start angle, end angle rad, ranges m in ascending REP-103 angle) of a scan (see the module docstring)."""
+    """(start angle, end angle rad, ranges m in ascending REP-103 angle) of a scan. A beam at RoboComp angle a
+    is at -a; beam states as the ROS 2 bridge (REP-117) writes them: a hit or remembered beam is its range;
+    a free beam observed out to the scan's range (its longest beam) is +inf; a free beam observed only
+    nearer, and an unknown beam, are NaN -- never drawn as an obstacle, never as free."""
     angle = np.asarray(scan.angle, np.float64)
     dist = np.asarray(scan.dist, np.float64) / 1000.0
     state = np.asarray(scan.state)

@@ -3,16 +3,8 @@
     rc-import-rgbd FOLDER OUT.mcap --id NODE_ID [--fps 30] [--intrinsics-key KEY] [--component NAME]
                    [--focal F] [--compression zstd|lz4|none]
 
-FOLDER is laid out as ``../shared/data/rgbd/*``: its depth PNGs in ``FOLDER/depth/`` if that exists,
-else FOLDER's ``*depth*.png``, in name order, with ``FOLDER/intrinsics.json`` (fx, fy, cx, cy px and
-``depth_units_per_meter`` at the top, or one entry per frame: ``--intrinsics-key KEY`` picks the entry,
-and then the frames whose names start with KEY). Without intrinsics, ``--focal F`` (px; the principal
-point at the centre) must say what to assume. Colour images are paired by name where they exist
-(``FOLDER/color/`` or ``FOLDER/rgb/`` beside ``depth/``; ``X_rgb.*`` or ``X_color.*`` beside
-``X_depth.png``) and recorded as pushImage. The frames are stamped at ``--fps`` from the time of the
-import; rc-play shifts them to its own now. The recording's component is ``--component`` (default
-``camera-NODE_ID``), its sensor node NODE_ID, so laserrgbd's discovery fuses it as that InnerModel node.
-Exit 2 with a message naming the file for bad input.
+FOLDER is laid out as ``../shared/data/rgbd/*`` (which files it reads: tools/README.md, "Recordings:
+rc-record, rc-play, rc-import-rgbd"). Exit 2 with a message naming the file for bad input.
 """
 
 from __future__ import annotations

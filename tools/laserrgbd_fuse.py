@@ -2,14 +2,9 @@
 
     laserrgbd-fuse CONF --frame ID=DEPTH.png[:INTRINSICS.json[#KEY]] [--frame ...] [--repeat N] [--json]
 
-CONF is a laserRGBD .conf (its InnerModelPath relative to the .conf's folder); ID an rgbd
-node of its InnerModel; DEPTH a 16-bit PNG; INTRINSICS a JSON with fx, fy, cx, cy and
-depth_units_per_meter (``#KEY`` picks one entry of a file holding several). Without it:
-fx = fy = the node's focal, cx = width/2, cy = height/2, 1000 units per metre.
-Prints a summary of the beams; with ``--json`` one object on stdout,
-``{"angle": [rad], "dist": [mm], "state": ["hit"|"free"|"unknown"], "near": [mm]}`` (near: each
-beam's near limit -- nearer than it the beam was not observed).
-Bad input exits 2 with a message naming the frame, and prints nothing on stdout.
+Prints a summary of the beams; with ``--json`` one object on stdout (angle, dist, state, near per beam).
+Bad input exits 2 with a message naming the frame, and prints nothing on stdout. The arguments, the
+defaults without intrinsics and the JSON: components/laserrgbd/README.md, "Offline: laserrgbd-fuse".
 """
 
 from __future__ import annotations

@@ -2,17 +2,10 @@
 
     rc-launch deploy/sim/robot.yaml [--seconds N] [--router tcp/127.0.0.1:PORT]
 
-The same as ``rc-deploy up FILE --console`` (see ``rc-deploy up --help``): the deployment file
-(``components/runtime/deployment.py`` documents it) names the components in start order with their
-``.conf`` files, the settings they share and an optional Zenoh router, which rc-launch runs and every
-component connects to. Each component is started as ``COMMAND CONF --deployment FILE`` (plus ``--set``
-for its own overrides), so a component started by hand that way behaves the same; its output goes to
-this terminal.
-
-Ctrl-C (or SIGTERM, or --seconds) stops the components in reverse start order -- the commanders
-before the base, so each can leave things safe -- each with SIGTERM, then SIGKILL after 5 s. Exit
-status: 0 if every component stopped cleanly, 1 if one failed, 2 for a bad file or a router that
-cannot listen (its address already in use: another robot running?).
+The same as ``rc-deploy up FILE --console`` (see ``rc-deploy up --help``). Ctrl-C (or SIGTERM, or
+--seconds) stops the components in reverse start order. Exit status: 0 if every component stopped
+cleanly, 1 if one failed, 2 for a bad file or a router that cannot listen (its address already in use:
+another robot running?). The manual: tools/README.md, "rc-launch"; the file format: deploy/README.md.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
-"""Recordings of the bus in MCAP (https://mcap.dev), the log format Foxglove and ROS 2 read.
-
-One MCAP channel per (Zenoh key, message type): topic = the key (``rc/<component>/<Interface>/<member>``),
-message encoding ``cdr`` (the payload exactly as it travelled, XCDR1 little-endian), schema encoding
-``omgidl`` with the type's OMG IDL (``interfaces/idl.py``), and metadata naming the component, interface,
-member, the sensor's InnerModel node and the wire type (``RoboCompLaser/TLaserData@3``). Each message's
-``log_time`` is when the recorder received it and its ``publish_time`` the capture time the message
-carries (``THeader.stampNs``; the sender's stamp for messages without a header), both ns since the Unix
-epoch. A metadata record ``rclaser.peers`` lists the liveliness tokens seen (interface, component, node),
-so a player can stand in for the components.
-
-A recorder killed mid-run leaves a file without its summary: ``read_messages`` recovers every message of
-the complete chunks (the last chunk, still in memory when it died, is lost) and says how it ended.
+"""Recordings of the bus in MCAP (https://mcap.dev), the log format Foxglove and ROS 2 read: written by
+``RecordingWriter`` (the layout of channels, schemas and times is there), read back by ``read_messages``,
+which recovers what a killed recorder left up to its last complete chunk.
 """
 
 from __future__ import annotations
@@ -82,7 +72,17 @@ class ChannelInfo:
 
 
 class RecordingWriter:
-    """Writes messages of the bus to an MCAP file (see the module docstring)."""
+    """Writes messages of the bus to an MCAP file.
+
+    One MCAP channel per (Zenoh key, message type): topic = the key (``rc/<component>/<Interface>/<member>``),
+    message encoding ``cdr`` (the payload exactly as it travelled, XCDR1 little-endian), schema encoding
+    ``omgidl`` with the type's OMG IDL (``interfaces/idl.py``), and metadata naming the component, interface,
+    member, the sensor's InnerModel node and the wire type (``RoboCompLaser/TLaserData@3``). Each message's
+    ``log_time`` is when the recorder received it and its ``publish_time`` the capture time the message
+    carries (``THeader.stampNs``; the sender's stamp for messages without a header), both ns since the Unix
+    epoch. A metadata record ``rclaser.peers`` lists the liveliness tokens seen (interface, component, node),
+    so a player can stand in for the components.
+    """
 
     def __init__(self, path: str | Path, *, compression: str = "zstd", chunk_size: int = 4 * 1024 * 1024) -> None:
         if compression not in COMPRESSION:
@@ -176,8 +176,8 @@ class Recording:
 
 def read_messages(path: str | Path, *, recording: Recording | None = None) -> Iterator[tuple[ChannelInfo, Message]]:
     """Every message of a recording in file order, with its channel. A file cut short (a killed recorder)
-    yields the messages of its complete chunks, then stops; ``recording.complete`` is then False and
-    ``recording.problem`` says where it ended."""
+    yields the messages of its complete chunks (the last chunk, still in memory when it died, is lost),
+    then stops; ``recording.complete`` is then False and ``recording.problem`` says where it ended."""
     rec = recording if recording is not None else Recording()
     schemas: dict[int, Schema] = {}
     with open(path, "rb") as f:

@@ -3,20 +3,9 @@
     rc-play FILE.mcap [FILE.mcap ...] [--keys PATTERN ...] [--rate R] [--loop] [--start S] [--recorded-stamps]
             [--connect EP] [--listen EP] [--no-scouting]
 
-Each file plays in its own thread, all at once (a recording per camera, say). Each recorded stream is
-published on its own key with the recorded payload, and each recorded component
-declares its liveliness tokens (interface, component, sensor node) for the streams played, so laserrgbd's
-discovery finds replayed cameras by their node ids. Messages go out at the recorded pace (``--rate R``:
-R times it), from ``--start S`` seconds into the recording, once or ``--loop``. Capture stamps
-(``THeader.stampNs``) are shifted to now by default, so live consumers take the data as fresh; with
-``--recorded-stamps`` they are kept (offline tools). Only streams are replayed: a recorded component's
-methods (its queryables) are not served.
-
-A replay impersonates components, so it refuses (exit 2) to start where a component of one of the
-recorded names is alive on the bus, and wherever a base (DifferentialRobot, GenericBase, OmniRobot)
-is alive: recorded odometry or commands must never reach a real robot. To replay beside a running
-robot, give the replay its own bus: ``rc-play FILE --listen tcp/127.0.0.1:7460 --no-scouting`` and
-start the consumers with ``--set Zenoh.Connect=tcp/127.0.0.1:7460 --set Zenoh.Scouting=false``.
+Only streams are replayed, capture stamps shifted to now unless ``--recorded-stamps``. It refuses (exit 2)
+to start where a recorded component or any base is alive on the bus: recorded odometry or commands must
+never reach a real robot. The manual: tools/README.md, "Recordings: rc-record, rc-play, rc-import-rgbd".
 """
 
 from __future__ import annotations

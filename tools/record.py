@@ -3,15 +3,9 @@
     rc-record OUT.mcap [KEYS ...] [--compression zstd|lz4|none] [--foxglove] [--seconds S] [--connect EP]
               [--no-scouting]
 
-KEYS are Zenoh key expressions of this project's streams (default ``rc/**``: every stream of every
-component), e.g. ``rc/camera-front/**`` or ``rc/*/Laser/pushLaserData``. Format: ``tools/mcaplog.py``
-(one channel per key and type, CDR payloads as they travelled, OMG IDL schemas, capture and log times,
-the publishing component and its sensor node); with ``--foxglove`` also the scans, depth and odometry in
-Foxglove's own schemas (``tools/foxglove_out.py``). Ctrl-C (or SIGTERM, or --seconds) closes a complete,
-indexed file; a killed recorder leaves one that ``rc-play`` and ``mcaplog.read_messages`` recover up to
-the last complete chunk. Samples arrive on Zenoh's threads and are written by one writer thread; when
-the disk cannot keep up the queue is bounded (``--queue-mb``) and what does not fit is dropped and
-counted, never blocking the bus. Prints a summary at the end (``--json``: one object).
+KEYS are Zenoh key expressions of this project's streams (default ``rc/**``). Ctrl-C (or SIGTERM, or
+--seconds) closes a complete, indexed file; samples the disk cannot keep up with are dropped and counted,
+never blocking the bus. The manual: tools/README.md, "Recordings: rc-record, rc-play, rc-import-rgbd".
 """
 
 from __future__ import annotations

@@ -1,18 +1,9 @@
 """rc-sim-bench: how much faster than real time the lockstep simulation runs.
 
-The simulated robot of the deployment file (default ``deploy/wander.yaml``: the robot
-``bash deploy/main`` starts as processes, the scripted wander in the navigator's place, so the
-figures compare across versions) in one process on the simulated clock: the
-simulator (20 ms physics steps), its three cameras at WIDTH x HEIGHT and RATE Hz, laserrgbd
-fusing them into 360 beams, and the scripted wander driving the base at 10 Hz -- with the
-benchmark's own settings over the file's (no camera noise or colour images, no motion
-compensation or laser memory; the free-space grid and the start-up free disc as the file has
-them, without which the wander cannot leave the cameras' blind zone), so figures stay
-comparable across versions. ``--codec`` hands every message over through the CDR codec. Prints a summary,
-or one JSON object with ``--json``: ``realtime_factor`` (simulated seconds per wall second),
-the settings it used, and the wall time per simulated second spent in each component (what it
-published is delivered inside its compute, so a camera's figure includes the fusion of its
-frames).
+The simulated robot of the deployment file (default ``deploy/wander.yaml``) in one process on the
+simulated clock, with the benchmark's own settings so figures stay comparable across versions. Prints a
+summary, or one JSON object with ``--json`` (``realtime_factor``: simulated seconds per wall second).
+What runs, with which settings, and what is timed: tools/README.md, "rc-sim-bench".
 """
 
 from __future__ import annotations

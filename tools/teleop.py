@@ -1,12 +1,8 @@
 """rc-teleop: drive a DifferentialRobot base from the keyboard, in a terminal.
 
-The current command is re-sent at --rate Hz while it is not zero (a base's watchdog stops
-it when commands stop coming, so a killed teleop cannot leave the robot running); a zero
-command is re-sent for a second, then teleop falls silent so another driver may take over.
-On quit (q, Ctrl-C, SIGTERM, end of input) teleop sends stopBase before it exits.
-
-When stdin is not a terminal, commands are read line by line: key names or characters
-separated by spaces, e.g. ``w``, ``w w d``, ``wwd``, ``space``, ``q``; end of input quits.
+The current command is re-sent at --rate Hz while it is not zero, so a base's watchdog stops the robot
+when teleop dies; on quit teleop sends stopBase. When stdin is not a terminal, commands are read line by
+line (``w``, ``w w d``, ``space``, ``q``). The manual: tools/README.md, "rc-teleop".
 """
 
 from __future__ import annotations

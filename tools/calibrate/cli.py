@@ -3,19 +3,10 @@
     rc-calibrate CONF [--frame ID=DEPTH.png[:INTRINSICS.json[#KEY]] ...] [--port 8081] [--host 127.0.0.1]
     rc-calibrate CONF --frame ... --auto [--save OUT.xml] [--json] [--reference ID]
 
-CONF is laserrgbd's .conf (its InnerModelPath, LaserBaseID, heights and ranges). With --frame (as
-laserrgbd-fuse takes them; the same ID several times: the per-pixel median of those frames) the panel
-works offline on those frames; without, live on the bus: every camera whose node is an rgbd node of
-the InnerModel, and Save makes the running laserrgbd (--laserrgbd NAME) reload. The page is served on
-http://HOST:PORT (127.0.0.1 by default: the panel can rewrite the robot's files; reach a robot's panel
-through an SSH tunnel, see the README), its URL printed on stdout.
-
---auto runs the automatic steps on the frames instead (level every camera from the floor, then align
-the overlapping ones from --reference, default the first) and prints per camera the mount node's pose
-before and after (tx, ty, tz mm; rx, ry, rz rad), each step's residuals (mm) and what could not be
-estimated; --save OUT.xml writes the InnerModel with the new poses (OUT may be the original file: it
-is first copied to a timestamped .bak). Exit status 2 for bad input (named), 1 when no camera could be
-estimated, 0 otherwise.
+CONF is laserrgbd's .conf. With --frame the panel works offline on those frames, without it live on the
+bus; its page is on http://HOST:PORT (127.0.0.1 by default: the panel can rewrite the robot's files).
+--auto runs the automatic steps on the frames instead. Exit status 2 for bad input (named), 1 when no
+camera could be estimated, 0 otherwise. The manual: tools/README.md, "rc-calibrate".
 """
 
 from __future__ import annotations

@@ -1,18 +1,9 @@
-"""Where a camera's pose is edited in the InnerModel, and the pose math between the laser base and that node.
+"""Where a camera's pose is edited in the InnerModel (its *mount*: ``find_mount``, ``prepare_mounts``), and
+the pose math between the laser base and that node (``pose_for``; attitudes: ``yaw_pitch_roll``).
 
 Frames: InnerModel's (mm, rad; X right, Y up, Z forward). A node's pose maps its coordinates to its
 parent's, ``p_parent = Rx(rx) @ Ry(ry) @ Rz(rz) @ p_child + t`` (RoboComp's order). The laser base
 frame (laserrgbd's LaserBaseID) has the floor at y = 0: laserrgbd measures heights from it.
-
-A camera is edited on its *mount*: its nearest ``<transform>`` ancestor that holds no other sensor
-and is below the laser base (moving it moves that camera only); where there is none, an identity
-transform is inserted above the camera (``InnerModel.insert_transform``), named ``<camera>_mount``.
-
-A camera's attitude in the base frame is also given as (yaw, pitch, roll): R = Ry(yaw) Rx(pitch) Rz(roll),
-with yaw the heading of its optical axis (about Y, towards +X positive), pitch its tilt (positive
-DOWN, as a node's rx), roll about its optical axis. The floor fixes pitch, roll and height; yaw and the
-horizontal position need something else (``icp``). These are not the node's rx, ry, rz: a camera
-yawed by 120 degrees and tilted down has its tilt spread over the node's angles.
 """
 
 from __future__ import annotations
@@ -65,7 +56,12 @@ def euler_xyz(r: np.ndarray) -> tuple[float, float, float]:
 
 
 def yaw_pitch_roll(r: np.ndarray) -> tuple[float, float, float]:
-    """(yaw, pitch, roll) rad of a camera's base-frame rotation r = Ry(yaw) Rx(pitch) Rz(roll)."""
+    """(yaw, pitch, roll) rad of a camera's base-frame rotation r = Ry(yaw) Rx(pitch) Rz(roll).
+
+    Yaw is the heading of its optical axis (about Y, towards +X positive), pitch its tilt (positive DOWN,
+    as a node's rx), roll about its optical axis. The floor fixes pitch, roll and height; yaw and the
+    horizontal position need something else (``icp``). These are not the node's rx, ry, rz: a camera
+    yawed by 120 degrees and tilted down has its tilt spread over the node's angles."""
     pitch = math.asin(max(-1.0, min(1.0, float(-r[1, 2]))))
     return math.atan2(r[0, 2], r[2, 2]), pitch, math.atan2(r[1, 0], r[1, 1])
 
@@ -115,7 +111,8 @@ def find_mount(im: InnerModel, camera: str, *, base_id: str) -> str | None:
 
 
 def prepare_mounts(im: InnerModel, *, base_id: str, cameras: list[str]) -> dict[str, Mount]:
-    """Each camera's mount; a transform ``<camera>_mount`` is inserted into ``im`` where none exists."""
+    """Each camera's mount (``find_mount``: moving it moves that camera only); where there is none, an
+    identity transform ``<camera>_mount`` is inserted above the camera (``InnerModel.insert_transform``)."""
     out: dict[str, Mount] = {}
     for cam in cameras:
         node = find_mount(im, cam, base_id=base_id)

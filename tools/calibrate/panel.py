@@ -1,14 +1,5 @@
-"""The calibration panel: a viser page over a ``CalibrationSession``.
-
-Shows, in the laser base frame, the InnerModel's frames (base, robot, camera mounts, cameras, lasers),
-the footprint, a floor grid, each camera's cloud as laserrgbd classifies it (obstacle: the camera's
-colour; floor: the same, dark; hole: the same, pale; out of range / body / ceiling / outside the FOV:
-grey), the MinHeight (green), MaxHeight (red) and MinHeightNeg (blue) planes, and the fused scan by
-beam state. In *calibration mode* (the paper's) every camera's obstacle points are drawn flat at the
-virtual laser's plane, over the scan: the projections of cameras that see the same object must
-coincide. Per camera: pose sliders (each with its number field) for its mount node (tx, ty, tz mm; rx, ry, rz
-degrees) and a transform gizmo on the camera; scan parameters; the automatic steps, each shown with
-its residuals and applied only on Accept; Save and Revert.
+"""The calibration panel: a viser page over a ``CalibrationSession`` (what it shows and offers:
+``CalibrationPanel``; for the user: tools/README.md, "rc-calibrate").
 
 viser's frame is Z-up metres: a point of ours (mm; X right, Y up, Z forward) is drawn at
 ``(z, -x, y) / 1000`` (``scene3d.to_viser``); a rotation R of ours is ``C R`` there, C the same axes map.
@@ -65,7 +56,18 @@ def group_colour(camera_colour: tuple[int, int, int], group: str) -> tuple[int, 
 class CalibrationPanel:
     """Serves ``session`` on ``server``; ``on_save`` (optional) is called after a save (live: the running
     laserrgbd reloads). Every change of a pose or parameter redraws at once; ``timings_ms`` keeps how long
-    each camera's re-projection plus its preview's send took (Python side), ms."""
+    each camera's re-projection plus its preview's send took (Python side), ms.
+
+    Shows, in the laser base frame, the InnerModel's frames (base, robot, camera mounts, cameras, lasers),
+    the footprint, a floor grid, each camera's cloud as laserrgbd classifies it (obstacle: the camera's
+    colour; floor: the same, dark; hole: the same, pale; out of range / body / ceiling / outside the FOV:
+    grey), the MinHeight (green), MaxHeight (red) and MinHeightNeg (blue) planes, and the fused scan by
+    beam state. In *calibration mode* (the paper's) every camera's obstacle points are drawn flat at the
+    virtual laser's plane, over the scan: the projections of cameras that see the same object must
+    coincide. Per camera: pose sliders (each with its number field) for its mount node (tx, ty, tz mm; rx, ry, rz
+    degrees) and a transform gizmo on the camera; scan parameters; the automatic steps, each shown with
+    its residuals and applied only on Accept; Save and Revert.
+    """
 
     def __init__(self, server: viser.ViserServer, session: CalibrationSession, *,
                  footprint: tuple[float, float] = DEFAULT_FOOTPRINT,

@@ -1,21 +1,7 @@
 """``rc-deploy certs FILE``: the secure profile's credentials for a new robot, in the folder its deployment
-names (``secure:``), made once and copied to every host of the robot.
-
-    ca.pem, ca.key           the robot's own certificate authority (EC P-256, 10 years); keep ca.key off
-                             the robot once the certificates are made
-    router-<host>.pem/.key   each host's router certificate, signed by the CA, naming the host's router
-                             address (IP or DNS name of its endpoint), 127.0.0.1 and localhost
-    credentials.txt          the routers' user:password dictionary: one user per host (its components),
-                             <host>-link per host (its router's links to the others), ``operator``, and
-                             ``ros`` (ROS 2 nodes, on the ros2-bridge's topics only)
-    passwords/<user>         each user's password, alone (0600), for the sessions that log in as it
-    ids.json                 each router's Zenoh id (fixed, so the others recognise its links)
-    ros-session.json5        a Zenoh session config for ROS 2 nodes on rmw_zenoh (ZENOH_SESSION_CONFIG_URI):
-                             a client of the robot's routers over TLS, logged in as ``ros`` (its paths are
-                             this folder's: regenerate or edit them where the folder is copied)
-
-Every secret file is written 0600. Refuses to overwrite an existing folder's files without ``--force``
-(new certificates and passwords invalidate the copies on the other hosts).
+names (``secure:``), made once and copied to every host of the robot: its own CA, a certificate per
+router, a password per user, the routers' ids (``make_credentials`` lists the files). Refuses to
+overwrite an existing folder's files without ``--force``.
 """
 
 from __future__ import annotations
@@ -83,8 +69,25 @@ def _key_pem(key: ec.EllipticCurvePrivateKey) -> bytes:
 
 
 def make_credentials(dep: Deployment, *, force: bool = False, extra_names: tuple[str, ...] = ()) -> Path:
-    """Write the folder (see the module's text); its path. DeploymentError if the file names no ``secure``
-    folder or (without ``force``) the folder already holds credentials."""
+    """Write the secure profile's folder for the deployment ``dep`` (its ``secure:``); its path.
+    DeploymentError if the file names no ``secure`` folder or (without ``force``) the folder already
+    holds credentials. The folder:
+
+        ca.pem, ca.key           the robot's own certificate authority (EC P-256, 10 years); keep ca.key off
+                                 the robot once the certificates are made
+        router-<host>.pem/.key   each host's router certificate, signed by the CA, naming the host's router
+                                 address (IP or DNS name of its endpoint), 127.0.0.1 and localhost
+        credentials.txt          the routers' user:password dictionary: one user per host (its components),
+                                 <host>-link per host (its router's links to the others), ``operator``, and
+                                 ``ros`` (ROS 2 nodes, on the ros2-bridge's topics only)
+        passwords/<user>         each user's password, alone (0600), for the sessions that log in as it
+        ids.json                 each router's Zenoh id (fixed, so the others recognise its links)
+        ros-session.json5        a Zenoh session config for ROS 2 nodes on rmw_zenoh (ZENOH_SESSION_CONFIG_URI):
+                                 a client of the robot's routers over TLS, logged in as ``ros`` (its paths are
+                                 this folder's: regenerate or edit them where the folder is copied)
+
+    Every secret file is written 0600. New certificates and passwords invalidate the copies on the other
+    hosts."""
     if dep.secure is None:
         raise DeploymentError(f"{dep.path}: names no secure folder (secure: FOLDER)")
     folder = dep.secure

@@ -1,21 +1,11 @@
 """rc-deploy: run a robot's deployment on one or several hosts.
 
-    rc-deploy up FILE [--host NAME] [--seconds N] [--console] [--log-dir DIR] [--router EP]
-    rc-deploy status [FILE] [--robot NAME] [--connect EP ...] [--json]
-    rc-deploy down FILE [--host NAME]
-    rc-deploy run NAME [CONF] [--deployment FILE] [--host NAME]    (deploy/run NAME [CONF])
-    rc-deploy certs FILE [--force]                                 (the secure profile's credentials)
-
-``up`` runs a host's router and supervises its components (start by dependency, restart with back-off,
-a log file each, reverse-order stop on Ctrl-C); ``status`` lists every live component of the robot on
-the network (from any host) with its host, uptime, rates, drops, and each host's clock offset; ``down``
-stops a host's ``up`` (or, if that supervisor died, its components) from another terminal; ``run`` runs
-one component (or tool) of a deployment in this terminal exactly as ``up`` runs it (its shipped
-``.conf``, or CONF instead), so it can be stopped and restarted by hand (Ctrl-C stops it; a supervisor
-does not restart a component that exited cleanly). The file
-format is documented in components/runtime/deployment.py; deploy/README.md shows the shipped ones.
-Exit status: 0 clean, 1 a component failed (or, for down, nothing was running), 2 a bad file or
-command line, a router that cannot listen.
+``up`` runs a host's router and supervises its components; ``status`` lists every live component of the
+robot on the network, with each host's clock offset; ``down`` stops a host's ``up`` from another
+terminal; ``run`` runs one component (or tool) of a deployment in this terminal as ``up`` runs it;
+``certs`` makes the secure profile's credentials. Exit status: 0 clean, 1 a component failed (or, for
+down, nothing was running), 2 a bad file or command line, a router that cannot listen. The manual and
+the file format: deploy/README.md.
 """
 
 from __future__ import annotations

@@ -1,29 +1,8 @@
 """The Zenoh configs of a deployment's routers, components and tools: plain, or the **secure profile** when
-the deployment names a ``secure`` folder (made by ``rc-deploy certs``, see certs.py):
-
-- links are TLS only (the routers listen on ``tls/`` endpoints, refuse every other protocol; scouting and
-  gossip off), each router's certificate signed by the robot's own CA, which every session checks;
-- every session logs in (user/password): a host's components as the host, its router's links as
-  ``<host>-link``, people as ``operator``; a session without credentials is refused at the link;
-- access control at every router (default deny), computed from the deployment and the interfaces:
-
-  ======================================  ==========================================================
-  who                                     may
-  ======================================  ==========================================================
-  everyone logged in                      subscribe, serve, reply, liveliness; call every ``get*``
-                                          method; the emergency stop (engage or release)
-  the robot's hosts                       publish streams (sensor data); call the other methods
-                                          but those below
-  hosts running a commander (navigator,   call DifferentialRobot's commands (setSpeedBase, ...)
-  wander, ros2-bridge), and operator
-  operator                                everything: CommonBehavior's setParameterList,
-                                          killYourSelf, reloadConfig, setPeriod; the calibration
-                                          panel's session
-  routers' links (``<host>-link``)        everything (each router has already filtered its own)
-  ======================================  ==========================================================
-
-Queries are allowed by exact key (allow-lists, no deny rules: a wildcard query cannot slip past a deny),
-and enforced on the caller's ingress, before the queryable runs.
+the deployment names a ``secure`` folder (made by ``rc-deploy certs``, see certs.py): links TLS only, each
+router's certificate signed by the robot's own CA; every session logs in (a host's components as the
+host, its router's links as ``<host>-link``, people as ``operator``); access control at every router
+(``access_control``). Who may do what, and what is not covered: deploy/README.md, the secure profile.
 """
 
 from __future__ import annotations
@@ -70,7 +49,10 @@ def commander_hosts(dep: Deployment) -> list[str]:
 
 
 def access_control(dep: Deployment) -> dict[str, Any]:
-    """The routers' access_control section (see the module's table)."""
+    """The routers' access_control section: default deny, then who may do what as deploy/README.md's table
+    of the secure profile says, computed from the deployment and the interfaces. Queries are allowed by
+    exact key (allow-lists, no deny rules: a wildcard query cannot slip past a deny), and enforced on the
+    caller's ingress, before the queryable runs."""
     rc = _prefix(dep)
     every = [f"{rc}/**"]
 

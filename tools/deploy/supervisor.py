@@ -1,14 +1,6 @@
-"""The supervisor of one host of a deployment (``rc-deploy up FILE --host NAME``; ``rc-launch FILE``).
-
-It runs the host's Zenoh router (the deployment's ``router``, or ``hosts.NAME.router`` linked to the
-routers of ``hosts.NAME.links``), then starts each component of the host as soon as the components it
-``requires`` are alive on the bus (their liveliness tokens, from any host), each as
-``COMMAND CONF --deployment FILE --set HostName=NAME ...`` in its own process group, its output appended to a
-log file of its own (or to this terminal with ``console``). A component that exits is restarted per its
-``restart`` policy with back-off (1 s doubling to 30 s, reset after 30 s up), each restart counted and
-logged. Ctrl-C / SIGTERM (or ``rc-deploy down``) stops the components in reverse start order (commanders
-before the base), each with SIGTERM then SIGKILL after 5 s. A state file (``<state dir>/<host>.json``:
-the supervisor's and the components' process ids) lets ``rc-deploy down`` find them.
+"""The supervisor of one host of a deployment (``rc-deploy up FILE --host NAME``; ``rc-launch FILE``): the
+host's Zenoh router, its components started by dependency and restarted with back-off, a log file each,
+a reverse-order stop (``Supervisor``). What an operator sees of it: deploy/README.md, "rc-deploy".
 """
 
 from __future__ import annotations
@@ -118,7 +110,18 @@ def print_status(session: zenoh.Session, say: Callable[[str], None]) -> None:
 
 
 class Supervisor:
-    """Runs one host's components (see the module's text)."""
+    """Runs one host's components.
+
+    It runs the host's Zenoh router (the deployment's ``router``, or ``hosts.NAME.router`` linked to the
+    routers of ``hosts.NAME.links``), then starts each component of the host as soon as the components it
+    ``requires`` are alive on the bus (their liveliness tokens, from any host), each as
+    ``COMMAND CONF --deployment FILE --set HostName=NAME ...`` in its own process group, its output appended to a
+    log file of its own (or to this terminal with ``console``). A component that exits is restarted per its
+    ``restart`` policy with back-off (1 s doubling to 30 s, reset after 30 s up), each restart counted and
+    logged. Ctrl-C / SIGTERM (or ``rc-deploy down``) stops the components in reverse start order (commanders
+    before the base), each with SIGTERM then SIGKILL after 5 s. A state file (``<state dir>/<host>.json``:
+    the supervisor's and the components' process ids) lets ``rc-deploy down`` find them.
+    """
 
     def __init__(self, dep: Deployment, names: list[str], *, host: str = "", console: bool = False,
                  log_dir: Path | None = None, prefix: str = "[deploy]", with_optional: tuple[str, ...] = ()) -> None:
