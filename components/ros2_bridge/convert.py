@@ -4,11 +4,7 @@ and back. Pure: no Zenoh here.
 Frames: RoboComp's InnerModel is X right, Y up, Z forward, mm; a heading ``alpha`` (rad) and a scan's beam
 angles turn clockwise seen from above (0 = forward, +Z). ROS (REP-103) is x forward, y left, z up, m, angles
 counter-clockwise. So a point (x, y, z) mm is (z, -x, y) / 1000 m, a heading or beam angle a is -a, and a
-rotation speed rot (rad/s, clockwise) is -rot.
-
-Beam states (REP-117): a *hit* or *remembered* beam is its range (``-inf`` if nearer than range_min: an
-obstacle too close to range); a *free* beam observed free out to range_max is ``+inf``; a free beam observed
-only to a shorter extent, and an *unknown* beam, are ``NaN`` -- never a false obstacle, never a false free.
+rotation speed rot (rad/s, clockwise) is -rot. Beam states (REP-117): ``scan_ranges``.
 """
 
 from __future__ import annotations
@@ -41,7 +37,8 @@ def type_hash(ros_type: str) -> str:
 
 
 def cdr(msg: object, ros_type: str) -> bytes:
-    """A message as CDR (little-endian, with its encapsulation header)."""
+    """A message as CDR (little-endian, with its 4-byte encapsulation header ``00 01 00 00``, as rosbags
+    writes it): an rmw_zenoh sample's payload."""
     return bytes(typestore().serialize_cdr(msg, ros_type))
 
 
@@ -85,8 +82,12 @@ def scan_angles(angle: np.ndarray, *, tolerance: float = 1e-4) -> tuple[float, f
 
 
 def scan_ranges(scan: m.TLaserData, *, range_min_mm: float, range_max_mm: float) -> tuple[np.ndarray, np.ndarray]:
-    """(ranges, near) in m, in ROS's beam order (reversed), per REP-117 (the module's text); near: each observed
-    beam's near limit (nearer than it the beam was not observed: a blind zone), NaN for an unknown beam."""
+    """(ranges, near) in m, in ROS's beam order (reversed), per REP-117; near: each observed beam's near limit
+    (nearer than it the beam was not observed: a blind zone), NaN for an unknown beam.
+
+    A *hit* or *remembered* beam is its range (``-inf`` if nearer than range_min: an obstacle too close to
+    range); a *free* beam observed free out to range_max is ``+inf``; a free beam observed only to a shorter
+    extent, and an *unknown* beam, are ``NaN`` -- never a false obstacle, never a false free."""
     dist = scan.dist.astype(np.float64)
     st = scan.state
     obstacle = (st == BeamState.HIT) | (st == BeamState.REMEMBERED)

@@ -1,19 +1,7 @@
 """ros2-bridge: the robot on ROS 2's Zenoh middleware (rmw_zenoh, Jazzy), on the robot's own Zenoh session --
-no bridge process and no ROS installation on this side; ROS nodes with ``RMW_IMPLEMENTATION=rmw_zenoh_cpp``
-see its topics in ``ros2 topic list``.
-
-- ``/scan`` (sensor_msgs/LaserScan) from the Laser's ``pushLaserData``, and ``/scan_near`` (a LaserScan of
-  each beam's near limit: nearer than it the beam was not observed, a blind zone; NaN for unknown beams);
-- ``/odom`` (nav_msgs/Odometry) and the ``odom -> base_link`` transform on ``/tf`` from the base's
-  ``pushBaseState``; ``/tf_static`` for the scan's frame when it is not the base's (from the InnerModel);
-- ``/cmd_vel`` (geometry_msgs/Twist) forwarded to the base's ``setSpeedBase`` once per message, never re-sent
-  (a dead nav2 is stopped by the base's watchdog); its requests name it ``ros2-bridge`` (ranked with the
-  navigator by the base's Commanders: teleop takes over from it).
-
-Every header.stamp is the capture time the message came with (``THeader.stampNs``). Units and frames follow
-REP-103 and beam states REP-117 (``convert.py``); the wire format is rmw_zenoh's (``rmw.py``, its version
-pinned there). Topics are in the ROS namespace of the robot's name (``/sim/scan`` for the robot ``sim``) on
-a Zenoh session without the robot's Zenoh namespace (which would hide the keys from ROS).
+no bridge process and no ROS installation on this side: ``/scan`` and ``/scan_near`` from the Laser,
+``/odom`` and ``/tf`` from the base, ``/cmd_vel`` to it. Conversions in ``convert.py``, the wire format in
+``rmw.py``; the topics, frames and keys: README.md.
 """
 
 from __future__ import annotations
