@@ -1,20 +1,7 @@
 """Who may move a base, for every base driver (the simulator, differentialrobot-serial): the software
-emergency stop, latched on disk, and the arbitration of its commanders.
-
-- **Emergency stop** (``EmergencyStop.setEmergencyStop``, or the stream every base obeys,
-  ``rc/estop/EmergencyStop/pushEmergencyStop``; ``rc-estop``): while engaged no command moves the base,
-  whoever sends it. It is written to a file (``EmergencyStopFile``) when engaged and removed on release,
-  so a driver restarted by a supervisor (or after a crash, or a reboot) comes back engaged. A release
-  resumes nothing: the targets were zeroed when it engaged, and the base waits for a fresh command.
-- **One commander owns the base** (the caller each request names, ``current_caller()``): the
-  ``Commanders`` key ranks them, highest first, each rank a ``|``-separated set of name globs (default
-  ``rc-teleop|teleop*``, then ``navigator*|ros2-bridge*|wander*``, then ``*``). The first command takes a
-  free base; a commander of a higher rank takes it over (logged, counted); one of the same or a lower
-  rank is refused while the owner commands (``CommandRefused``: the caller's proxy gets the reason; it
-  never fights the owner). The owner releases it by ``stopBase`` or by falling silent for
-  ``CommanderHoldMs`` (the base's watchdog has stopped it by then); each handover is logged.
-
-Pure but for the latch file: time comes in as arguments.
+emergency stop, latched on disk, and the arbitration of its commanders (``BaseGuard``). Pure but for the
+latch file: time comes in as arguments. The rules as an operator sees them: deploy/README.md,
+"Operating the robot".
 """
 
 from __future__ import annotations
@@ -62,7 +49,21 @@ def parse_ranks(items: Sequence[str]) -> list[list[str]]:
 
 
 class BaseGuard:
-    """The emergency stop and the commander arbitration of one base (see the module's text)."""
+    """The emergency stop and the commander arbitration of one base.
+
+    - **Emergency stop** (``EmergencyStop.setEmergencyStop``, or the stream every base obeys,
+      ``rc/estop/EmergencyStop/pushEmergencyStop``; ``rc-estop``): while engaged no command moves the base,
+      whoever sends it. It is written to a file (``EmergencyStopFile``) when engaged and removed on release,
+      so a driver restarted by a supervisor (or after a crash, or a reboot) comes back engaged. A release
+      resumes nothing: the targets were zeroed when it engaged, and the base waits for a fresh command.
+    - **One commander owns the base** (the caller each request names, ``current_caller()``): the
+      ``Commanders`` key ranks them, highest first, each rank a ``|``-separated set of name globs (default
+      ``rc-teleop|teleop*``, then ``navigator*|ros2-bridge*|wander*``, then ``*``). The first command takes a
+      free base; a commander of a higher rank takes it over (logged, counted); one of the same or a lower
+      rank is refused while the owner commands (``CommandRefused``: the caller's proxy gets the reason; it
+      never fights the owner). The owner releases it by ``stopBase`` or by falling silent for
+      ``CommanderHoldMs`` (the base's watchdog has stopped it by then); each handover is logged.
+    """
 
     def __init__(self, *, commanders: Sequence[str] = DEFAULT_COMMANDERS, hold_s: float = 1.0,
                  estop_file: Path | None = None, log: logging.Logger | None = None,

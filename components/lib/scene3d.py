@@ -1,20 +1,10 @@
 """The live 3D scene of a (simulated) robot in a viser server: the world, the robot's body and heading,
 the people, each camera's depth as a point cloud and the fused scan by beam state, with a legend of
-every colour for the GUI panel and a default camera that frames the arena from above.
-
-Shared by sim-viewer and any other page that shows this scene (a calibration panel). It only draws:
-the caller owns the server, its inputs and its timing.
+every colour and a default camera that frames the arena from above. Shared by sim-viewer and any other
+page that shows this scene; it only draws: the caller owns the server, its inputs and its timing.
 
 Frames: ours is InnerModel's (mm; X right, Y up, Z forward; a heading alpha about Y, clockwise seen
-from above, faces (sin alpha, cos alpha)). viser is Z-up metres; a point is drawn at
-``(X, Y, Z)_viser = (z, -x, y) / 1000`` (``to_viser``), which keeps the picture unmirrored: seen from
-above with our +Z up the screen, our +X is to the right (as in the top-down ``sim-run.png``).
-
-Colours are RGB and chosen to stay distinct and saturated under headless Chromium's software
-WebGL: a dark floor, light obstacles, the robot white with a black nose, people orange, one
-saturated colour per beam state and per camera (``STATE_COLOURS``, ``CAMERA_COLOURS``). The
-environment map and shadows are off (``configure_scene``): with viser's default map and lights every
-surface came out near white there, and shadows are the slowest part of a software frame.
+from above, faces (sin alpha, cos alpha)). viser is Z-up metres: ``to_viser``.
 """
 
 from __future__ import annotations
@@ -34,6 +24,8 @@ from rclaser.interfaces import messages as m
 
 RGB = tuple[int, int, int]
 
+# Colours are RGB, chosen to stay distinct and saturated under headless Chromium's software WebGL: a dark
+# floor, light obstacles, the robot white with a black nose, people orange.
 #: One saturated colour per beam state.
 STATE_COLOURS: dict[m.BeamState, RGB] = {
     m.BeamState.HIT: (235, 20, 20),  # red
@@ -70,7 +62,9 @@ ROBOT_HEIGHT = 300.0
 
 
 def to_viser(p: np.ndarray) -> np.ndarray:
-    """(..., 3) points, mm in our frame -> float32 metres in viser's Z-up frame."""
+    """(..., 3) points, mm in our frame -> float32 metres in viser's Z-up frame:
+    ``(X, Y, Z)_viser = (z, -x, y) / 1000``, which keeps the picture unmirrored: seen from above with our +Z
+    up the screen, our +X is to the right (as in the top-down ``sim-run.png``)."""
     p = np.asarray(p, dtype=np.float32)
     return np.stack([p[..., 2], -p[..., 0], p[..., 1]], axis=-1) / np.float32(1000.0)
 
@@ -105,7 +99,9 @@ def default_view(bounds: tuple[float, float, float, float], *, fov: float = math
 
 def configure_scene(server: viser.ViserServer, bounds: tuple[float, float, float, float]) -> None:
     """Lights (no environment map, no shadows, an ambient fill) and the initial camera (``default_view``
-    of ``bounds``; also what "Reset View" returns to)."""
+    of ``bounds``; also what "Reset View" returns to). With viser's default map and lights every surface
+    came out near white under headless Chromium's software WebGL, and shadows are the slowest part of a
+    software frame."""
     scene = server.scene
     scene.configure_environment_map(hdri=None)
     scene.configure_default_lights(enabled=True, cast_shadow=False)

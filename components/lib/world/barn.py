@@ -1,13 +1,6 @@
-"""The BARN navigation benchmark's 300 static worlds as simulator worlds.
-
-BARN is metres with Z up and yaw counter-clockwise; into the InnerModel ground plane (mm; X right,
-Z forward, Y up; angles clockwise seen from above): x → X, y → Z (× 1000) and yaw → alpha = π/2 − yaw,
-which keeps the picture unmirrored. Obstacles are cylinders (radius 75 mm, height 1000 mm); the shared
-start is the robot's pose, the shared goal the single goal. ``World.meta`` keeps the index, the reference
-path length (mm), the rules and the success radius / timeout.
-
-The arena is the map's bounding box without walls: the obstacle grid (x in [-4.5, 0] m, y from 0 m)
-and the goal (y = 13 m) with a margin: X in [-5000, 500] mm, Z in [-500, 14500] mm.
+"""The BARN navigation benchmark's 300 static worlds as simulator worlds (``load_barn``; the file:
+``barn_file``). Frames and units: BARN's metres, Z up, yaw counter-clockwise, mapped into the InnerModel
+ground plane (mm; X right, Z forward; angles clockwise seen from above).
 """
 
 from __future__ import annotations
@@ -68,7 +61,17 @@ def barn_file() -> Path:
 
 
 def load_barn(index: int, *, path: str | Path) -> World:
-    """BARN world ``index`` (0..299) as a World; WorldError naming the file and the index."""
+    """BARN world ``index`` (0..299) as a World; WorldError naming the file and the index.
+
+    BARN is metres with Z up and yaw counter-clockwise; into the InnerModel ground plane (mm; X right,
+    Z forward, Y up; angles clockwise seen from above): x → X, y → Z (× 1000) and yaw → alpha = π/2 − yaw,
+    which keeps the picture unmirrored. Obstacles are cylinders (radius 75 mm, height 1000 mm); the shared
+    start is the robot's pose, the shared goal the single goal. ``World.meta`` keeps the index, the reference
+    path length (mm), the rules and the success radius / timeout.
+
+    The arena is the map's bounding box without walls: the obstacle grid (x in [-4.5, 0] m, y from 0 m)
+    and the goal (y = 13 m) with a margin: X in [-5000, 500] mm, Z in [-500, 14500] mm.
+    """
     path = Path(path)
     data = _read(path)
     worlds = data["worlds"]

@@ -1,15 +1,9 @@
 """The compiled loops behind ``DepthCaster.cast``: the same geometry as caster.py's numpy path,
-one pixel at a time in float64, with no temporaries.
+one pixel at a time in float64, with no temporaries (``background``, then ``prisms`` and ``cylinders``).
 
 Frames as caster.py: world mm (X right, Y up, Z forward; floor y = 0); pixel (u, v) looks
-along R @ (un[u], vn[v], 1), so the ray parameter is the z-depth. ``background`` fills the
-depth buffer with the floor (the pits cut out of it, a ray into a pit ending on its walls or
-bottom) and, from inside a walled arena, the room's walls; ``prisms`` and ``cylinders`` then
-cast each shape over its pixel window. Object classes go to ``ids`` where a shape is nearer.
-
-Shape rows (float64): a prism ``x, z, uxx, uxz, uzx, uzz, hw, hd, y0, y1, kind`` (centre,
-unit local X and Z axes in the ground plane, half sizes, heights); a cylinder ``x, z, r, y0,
-y1, kind``; a window ``v0, v1, u0, u1`` (int64; empty when v0 >= v1).
+along R @ (un[u], vn[v], 1), so the ray parameter is the z-depth. Object classes go to ``ids``
+where a shape is nearer.
 """
 
 from __future__ import annotations
@@ -43,7 +37,8 @@ def _slab(o: float, d: float, lo: float, hi: float) -> tuple[float, float]:
 def background(tbuf: np.ndarray, ids: np.ndarray, rot: np.ndarray, un: np.ndarray, vn: np.ndarray,
                origin: np.ndarray, pits: np.ndarray, room: np.ndarray, wall_height: float, wall_thickness: float,
                use_room: bool, floor_id: int, pit_id: int, wall_id: int) -> None:
-    """The floor (with pits) and the room's walls into the (H, W) buffers; inf / 0 where neither."""
+    """The floor (with pits) and the room's walls into the (H, W) buffers; inf / 0 where neither. A ray into
+    a pit ends on its walls or bottom; the room's walls are cast only from inside a walled arena."""
     ox, oy, oz = origin[0], origin[1], origin[2]
     for v in range(tbuf.shape[0]):
         for u in range(tbuf.shape[1]):
@@ -83,7 +78,11 @@ def background(tbuf: np.ndarray, ids: np.ndarray, rot: np.ndarray, un: np.ndarra
 @jit_cached
 def prisms(tbuf: np.ndarray, ids: np.ndarray, rot: np.ndarray, un: np.ndarray, vn: np.ndarray,
            origin: np.ndarray, shapes: np.ndarray, windows: np.ndarray) -> None:
-    """Each prism over its window: the first hit from outside, where nearer than the buffer."""
+    """Each prism over its window: the first hit from outside, where nearer than the buffer.
+
+    A prism row (float64) is ``x, z, uxx, uxz, uzx, uzz, hw, hd, y0, y1, kind`` (centre, unit local X and Z
+    axes in the ground plane, half sizes, heights); a window ``v0, v1, u0, u1`` (int64; empty when
+    v0 >= v1)."""
     ox, oy, oz = origin[0], origin[1], origin[2]
     for s in range(shapes.shape[0]):
         x, z, uxx, uxz, uzx, uzz, hw, hd, y0, y1, kind = shapes[s]
@@ -103,7 +102,8 @@ def prisms(tbuf: np.ndarray, ids: np.ndarray, rot: np.ndarray, un: np.ndarray, v
 @jit_cached
 def cylinders(tbuf: np.ndarray, ids: np.ndarray, rot: np.ndarray, un: np.ndarray, vn: np.ndarray,
               origin: np.ndarray, shapes: np.ndarray, windows: np.ndarray) -> None:
-    """Each upright cylinder (side and caps) over its window, where nearer than the buffer."""
+    """Each upright cylinder (side and caps) over its window, where nearer than the buffer. A cylinder row
+    (float64) is ``x, z, r, y0, y1, kind``; windows as ``prisms``'."""
     for s in range(shapes.shape[0]):
         cx, cz, r, y0, y1, kind = shapes[s]
         ox, oy, oz = origin[0] - cx, origin[1], origin[2] - cz

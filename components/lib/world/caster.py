@@ -1,14 +1,10 @@
-"""Depth images ray-cast analytically from a world, exact for its shapes (compiled loops, and a numpy path).
+"""Depth images ray-cast analytically from a world, exact for its shapes (compiled loops, and a numpy path):
+``DepthCaster`` (one camera's z-depth and object classes), ``cast_rays`` (simulated lasers), ``DepthNoise``.
 
 Frames: the world frame of ``shapes.py`` (mm; X right, Y up, Z forward; the floor is y = 0);
 a camera frame as the InnerModel's (X right, Y up, Z forward). Pixel (u, v) -- centres at
 integers -- looks along ``((u - cx)/fx, -(v - cy)/fy, 1)``, so the ray parameter t of a hit
-IS its z-depth. Every shape is a prism (an oriented box between two heights) or an upright
-cylinder; a pit is the floor removed over its rectangle, a ray falling in it ending on the
-pit's walls or bottom. Each shape is cast only over the pixels of its projected bounding
-box (culled when behind the camera or beyond ``max_depth``), so cost follows coverage.
-``DepthCaster.cast`` runs the compiled loops of ``cast_kernel.py`` (float64); the vectorised
-numpy path here (float32) casts ray lists (``cast_rays``: simulated lasers) and checks them.
+IS its z-depth.
 """
 
 from __future__ import annotations
@@ -182,7 +178,15 @@ class _Rays:
 
 
 class DepthCaster:
-    """Renders one camera's z-depth (and object-class) images of a scene."""
+    """Renders one camera's z-depth (and object-class) images of a scene.
+
+    Every shape is a prism (an oriented box between two heights) or an upright cylinder; a pit is the
+    floor removed over its rectangle, a ray falling in it ending on the pit's walls or bottom. Each shape
+    is cast only over the pixels of its projected bounding box (culled when behind the camera or beyond
+    ``max_depth``), so cost follows coverage. ``cast`` runs the compiled loops of ``cast_kernel.py``
+    (float64); the vectorised numpy path (float32: ``cast_numpy``, ``cast_rays``) casts ray lists
+    (simulated lasers) and checks the compiled loops in the tests.
+    """
 
     def __init__(self, camera: PinholeCamera, *, min_depth: float = 300.0, max_depth: float = 8000.0) -> None:
         self.camera, self.min_depth, self.max_depth = camera, float(min_depth), float(max_depth)

@@ -1,11 +1,5 @@
-"""Random goals a robot can reach, for missions and experiments (pure; seeded).
-
-A goal is drawn as the paper draws them, uniformly over the arena, and kept only where the robot
-can get to: on a grid of ``cell`` mm, a cell is *open* when a disc of the footprint's sweep
-radius (the robot may have to turn there) centred on it touches no static obstacle and stays
-inside the arena; goals are drawn among the open cells connected (4-neighbours) to the robot's
-cell, at least ``min_distance`` mm from the robot, and where the footprint fits. People are not
-considered (they move).
+"""Random goals a robot can reach, for missions and experiments (pure; seeded): ``GoalSampler``.
+People are not considered (they move).
 
 Frames and units: the world frame, mm.
 """
@@ -21,7 +15,14 @@ from .model import World
 
 
 class GoalSampler:
-    """Draws reachable goals in ``world`` for a footprint (width, depth mm)."""
+    """Draws reachable goals in ``world`` for a footprint (width, depth mm).
+
+    A goal is drawn as the paper draws them, uniformly over the arena, and kept only where the robot
+    can get to: on a grid of ``cell`` mm, a cell is *open* when a disc of the footprint's sweep
+    radius (the robot may have to turn there) centred on it touches no static obstacle and stays
+    inside the arena; goals are drawn among the open cells connected (4-neighbours) to the robot's
+    cell, at least ``min_distance`` mm from the robot, and where the footprint fits.
+    """
 
     def __init__(self, world: World, *, footprint: tuple[float, float] = (500.0, 500.0), cell: float = 100.0,
                  seed: int = 0) -> None:
