@@ -1,13 +1,7 @@
-"""The depthai v3 implementation of ``DepthDevice`` for the OAK-D family.
-
-Pipeline: the stereo pair (CAM_B, CAM_C) into ``StereoDepth`` with depth aligned to the colour camera
-(CAM_A) at the .conf's output size, the .conf's filters on the device (median, speckle, temporal,
-spatial, decimation), depth in mm; the colour camera's frames alongside when asked. Intrinsics are the
-device's own calibration of CAM_A at the output size (``CalibrationHandler.getCameraIntrinsics``),
-divided for the decimation (``device.decimated``).
-
-Tested here without a device only as far as depthai allows (3.12: listing devices returns none, a
-pipeline with Camera or StereoDepth nodes cannot be built without hardware): see the component's README.
+"""The depthai v3 implementation of ``DepthDevice`` for the OAK-D family (``OakDevice``), the only module
+that talks to depthai. Depth in mm, aligned to the colour camera (CAM_A); intrinsics from the device's own
+calibration. Tested here without a device only as far as depthai allows (3.12: listing devices returns
+none, a pipeline with Camera or StereoDepth nodes cannot be built without hardware): see the README.
 """
 
 from __future__ import annotations
@@ -42,7 +36,13 @@ class OakDevice:
         self._clock_offset_ns = 0
 
     def open(self) -> PinholeCamera:
-        """Connect, build and start the pipeline; the frames' intrinsics."""
+        """Connect, build and start the pipeline; the frames' intrinsics.
+
+        Pipeline: the stereo pair (CAM_B, CAM_C) into ``StereoDepth`` with depth aligned to the colour
+        camera (CAM_A) at the .conf's output size, the .conf's filters on the device (median, speckle,
+        temporal, spatial, decimation), depth in mm; the colour camera's frames alongside when asked.
+        Intrinsics are the device's own calibration of CAM_A at the output size
+        (``CalibrationHandler.getCameraIntrinsics``), divided for the decimation (``device.decimated``)."""
         dai = _dai()
         s = self.settings
         try:

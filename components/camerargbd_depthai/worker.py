@@ -1,12 +1,9 @@
 """camerargbd-depthai: a CameraRGBDSimple driver for one OAK-D camera (depthai v3), by serial.
 
-A device thread opens the camera (``oak.OakDevice``; ``DeviceId = fake``: ``fake.FakeDevice``), checks
-its intrinsics against the InnerModel node once (as laserrgbd checks each frame: a mismatch would make
-it drop every one; the component then stops with exit status 2, naming it), serves CameraRGBDSimple
-with its liveliness token under the node id, and publishes every frame through the shared camera
-servant with the device's intrinsics. A camera unplugged or failing is logged, its token withdrawn
-(laserrgbd marks its beams unknown), the device closed and retried with back-off (RetryMinMs doubling
-to RetryMaxMs), and served again when it is back; nothing it does ends the process but a stop.
+A device thread opens the camera (``oak.OakDevice``; ``DeviceId = fake``: ``fake.FakeDevice``), checks its
+intrinsics against the InnerModel node once, and publishes every frame through the shared camera servant;
+a failing camera is closed and retried with back-off, and nothing it does ends the process but a stop (or
+intrinsics that do not fit the node: exit 2). The start-up check and the failures, in full: README.md.
 """
 
 from __future__ import annotations

@@ -1,12 +1,8 @@
 """laser-sim: a simulated 2D laser (an InnerModel ``laser`` node) as a RoboComp Laser component.
 
-Every Period ms it casts the node's ``measures`` beams, spread evenly over its ``angle`` rad
-field of view centred ahead (RoboComp's convention: angle 0 forward, positive towards +X,
-ascending), in the node's plane from its pose on the robot at the simulator's true pose,
-and publishes the ranges (mm). A beam that hits nothing within the node's ``max`` range is a
-no-return: state *free* at max (as a real laser reports it); a hit nearer than ``min`` is
-*unknown* (blinded). Optional Gaussian range noise (``NoiseSigma`` mm). Like the cameras it
-publishes nothing without fresh ground truth.
+Every Period ms it casts the node's beams in the node's plane from its pose on the robot at the
+simulator's true pose, and publishes the ranges (mm; beam angle 0 forward, positive towards +X). Like
+the cameras it publishes nothing without fresh ground truth. Beam states and keys: README.md.
 """
 
 from __future__ import annotations

@@ -1,15 +1,9 @@
 """mission: mission planner and localiser for the simulated robot -- random goals sent to a navigator.
 
-Plays what a real robot's upper layers would: every LocaliseEvery ms it corrects the base's
-odometry from the simulator's ground truth (``correctOdometer``, as a localiser would; the
-navigator follows the corrected pose), and it gives the navigator (TrajectoryRobot2D ``go``) one
-goal after another, drawn as the paper draws them (``lib/world/goals.py``: uniform over the
-arena where the footprint fits and can get to, at least MinGoalDistance from the robot). A goal is
-*reached* when the robot's true centre comes within GoalTolerance of it before Timeout s; it
-*fails* on the timeout, on an at-fault collision (the simulator's ``pushCollision`` with the robot
-moving), or when the navigator gives up; the run goes on from where the robot is (after a
-collision the simulator has already put it back at its last collision-free pose). ``Goals`` = 0
-goes on forever. Each outcome is logged and kept (``results``) for ``rc-experiment``.
+Every LocaliseEvery ms it corrects the base's odometry from the simulator's ground truth, and it gives
+the navigator (TrajectoryRobot2D ``go``) one goal after another (``lib/world/goals.py``), judging each
+reached or failed by the ground truth. Each outcome is kept (``results``) for ``rc-experiment``. When a
+goal is reached or fails, and the keys: README.md.
 """
 
 from __future__ import annotations

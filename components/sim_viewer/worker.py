@@ -1,16 +1,8 @@
 """sim-viewer: a live 3D scene of the simulated robot in the browser (viser).
 
-Shows the world (a dark floor with a 1 m grid, light obstacles, walls, black pits), the robot at
-its true pose (a white body, a black arrowhead for its heading), the people (orange), each camera's
-depth projected into the world as points (one colour per camera) and the fused scan's beam ends by
-state (hit red, free green at its observed extent, unknown violet, remembered yellow), with a
-legend of every colour in the panel and an initial view from above that frames the arena. The
-drawing is ``rclaser.components.lib.scene3d``; this component only listens: ground truth from the
-simulator, depth from every CameraRGBDSimple on the bus whose node is in the InnerModel
-(discovered), and the Laser stream of laserrgbd, and redraws at most once a period what changed.
-
-Frames: ours (mm; X right, Y up, Z forward) is drawn in viser's Z-up metres as
-``(X, Y, Z)_viser = (z, -x, y) / 1000``, which keeps the picture unmirrored.
+It listens (ground truth, every discovered camera's depth, laserrgbd's scan, the navigator's state) and
+redraws at most once a period; a click on the floor sends the navigator a goal. The drawing is
+``rclaser.components.lib.scene3d``; what is shown, in which colours, and the keys: README.md.
 """
 
 from __future__ import annotations

@@ -1,12 +1,6 @@
 """Moving people: upright cylinders walking between random waypoints, pausing, turning and
-sometimes stepping into the robot's path (the paper's Fig. 9). Pure and seeded.
-
-Ground plane of ``lib/world`` (shapes.py): (x, z) mm. A person walks straight to its waypoint at its own
-speed (drawn from the world's range, mm/s), pauses there, then picks another waypoint: one
-where it fits and whose straight path is clear of the static obstacles; with probability
-``cross_probability`` a point just ahead of the robot instead. A person never walks through
-an obstacle, another person or the robot: blocked, it stops (within a stride: in contact
-when it was the robot) and picks a new waypoint.
+sometimes stepping into the robot's path (the paper's Fig. 9), in the ground plane of ``lib/world``
+(shapes.py): (x, z) mm. Pure and seeded.
 """
 
 from __future__ import annotations
@@ -37,7 +31,14 @@ def circle_touches_rect(cx: float, cz: float, r: float, x: float, z: float, alph
 
 
 class PeopleWalkers:
-    """The people of a world: positions (P, 2) mm, each walking, pausing or blocked."""
+    """The people of a world: positions (P, 2) mm, each walking, pausing or blocked.
+
+    A person walks straight to its waypoint at its own speed (drawn from the world's range, mm/s), pauses
+    there, then picks another waypoint: one where it fits and whose straight path is clear of the static
+    obstacles; with probability ``cross_probability`` a point just ahead of the robot instead. A person
+    never walks through an obstacle, another person or the robot: blocked, it stops (within a stride: in
+    contact when it was the robot) and picks a new waypoint.
+    """
 
     def __init__(self, world: World, *, seed: int = 0, footprint: tuple[float, float] = (500.0, 500.0)) -> None:
         self.world = world

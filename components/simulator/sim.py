@@ -1,16 +1,7 @@
-"""The simulation core: a world, its people, the differential base, collisions and goals.
+"""The simulation core: a world, its people, the differential base, collisions and goals (``Simulation``).
 
 Pure: ``step(dt)`` advances simulated time; nothing here reads a clock or touches the bus.
 Frames and units of ``lib/world`` (shapes.py) (mm, rad; ground plane X right / Z forward).
-
-Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that
-would is undone and the base stops (a bumper; its odometry does not count the step either).
-A contact is an event once, when it starts (a bumped obstacle or a touching person; it ends
-when they are CONTACT_MARGIN apart again):
-``obstacle`` and ``person`` (the robot was moving: they count against the navigator) or
-``person-into-stopped-robot`` (a person walked into it standing: recorded apart).
-Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the
-robot's centre, failed after ``goal_timeout_s`` s.
 """
 
 from __future__ import annotations
@@ -63,7 +54,16 @@ class Counters:
 
 
 class Simulation:
-    """The simulated world state, advanced by ``step``."""
+    """The simulated world state, advanced by ``step``.
+
+    Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that would is
+    undone and the base stops (a bumper; its odometry does not count the step either). A contact is an
+    event once, when it starts (a bumped obstacle or a touching person; it ends when they are
+    CONTACT_MARGIN apart again): ``obstacle`` and ``person`` (the robot was moving: they count against the
+    navigator) or ``person-into-stopped-robot`` (a person walked into it standing: recorded apart).
+    Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the robot's
+    centre, failed after ``goal_timeout_s`` s.
+    """
 
     def __init__(self, world: World, *, limits: BaseLimits | None = None, seed: int = 0,
                  footprint: tuple[float, float] = DEFAULT_FOOTPRINT, goal_tolerance: float = 300.0,

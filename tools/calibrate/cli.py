@@ -4,9 +4,9 @@
     rc-calibrate CONF --frame ... --auto [--save OUT.xml] [--json] [--reference ID]
 
 CONF is laserrgbd's .conf. With --frame the panel works offline on those frames, without it live on the
-bus; its page is on http://HOST:PORT (127.0.0.1 by default: the panel can rewrite the robot's files).
---auto runs the automatic steps on the frames instead. Exit status 2 for bad input (named), 1 when no
-camera could be estimated, 0 otherwise. The manual: tools/README.md, "rc-calibrate".
+bus, on http://HOST:PORT (127.0.0.1 by default: the panel can rewrite the robot's files); --auto runs the
+automatic steps instead. Exit status 2 for bad input (named), 1 when no camera could be estimated, 0
+otherwise. The manual: tools/README.md, "rc-calibrate".
 """
 
 from __future__ import annotations
