@@ -72,16 +72,10 @@ class ChannelInfo:
 
 
 class RecordingWriter:
-    """Writes messages of the bus to an MCAP file.
-
-    One MCAP channel per (Zenoh key, message type): topic = the key (``rc/<component>/<Interface>/<member>``),
-    message encoding ``cdr`` (the payload exactly as it travelled, XCDR1 little-endian), schema encoding
-    ``omgidl`` with the type's OMG IDL (``interfaces/idl.py``), and metadata naming the component, interface,
-    member, the sensor's InnerModel node and the wire type (``RoboCompLaser/TLaserData@3``). Each message's
-    ``log_time`` is when the recorder received it and its ``publish_time`` the capture time the message
-    carries (``THeader.stampNs``; the sender's stamp for messages without a header), both ns since the Unix
-    epoch. A metadata record ``rclaser.peers`` lists the liveliness tokens seen (interface, component, node),
-    so a player can stand in for the components.
+    """Writes messages of the bus to an MCAP file: one channel per (Zenoh key, message type), CDR payloads
+    as they travelled, OMG IDL schemas, log and publish times in ns since the Unix epoch, and a metadata
+    record ``rclaser.peers`` of the liveliness tokens seen (so a player can stand in for the components).
+    The layout field by field: tools/README.md, "Recordings" (The format).
     """
 
     def __init__(self, path: str | Path, *, compression: str = "zstd", chunk_size: int = 4 * 1024 * 1024) -> None:

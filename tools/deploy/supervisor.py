@@ -110,16 +110,11 @@ def print_status(session: zenoh.Session, say: Callable[[str], None]) -> None:
 
 
 class Supervisor:
-    """Runs one host's components.
-
-    It runs the host's Zenoh router (the deployment's ``router``, or ``hosts.NAME.router`` linked to the
-    routers of ``hosts.NAME.links``), then starts each component of the host as soon as the components it
-    ``requires`` are alive on the bus (their liveliness tokens, from any host), each as
-    ``COMMAND CONF --deployment FILE --set HostName=NAME ...`` in its own process group, its output appended to a
-    log file of its own (or to this terminal with ``console``). A component that exits is restarted per its
-    ``restart`` policy with back-off (1 s doubling to 30 s, reset after 30 s up), each restart counted and
-    logged. Ctrl-C / SIGTERM (or ``rc-deploy down``) stops the components in reverse start order (commanders
-    before the base), each with SIGTERM then SIGKILL after 5 s. A state file (``<state dir>/<host>.json``:
+    """Runs one host's components: the host's Zenoh router (the deployment's ``router``, or
+    ``hosts.NAME.router`` linked to the routers of ``hosts.NAME.links``), each component started once those
+    it ``requires`` are alive on the bus, as ``COMMAND CONF --deployment FILE --set HostName=NAME ...`` in its
+    own process group, restarted per its ``restart`` policy with back-off, stopped in reverse start order
+    (the timings and the logs: deploy/README.md, "rc-deploy"). A state file (``<state dir>/<host>.json``:
     the supervisor's and the components' process ids) lets ``rc-deploy down`` find them.
     """
 
