@@ -7,16 +7,20 @@ of raw depth (three 640x480 cameras at 30 Hz) would fill a link.
   nibbles (the 4th bit: more follows), 8 nibbles per little-endian uint32 word. Compiled with numba.
 * ``zstd`` (level 1) and ``lz4`` (frame format) of the raw little-endian bytes: the zstandard and lz4
   libraries.
-* ``png``: OpenCV's 16-bit PNG (compression level 1).
+* ``png``: 16-bit grey PNG, written by OpenCV (compression level 1), read here (zlib and PNG's five row
+  filters, compiled with numba: OpenCV's decoder held two frames at once and inflated all the image data
+  it was given).
 
 Every decoder is given the image's size and refuses a payload that does not decode to exactly
 width x height pixels (``DepthCodecError``), allocating nothing beyond that image whatever the payload
-claims (a decompression bomb is refused, not expanded).
+claims, and decoding nothing past it (a decompression bomb is refused, not expanded; measured by
+``tests/fuzz_bombs.py``).
 """
 
 from __future__ import annotations
 
 import struct
+import zlib
 
 import numba
 import numpy as np
@@ -117,7 +121,8 @@ def _rvl_decode(words: np.ndarray, n: int) -> tuple:  # pragma: no cover - compi
         if not ok:
             return out, False
         nonzeros, w, word, nibbles, ok = _read_vle(words, w, word, nibbles)
-        if not ok or i + zeros + nonzeros > n:
+        # each run against what is left of the image on its own: runs of up to 2^63 - 1 overflow a sum
+        if not ok or zeros > n - i or nonzeros > n - i - zeros:
             return out, False
         i += zeros
         for _ in range(nonzeros):
@@ -162,72 +167,227 @@ def encode(depth: np.ndarray, codec: str) -> bytes:
 #: compression, filter, interlace)
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _PNG_IHDR = struct.Struct(">I4sIIBBBBB")
+_PNG_CHUNK = struct.Struct(">I4s")
+#: the most a streaming decoder (lz4, zlib) hands over at once, bytes: copied into the image, then dropped
+_PIECE = 1 << 20
 
 
-def png_header(data: memoryview) -> tuple[int, int, int, int]:
-    """(width, height, bit depth, colour type) of a PNG payload, read from its IHDR chunk before anything is
-    decoded; DepthCodecError when it is not a PNG."""
+def png_header(data: memoryview) -> tuple[int, int, int, int, int]:
+    """(width, height, bit depth, colour type, interlace method) of a PNG payload, read from its IHDR chunk before
+    anything is decoded; DepthCodecError when it is not a PNG (or states a compression or filter method PNG does
+    not define)."""
     if len(data) < len(PNG_SIGNATURE) + _PNG_IHDR.size or bytes(data[:8]) != PNG_SIGNATURE:
         raise DepthCodecError("the payload is not a PNG (no PNG signature and IHDR chunk)")
-    length, kind, width, height, depth, colour, *_ = _PNG_IHDR.unpack_from(data, 8)
+    length, kind, width, height, depth, colour, compression, filtering, interlace = _PNG_IHDR.unpack_from(data, 8)
     if length != 13 or kind != b"IHDR":
         raise DepthCodecError("the PNG payload does not start with its IHDR chunk")
-    return width, height, depth, colour
+    if compression or filtering:
+        raise DepthCodecError(f"the PNG payload states compression method {compression}, filter method {filtering}")
+    return width, height, depth, colour, interlace
+
+
+def min_payload_bytes(codec: str, *, width: int, height: int) -> int:
+    """The fewest bytes a ``codec`` payload of a width x height frame can have, by each format's largest expansion:
+    raw 2 bytes a pixel; lz4 decodes at most 255 bytes a byte, zstd at most 128 KiB a block of 4 bytes or more,
+    deflate (PNG) at most 1032 bytes a byte after the PNG's 57 bytes of chunks; RVL one word (an all-zero frame of
+    any size is two words). A payload smaller than that cannot be the frame."""
+    raw = 2 * width * height
+    if not raw:
+        return 0
+    if codec == "":
+        return raw
+    if codec == "rvl":
+        return 4
+    if codec == "zstd":
+        return 4 * -(-raw // (128 * 1024))
+    if codec == "lz4":
+        return raw // 256
+    if codec == "png":
+        return 57 + height * (2 * width + 1) // 1032
+    raise ValueError(f"unknown depth codec {codec!r}")
+
+
+def _put(out: np.ndarray, filled: int, piece: bytes, what: str) -> int:
+    """Copy ``piece`` into ``out`` from ``filled``; the new fill; DepthCodecError if it runs past ``out``."""
+    end = filled + len(piece)
+    if end > len(out):
+        raise DepthCodecError(f"{what} holds more than the {len(out)} bytes of the image")
+    out[filled:end] = np.frombuffer(piece, np.uint8)
+    return end
+
+
+def _zstd_into(data: memoryview, out: np.ndarray) -> None:
+    """Decode a zstd frame into ``out`` exactly, read at most one byte past it; a frame stating a larger content
+    size is refused before decoding (zstandard's one-shot decompress allocates what a frame states, whatever its
+    max_output_size: 381 MB for a 12 kB payload)."""
+    import zstandard
+
+    stated = zstandard.frame_content_size(bytes(data[:18]))  # -1: not stated in the frame header
+    if stated > len(out):
+        raise DepthCodecError(f"the zstd frame states {stated} bytes, the image is {len(out)}")
+    filled, view = 0, memoryview(out)
+    with zstandard.ZstdDecompressor().stream_reader(data) as reader:
+        while filled < len(out) and (got := reader.readinto(view[filled:])):
+            filled += got
+        if reader.read(1):
+            raise DepthCodecError(f"the zstd frame holds more than the {len(out)} bytes of the image")
+    if filled != len(out):
+        raise DepthCodecError(f"the zstd frame holds {filled} bytes, the image {len(out)}")
+
+
+def _lz4_into(data: memoryview, out: np.ndarray) -> None:
+    """Decode an lz4 frame into ``out`` exactly, at most one byte past it, fed and drained in pieces of at most
+    _PIECE bytes (its one-shot decompress held the output twice; the decompressor copies what it has not consumed
+    yet on every call)."""
+    import lz4.frame
+
+    decompressor = lz4.frame.LZ4FrameDecompressor()
+    filled = 0
+    for start in range(0, len(data), _PIECE):
+        pending = data[start:start + _PIECE]
+        while not decompressor.eof:
+            piece = decompressor.decompress(pending, max_length=min(_PIECE, len(out) + 1 - filled))
+            pending = b""
+            if not piece:  # no more output without more input
+                break
+            filled = _put(out, filled, piece, "the lz4 frame")
+        if decompressor.eof:
+            break
+    if filled != len(out) or not decompressor.eof:
+        raise DepthCodecError(f"the lz4 frame holds {filled} bytes{'' if decompressor.eof else ', cut short'}, "
+                              f"the image {len(out)}")
+
+
+def _png_image_data(data: memoryview) -> list[memoryview]:
+    """The data of a PNG payload's IDAT chunks in order, up to its IEND chunk. DepthCodecError for a chunk that
+    runs past the payload, a critical chunk with a wrong CRC, or one other than IHDR, IDAT and IEND (a grey image
+    has no palette); ancillary chunks (text, ICC profiles, ...: a lower-case first letter) are skipped unread."""
+    parts, pos = [], len(PNG_SIGNATURE)
+    while True:
+        if pos + 12 > len(data):
+            raise DepthCodecError("the PNG payload ends before its IEND chunk")
+        length, kind = _PNG_CHUNK.unpack_from(data, pos)
+        end = pos + 12 + length
+        if end > len(data):
+            raise DepthCodecError(f"the PNG payload's {kind!r} chunk runs past its end")
+        if not kind[0] & 0x20:  # a critical chunk
+            if zlib.crc32(data[pos + 4:end - 4]) != int.from_bytes(data[end - 4:end], "big"):
+                raise DepthCodecError(f"the PNG payload's {kind!r} chunk has a wrong CRC")
+            if kind == b"IEND":
+                return parts
+            if kind == b"IDAT":
+                parts.append(data[pos + 8:end - 4])
+            elif kind != b"IHDR" or pos != len(PNG_SIGNATURE):
+                raise DepthCodecError(f"the PNG payload has a {kind!r} chunk (16-bit grey has none)")
+        pos = end
+
+
+def _inflate_into(parts: list[memoryview], out: np.ndarray) -> None:
+    """Inflate the zlib stream split across ``parts`` into ``out`` exactly, at most one byte past it (so a small
+    stream of gigabytes costs no time), fed and drained in pieces of at most _PIECE bytes (zlib copies the input it
+    has not consumed yet on every call)."""
+    inflater = zlib.decompressobj()
+    filled = 0
+    pieces = [part[k:k + _PIECE] for part in parts for k in range(0, len(part), _PIECE)]
+    for pending in (*pieces, b""):  # the empty last piece: what zlib still holds
+        while not inflater.eof:
+            piece = inflater.decompress(pending, min(_PIECE, len(out) + 1 - filled))
+            if not piece:
+                break
+            filled = _put(out, filled, piece, "the PNG image data")
+            pending = inflater.unconsumed_tail
+    if filled != len(out) or not inflater.eof:
+        raise DepthCodecError(f"the PNG image data holds {filled} bytes{'' if inflater.eof else ', cut short'}, "
+                              f"the rows {len(out)}")
+
+
+@numba.njit(cache=True, nogil=True)
+def _png_unfilter(buf: np.ndarray, height: int, row: int) -> bool:  # pragma: no cover - compiled
+    """Undo each row's PNG filter in place (2 bytes a pixel) and pack the rows, without their filter bytes, at the
+    start of ``buf`` as little-endian uint16; False for an unknown filter type. Row r's bytes are read from
+    r * (row + 1) + 1 and written to r * row, never past what is still to be read."""
+    zero = np.zeros(row, np.uint8)
+    for r in range(height):
+        kind = buf[r * (row + 1)]
+        x = buf[r * (row + 1) + 1: (r + 1) * (row + 1)]  # this row as filtered
+        out = buf[r * row: (r + 1) * row]  # where it goes, unfiltered (overlapping x only before what is read)
+        up = buf[(r - 1) * row: r * row] if r else zero  # the row above, unfiltered
+        if kind == 0:
+            for k in range(row):
+                out[k] = x[k]
+        elif kind == 1:
+            for k in range(row):
+                out[k] = x[k] + (out[k - 2] if k >= 2 else 0)
+        elif kind == 2:
+            for k in range(row):
+                out[k] = x[k] + up[k]
+        elif kind == 3:
+            for k in range(row):
+                out[k] = x[k] + ((np.int32(out[k - 2] if k >= 2 else 0) + np.int32(up[k])) >> 1)
+        elif kind == 4:  # Paeth: whichever of a, b, c is nearest a + b - c
+            for k in range(row):
+                a = np.int32(out[k - 2]) if k >= 2 else np.int32(0)
+                b = np.int32(up[k])
+                c = np.int32(up[k - 2]) if k >= 2 else np.int32(0)
+                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                out[k] = x[k] + (a if pa <= pb and pa <= pc else (b if pb <= pc else c))
+        else:
+            return False
+    for i in range(0, height * row, 2):  # PNG's samples are big-endian
+        buf[i], buf[i + 1] = buf[i + 1], buf[i]
+    return True
+
+
+def _png_decode(data: memoryview, width: int, height: int) -> np.ndarray:
+    """A 16-bit grey, non-interlaced PNG of exactly width x height, decoded into the image's own buffer: its image
+    data inflated at most one byte past the rows (a filter byte and 2 bytes a pixel each), then each row unfiltered
+    in place. OpenCV's decoder held two frames at once and inflated all the image data it was given."""
+    w, h, depth, colour, interlace = png_header(data)
+    if (w, h, depth, colour, interlace) != (width, height, 16, 0, 0):
+        raise DepthCodecError(f"the PNG payload is a {w}x{h} image of {depth} bits, colour type {colour}, interlace "
+                              f"{interlace}: not {width}x{height} 16-bit grey, not interlaced")
+    buf = np.empty(height * (2 * width + 1), np.uint8)
+    _inflate_into(_png_image_data(data), buf)
+    if not _png_unfilter(buf, height, 2 * width):
+        raise DepthCodecError("the PNG payload has a row of an unknown filter type")
+    return buf[: 2 * width * height].view("<u2").reshape(height, width)
 
 
 def decode(payload: bytes | memoryview | np.ndarray, codec: str, *, width: int, height: int) -> np.ndarray:
     """The (height, width) uint16 image of a payload; DepthCodecError unless it is exactly that.
 
     Nothing is allocated beyond the declared image (width x height x 2 bytes, sides at most MAX_DEPTH_SIDE)
-    whatever the payload claims: lz4 and zstd are read at most one byte past it (a zstd frame that states a
-    larger content size is refused before decoding), a PNG's own header must state this very size, and RVL
-    decodes into the image itself."""
+    whatever the payload claims, and nothing is decoded past it: a payload smaller than the format can hold the
+    frame in is refused first (``min_payload_bytes``), lz4, zstd and a PNG's image data are decoded into the image
+    at most one byte past it (a zstd frame that states a larger content size is refused before decoding), a PNG's
+    own header must state this very size, and RVL decodes into the image itself."""
     if not (0 <= width <= MAX_DEPTH_SIDE and 0 <= height <= MAX_DEPTH_SIDE):
         raise DepthCodecError(f"{width}x{height}: sides are 0..{MAX_DEPTH_SIDE} px")
+    if codec not in CODECS:
+        raise DepthCodecError(f"unknown depth codec {codec!r}")
     n = width * height
     data = memoryview(np.asarray(payload, np.uint8)) if isinstance(payload, np.ndarray) else memoryview(payload)
+    if codec and len(data) < min_payload_bytes(codec, width=width, height=height):
+        raise DepthCodecError(f"a {codec} payload of {len(data)} bytes cannot hold {width}x{height} (at least "
+                              f"{min_payload_bytes(codec, width=width, height=height)} bytes)")
     try:
-        if codec == "":
-            raw = bytes(data)
-        elif codec == "rvl":
+        if codec == "rvl":
             if len(data) % 4:
                 raise DepthCodecError(f"an RVL payload is whole 32-bit words, got {len(data)} bytes")
             img, ok = _rvl_decode(np.frombuffer(data, "<u4"), n)
             if not ok:
                 raise DepthCodecError(f"the RVL payload does not decode to {width}x{height} pixels")
             return img.reshape(height, width)
-        elif codec == "zstd":
-            import zstandard
-
-            stated = zstandard.frame_content_size(bytes(data[:18]))  # -1: not stated in the frame header
-            if stated > 2 * n:
-                raise DepthCodecError(f"the zstd frame states {stated} bytes, {width}x{height} needs {2 * n}")
-            with zstandard.ZstdDecompressor().stream_reader(bytes(data)) as reader:
-                raw = reader.read(2 * n + 1)
-        elif codec == "lz4":
-            import lz4.frame
-
-            decompressor = lz4.frame.LZ4FrameDecompressor()
-            raw = decompressor.decompress(bytes(data), max_length=2 * n + 1)
-            if len(raw) == 2 * n and not decompressor.eof:
-                raise DepthCodecError(f"the lz4 frame holds more than the {2 * n} bytes of {width}x{height}")
-        elif codec == "png":
-            import cv2
-
-            w, h, depth, colour = png_header(data)
-            if (w, h, depth, colour) != (width, height, 16, 0):
-                raise DepthCodecError(f"the PNG payload is a {w}x{h} image of {depth} bits, colour type {colour}: "
-                                      f"not {width}x{height} 16-bit grey")
-            img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
-            if img is None or img.dtype != np.uint16 or img.shape != (height, width):
-                raise DepthCodecError(f"the PNG payload is not a {width}x{height} 16-bit image")
-            return img
-        else:
-            raise DepthCodecError(f"unknown depth codec {codec!r}")
+        if codec == "png":
+            return _png_decode(data, width, height)
+        if codec == "":
+            if len(data) != 2 * n:
+                raise DepthCodecError(f"raw payload is {len(data)} bytes, {width}x{height} needs {2 * n}")
+            return np.frombuffer(bytes(data), "<u2").reshape(height, width)
+        out = np.empty(2 * n, np.uint8)
+        (_zstd_into if codec == "zstd" else _lz4_into)(data, out)
+        return out.view("<u2").reshape(height, width)
     except DepthCodecError:
         raise
     except Exception as exc:  # the libraries' own errors: a corrupt payload
         raise DepthCodecError(f"{codec} payload does not decode: {exc}") from None
-    if len(raw) != 2 * n:
-        raise DepthCodecError(f"{codec or 'raw'} payload is {len(raw)} bytes decoded, {width}x{height} needs {2 * n}")
-    return np.frombuffer(raw, "<u2").reshape(height, width)

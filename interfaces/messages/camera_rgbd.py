@@ -62,9 +62,9 @@ class TImage:
     image: UInt8Array = field(default_factory=_u8)
 
     def validate(self) -> None:
-        """Raise ValueError if an uncompressed image's size is not width*height*depth."""
-        if self.width < 0 or self.height < 0:
-            raise ValueError(f"negative size {self.width}x{self.height}")
+        """Raise ValueError if a size is negative or an uncompressed image's size is not width*height*depth."""
+        if self.width < 0 or self.height < 0 or self.depth < 0:
+            raise ValueError(f"negative size {self.width}x{self.height}x{self.depth}")
         if not self.compressed and len(self.image) != self.width * self.height * self.depth:
             raise ValueError(
                 f"image has {len(self.image)} bytes, {self.width}x{self.height}x{self.depth} needs "
@@ -107,8 +107,9 @@ class TDepth:
 
     def validate(self) -> None:
         """Raise ValueError if the size is impossible, the codec unknown, the raw depth bytes do not match
-        width*height*2 (a compressed payload: at most 4 bytes a pixel), or the factor is bad."""
-        from ..depthcodec import CODECS
+        width*height*2 (a compressed payload: at most 4 bytes a pixel, and at least what its format needs to hold
+        the frame: ``depthcodec.min_payload_bytes``), or the factor is bad."""
+        from ..depthcodec import CODECS, min_payload_bytes
 
         if self.width < 0 or self.height < 0:
             raise ValueError(f"negative size {self.width}x{self.height}")
@@ -123,6 +124,10 @@ class TDepth:
             raise ValueError(f"depth has {len(self.depth)} bytes, {self.width}x{self.height} uint16 needs {n * 2}")
         if self.codec and len(self.depth) > 4 * n + 1024:
             raise ValueError(f"a {self.codec} payload of {len(self.depth)} bytes for {self.width}x{self.height}")
+        if self.codec and len(self.depth) < (least := min_payload_bytes(self.codec, width=self.width,
+                                                                         height=self.height)):
+            raise ValueError(f"a {self.codec} payload of {len(self.depth)} bytes cannot hold {self.width}x"
+                             f"{self.height} (at least {least} bytes)")
         if not np.isfinite(self.depthFactor) or self.depthFactor <= 0:
             raise ValueError(f"depthFactor must be > 0, got {self.depthFactor}")
 
