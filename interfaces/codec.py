@@ -145,11 +145,10 @@ def parse_envelope(attachment: bytes | None) -> tuple[str, int]:
     """Split an attachment into (wire name, version); raise DecodeError if garbled."""
     if not attachment:
         raise DecodeError("?", "envelope", "the payload has no type attachment")
-    try:
-        name, _, version = bytes(attachment).partition(b" ")[0].decode("ascii").rpartition("@")
-        return name, int(version)
-    except (UnicodeDecodeError, ValueError):
-        raise DecodeError("?", "envelope", f"garbled type attachment {bytes(attachment)[:60]!r}") from None
+    name, _, version = bytes(attachment).partition(b" ")[0].rpartition(b"@")
+    if not (name.isascii() and version.isdigit()):  # bytes.isdigit: ASCII digits only (int() takes '+3', ' 3\n')
+        raise DecodeError("?", "envelope", f"garbled type attachment {bytes(attachment)[:60]!r}")
+    return name.decode("ascii"), int(version)
 
 
 def decode(payload: bytes | memoryview, attachment: bytes | None, expected: type) -> object:
