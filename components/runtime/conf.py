@@ -97,7 +97,9 @@ def parse_conf_text(text: str, *, path: str = "<conf>") -> ConfFile:
     """Parse ``.conf`` text; ConfigError naming file and line for a line that is not
     blank, a comment or ``Key = value``."""
     conf = ConfFile(path)
-    for number, raw in enumerate(text.splitlines(), start=1):
+    # lines end at '\n' alone, as an editor (and read_utf8) count them: str.splitlines() also ends one at '\r',
+    # a form feed or U+2028, and every error after such a character named the wrong line
+    for number, raw in enumerate(text.split("\n"), start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
