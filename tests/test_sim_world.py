@@ -218,7 +218,9 @@ def test_bad_world_names_file_and_key(tmp_path, text, key, words):
     with pytest.raises(WorldError) as err:
         load_world(str(path))
     message = str(err.value)
-    assert message.startswith(f"{path}: {key}: "), message
+    line = err.value.line  # of the key, or of the mapping missing it (none for the top level's)
+    assert message.startswith(f"{path}:{line}: {key}: " if line else f"{path}: {key}: "), message
+    assert (line is None) == (key == "arena"), message
     assert words in message
     assert isinstance(err.value, ValueError) and err.value.key == key
 

@@ -197,6 +197,8 @@ def load_deployment(path: str | Path) -> Deployment:
         mark = getattr(exc, "problem_mark", None)
         raise DeploymentError(f"{path}{':' + str(mark.line + 1) if mark else ''}: malformed YAML: "
                               f"{getattr(exc, 'problem', None) or exc}") from None
+    except RecursionError:  # PyYAML composes and constructs nested collections recursively
+        raise DeploymentError(f"{path}: malformed YAML: nested too deeply") from None
     if not isinstance(doc, dict):
         raise DeploymentError(f"{path}: expected a mapping at the top")
     known = {"robot", "router", "hosts", "secure", "status_every_s", "settings", "components"}

@@ -18,8 +18,8 @@ The YAML format (every key is checked; unknown keys are errors)::
     goals: {count: 10, min_distance: 1500, region: [x0, z0, x1, z1], seed: 0}   # optional
     # or goals: [[x, z], [x, z], ...]
 
-Errors are ``WorldError`` (a ``ValueError``) naming the file and the key path, e.g.
-``arena5x5.yaml: shapes[2].width: must be > 0, got -3``.
+Errors are ``WorldError`` (a ``ValueError``) naming the file, the line and the key path, e.g.
+``arena5x5.yaml:12: shapes[2].width: must be > 0, got -3``. At most MAX_PEOPLE people and MAX_GOALS goals.
 """
 
 from __future__ import annotations
@@ -39,19 +39,34 @@ from .shapes import Box, Cylinder, Pit, Point, Region, Shape, Table, Wall, World
 
 #: Folder of the shipped worlds (``load_world("arena5x5")``).
 WORLDS_DIR = Path(__file__).resolve().parent / "worlds"
+#: the most people and goals a world may ask for (each is placed or drawn when the world is checked or simulated)
+MAX_PEOPLE = 200
+MAX_GOALS = 1000
+#: the largest magnitude of any number in a world (mm; 100 km): squared distances stay finite
+MAX_NUMBER = 1e8
 
 
 # ----------------------------------------------------------------------------- YAML schema
 
 
 class _Reader:
-    """Checks values of one file, raising WorldError naming the file and the key path."""
+    """Checks values of one file, raising WorldError naming the file, the key path and (given ``lines``, key path
+    -> line) the line of the key or of the nearest one above it."""
 
-    def __init__(self, path: str) -> None:
+    def __init__(self, path: str, lines: Mapping[str, int] | None = None) -> None:
         self.path = path
+        self.lines = lines or {}
 
     def fail(self, key: str, message: str) -> WorldError:
-        return WorldError(message, path=self.path, key=key)
+        return WorldError(message, path=self.path, key=key, line=self.line_of(key))
+
+    def line_of(self, key: str) -> int | None:
+        """The line of ``key`` (``shapes[2].width``), or of the mapping or list holding it when it is missing."""
+        while key:
+            if key in self.lines:
+                return self.lines[key]
+            key = key[: max(key.rfind("."), key.rfind("["), 0)]
+        return None
 
     def mapping(self, value: Any, key: str, *, required: Sequence[str], optional: Sequence[str]) -> dict[str, Any]:
         if not isinstance(value, Mapping):
@@ -68,20 +83,27 @@ class _Reader:
     def number(self, value: Any, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(key, f"expected a number, got {_show(value)}")
-        number = float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # a whole number of more than 308 digits
+            number = math.inf
         if not math.isfinite(number):
-            raise self.fail(key, f"expected a finite number, got {value}")
+            raise self.fail(key, f"expected a finite number, got {_show(value)}")
+        if abs(number) > MAX_NUMBER:
+            raise self.fail(key, f"must be within +-{MAX_NUMBER:g}, got {value:g}")
         if positive and number <= 0:
             raise self.fail(key, f"must be > 0, got {value:g}")
         if nonneg and number < 0:
             raise self.fail(key, f"must be >= 0, got {value:g}")
         return number
 
-    def integer(self, value: Any, key: str, *, minimum: int = 0) -> int:
+    def integer(self, value: Any, key: str, *, minimum: int = 0, maximum: int | None = None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(key, f"expected a whole number, got {_show(value)}")
         if value < minimum:
             raise self.fail(key, f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise self.fail(key, f"must be <= {maximum}, got {_show(value)}")
         return int(value)
 
     def boolean(self, value: Any, key: str) -> bool:
@@ -138,6 +160,8 @@ def _shape(rd: _Reader, raw: Any, key: str) -> Shape:
     if "type" not in raw:
         raise rd.fail(_join(key, "type"), "missing required key (one of box, cylinder, table, pit, wall)")
     kind = raw["type"]
+    if not isinstance(kind, str):
+        raise rd.fail(_join(key, "type"), f"expected a shape type (box, cylinder, table, pit, wall), got {_show(kind)}")
     if kind == "wall":
         d = rd.mapping(raw, key, required=("type", "points"), optional=("thickness", "height"))
         pts = d["points"]
@@ -162,9 +186,10 @@ def _shape(rd: _Reader, raw: Any, key: str) -> Shape:
     return cls(**values)
 
 
-def parse_world(data: Any, *, path: str = "<world>") -> World:
-    """Check a parsed YAML document against the schema and build the World; WorldError naming file and key."""
-    rd = _Reader(path)
+def parse_world(data: Any, *, path: str = "<world>", lines: Mapping[str, int] | None = None) -> World:
+    """Check a parsed YAML document against the schema and build the World; WorldError naming file and key (and
+    its line, given ``lines``: key path -> line)."""
+    rd = _Reader(path, lines)
     d = rd.mapping(data, "", required=("arena", "robot"), optional=("name", "shapes", "people", "goals"))
     name = rd.string(d["name"], "name") if "name" in d else Path(path).stem
     a = rd.mapping(d["arena"], "arena", required=("width", "depth"), optional=("walls", "x", "z"))
@@ -183,7 +208,7 @@ def parse_world(data: Any, *, path: str = "<world>") -> World:
     if d.get("people") is not None:
         p = rd.mapping(d["people"], "people", required=("count",),
                        optional=("speed", "region", "radius", "height", "pause", "seed"))
-        people = People(count=rd.integer(p["count"], "people.count"),
+        people = People(count=rd.integer(p["count"], "people.count", maximum=MAX_PEOPLE),
                         speed=rd.interval(p.get("speed", [500.0, 1200.0]), "people.speed"),
                         region=rd.region(p["region"], "people.region") if "region" in p else None,
                         radius=rd.number(p.get("radius", 250.0), "people.radius", positive=True),
@@ -196,7 +221,7 @@ def parse_world(data: Any, *, path: str = "<world>") -> World:
         goals = tuple(rd.numbers(g, f"goals[{i}]", 2) for i, g in enumerate(raw_goals))  # type: ignore[misc]
     elif raw_goals is not None:
         g = rd.mapping(raw_goals, "goals", required=("count",), optional=("min_distance", "region", "seed"))
-        goals = GoalRules(count=rd.integer(g["count"], "goals.count", minimum=1),
+        goals = GoalRules(count=rd.integer(g["count"], "goals.count", minimum=1, maximum=MAX_GOALS),
                           min_distance=rd.number(g.get("min_distance", 0.0), "goals.min_distance", nonneg=True),
                           region=rd.region(g["region"], "goals.region") if "region" in g else None,
                           seed=rd.integer(g.get("seed", 0), "goals.seed"))
@@ -212,14 +237,44 @@ def read_world_file(path: str | Path) -> World:
         raise WorldError(f"cannot read the world file: {exc.strerror or exc}", path=where) from None
     if problem:
         raise WorldError(problem, path=where, line=line)
+    loader = None
     try:
-        data = yaml.safe_load(text)
+        loader = yaml.SafeLoader(text)  # yaml.safe_load, keeping the document's nodes for their lines
+        node = loader.get_single_node()
+        data = loader.construct_document(node) if node is not None else None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise WorldError(f"malformed YAML: {problem}", path=where,
                          line=mark.line + 1 if mark is not None else None) from None
-    return parse_world(data, path=where)
+    except RecursionError:  # PyYAML composes and constructs nested collections recursively
+        raise WorldError("malformed YAML: nested too deeply", path=where) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
+    return parse_world(data, path=where, lines=_key_lines(node))
+
+
+def _key_lines(node: yaml.Node | None, key: str = "", out: dict[str, int] | None = None,
+               seen: set[int] | None = None) -> dict[str, int]:
+    """The line of every key path of a composed YAML document, spelled as ``_Reader`` spells them
+    (``shapes[2].width``): a mapping entry's where its key is written, a list item's where it starts. A node met
+    again through an alias is not walked again (``&a [*a]`` holds itself)."""
+    out, seen = ({} if out is None else out), (set() if seen is None else seen)
+    if id(node) in seen:
+        return out
+    seen.add(id(node))
+    if isinstance(node, yaml.MappingNode):
+        items = [(_join(key, str(k.value)), k, v) for k, v in node.value]
+    elif isinstance(node, yaml.SequenceNode):
+        items = [(f"{key}[{i}]", v, v) for i, v in enumerate(node.value)]
+    else:
+        return out
+    for sub, where, value in items:
+        if sub not in out:
+            out[sub] = where.start_mark.line + 1
+            _key_lines(value, sub, out, seen)
+    return out
 
 
 def shipped_worlds() -> list[str]:

@@ -25,6 +25,11 @@ from .shapes import (
     rect_corners,
 )
 
+#: random draws for each person's start and each goal before a world's rules are found impossible (a budget for each,
+#: not for all of them: 10^9 goals that cannot be met failed after 5 * 10^12 draws, that is never)
+PLACE_DRAWS = 2000
+GOAL_DRAWS = 5000
+
 
 @dataclass(frozen=True, kw_only=True)
 class Arena:
@@ -158,11 +163,9 @@ class World:
         robot = Geometry([Box(x=self.robot.x, z=self.robot.z, alpha=self.robot.alpha, width=footprint[0],
                                depth=footprint[1], height=1.0)])
         starts: list[Point] = []
-        for _ in range(2000 * people.count):
-            if len(starts) == people.count:
-                break
-            if x1 - x0 < 2 * r or z1 - z0 < 2 * r:
-                break
+        draws = 0  # since the last person placed: up to PLACE_DRAWS for each
+        while len(starts) < people.count and draws < PLACE_DRAWS and x1 - x0 >= 2 * r and z1 - z0 >= 2 * r:
+            draws += 1
             x, z = float(rng.uniform(x0 + r, x1 - r)), float(rng.uniform(z0 + r, z1 - r))
             # the cheap test first (the draws, and so the starts, are the same whatever the order)
             if any(math.hypot(x - px, z - pz) < 2 * r + 100.0 for px, pz in starts):
@@ -170,6 +173,7 @@ class World:
             if self.circle_collides(x, z, r) or np.any(robot.circle_hits(x, z, r)):
                 continue
             starts.append((x, z))
+            draws = 0
         if len(starts) < people.count:
             raise WorldError(f"cannot place {people.count} people of radius {r:g} in the region clear of "
                              f"obstacles (placed {len(starts)})", path=self.source or self.name, key="people")
@@ -186,9 +190,9 @@ class World:
         x0, z0, x1, z1 = rules.region if rules.region is not None else self.arena.bounds
         goals: list[Point] = []
         previous = (self.robot.x, self.robot.z)
-        for _ in range(5000 * rules.count):
-            if len(goals) == rules.count:
-                break
+        draws = 0  # since the last goal drawn: up to GOAL_DRAWS for each
+        while len(goals) < rules.count and draws < GOAL_DRAWS:
+            draws += 1
             x, z = float(rng.uniform(x0, x1)), float(rng.uniform(z0, z1))
             if math.hypot(x - previous[0], z - previous[1]) < rules.min_distance:
                 continue
@@ -196,6 +200,7 @@ class World:
                 continue
             goals.append((x, z))
             previous = (x, z)
+            draws = 0
         if len(goals) < rules.count:
             raise WorldError(f"cannot draw {rules.count} goals min_distance {rules.min_distance:g} apart where the "
                              f"robot fits (drew {len(goals)})", path=self.source or self.name, key="goals")
