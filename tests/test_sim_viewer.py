@@ -1,7 +1,8 @@
 """sim-viewer's page in a real browser: a real simulator, a real simulated camera and a real sim-viewer
 process on loopback, the page opened in Debian's headless Chromium (software WebGL) by Playwright, and
-the screenshot judged by its pixels: the scene has contrast, the robot, the people, a camera's cloud and
-every beam state's colour are drawn, and the legend naming them is in the panel.
+the screenshot judged by its pixels (``rclaser.tools.scene_shot``, shared with rc-docs-pictures): the scene
+has contrast, the robot, the people, a camera's cloud and every beam state's colour are drawn, and the
+legend naming them is in the panel.
 
 The scan is the test's own, published on laserrgbd's Laser stream (four sectors, one per beam state), so
 every state is on screen whatever the fusion would see. The screenshot is kept as ``sim-viewer.png``
@@ -16,7 +17,6 @@ import math
 import subprocess
 import threading
 import time
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -33,13 +33,8 @@ from helpers import (
 from rclaser.components.lib import scene3d
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
+from rclaser.tools.scene_shot import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, drawn, screenshot_until
 
-CHROMIUM = Path("/usr/bin/chromium")
-#: Debian's Chromium, headless, WebGL in software (swiftshader), as root, with no network to reach
-CHROMIUM_ARGS = ["--no-sandbox", "--headless=new", "--use-gl=angle", "--use-angle=swiftshader",
-                 "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-component-update",
-                 "--no-first-run", "--disable-sync", "--disable-gpu-sandbox"]
-VIEWPORT = {"width": 1280, "height": 800}
 #: the robot's start in arena5x5 (mm, rad)
 ROBOT = (0.0, -1500.0, 0.0)
 #: the test's scan: (first angle, last angle) -> state, a ring of beam ends about the robot
@@ -61,31 +56,11 @@ def four_state_scan() -> m.TLaserData:
     return m.TLaserData.laser(**columns) if hasattr(m.TLaserData, "laser") else m.TLaserData(**columns)
 
 
-def colour_mask(img: np.ndarray, rgb: tuple[int, int, int], tol: float = 45.0) -> np.ndarray:
-    """Pixels of ``img`` (H, W, 3) within ``tol`` (RGB distance) of ``rgb``."""
-    return np.linalg.norm(img.astype(np.float32) - np.asarray(rgb, np.float32), axis=-1) < tol
-
-
-def judge(img: np.ndarray) -> dict[str, float]:
-    """Pixel statistics of a screenshot of the scene (RGB, the GUI panel cut off): luminance spread, the
-    dark floor's share, and pixel counts of each beam state's colour, the front camera's cloud colour,
-    people orange and the robot's black nose."""
-    lum = img.astype(np.float32) @ np.array([0.299, 0.587, 0.114], np.float32)
-    stats = {"luminance_std": float(lum.std()), "dark_fraction": float((lum < 110).mean())}
-    for state, rgb in scene3d.STATE_COLOURS.items():
-        stats[f"scan_{state.name.lower()}"] = float(colour_mask(img, rgb).sum())
-    stats["camera_rgbd_front"] = float(colour_mask(img, scene3d.CAMERA_COLOURS[0]).sum())
-    r, g, b = (img[..., k].astype(np.int32) for k in range(3))
-    stats["people"] = float(((r > 180) & (g > 60) & (g < 175) & (b < 70) & (r - g > 60)).sum())
-    stats["robot_nose"] = float((lum < 45).sum())
-    return stats
-
-
 def legible(stats: dict[str, float]) -> bool:
     """The thresholds a legible scene passes (about 70 luminance std, a quarter of it dark floor, some 4000
     pixels of each beam state) and the old pale scene failed (std 10, no dark floor, colours washed towards
     white: fewer than 150 pixels of any scan colour, the page's own widgets included)."""
-    return (stats["luminance_std"] > 40 and stats["dark_fraction"] > 0.15
+    return (drawn(stats)
             and all(stats[f"scan_{s.name.lower()}"] >= 1000 for s in m.BeamState)
             and stats["camera_rgbd_front"] >= 1000 and stats["people"] >= 1500 and stats["robot_nose"] >= 500)
 
@@ -143,21 +118,9 @@ def test_the_scene_is_legible_in_headless_chromium(viewer):
             page.goto(url)
             page.wait_for_selector(".rc-legend", timeout=30_000)
             legend = page.inner_text(".rc-legend")
-            # the panel floats over the canvas: judge the pixels left of it
-            panel_left = page.evaluate("""() => {
-                let e = document.querySelector('.rc-legend');
-                while (e && !['absolute', 'fixed'].includes(getComputedStyle(e).position)) e = e.parentElement;
-                return e ? e.getBoundingClientRect().left : window.innerWidth; }""")
-            left = int(min(VIEWPORT["width"], panel_left))
-            stats: dict[str, float] = {}
-            end = time.monotonic() + 40
-            while time.monotonic() < end:  # software WebGL draws slowly: until every part is on screen
-                page.screenshot(path=str(shot))
-                img = cv2.cvtColor(cv2.imread(str(shot)), cv2.COLOR_BGR2RGB)[:, :left]
-                stats = judge(img)
-                if legible(stats):
-                    break
-                time.sleep(1.0)
+            # software WebGL draws slowly: until every part is on screen (judged left of the GUI panel)
+            bgr, stats, _ = screenshot_until(page, legible, timeout_s=40)
+            cv2.imwrite(str(shot), bgr)
             # the base's emergency stop shows in the panel
             assert "emergency stop released" in page.inner_text("body")
             payload, attachment = codec.encode(m.TEmergencyStop(engaged=True, reason="test"))
