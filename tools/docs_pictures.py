@@ -67,6 +67,9 @@ WINDOW = {"width": 1280, "height": 720}
 MAX_BYTES = 300_000
 #: viser's toasts (e.g. "Software WebGL rendering detected") are not part of the picture
 HIDE_NOTIFICATIONS_CSS = ".mantine-Notifications-root { display: none !important; }"
+#: a camera's points show well in the viewer's picture with this many pixels; the run's first screenshot with
+#: fewer is replaced by a better one if one comes within a quarter of the run (30 s at most)
+WELL_SHOWN_PX, PREFER_MAX_S = 2000, 30.0
 #: how long the components have to come up, and the screenshot to show everything, s
 START_TIMEOUT_S, SHOT_TIMEOUT_S = 120.0, 60.0
 
@@ -200,7 +203,8 @@ def make_pictures(*, out: Path = ROOT / "docs", seconds: float = DEFAULT_SECONDS
     def shoot_when_ready() -> None:
         try:
             shot["viewer"] = shoot(viewer_url(web, bounds), cameras=cameras, folder=folder, stop=sup.stop,
-                                   wait=lambda: wait_for_components(dep, names, seconds=seconds, stop=sup.stop))
+                                   wait=lambda: wait_for_components(dep, names, seconds=seconds, stop=sup.stop),
+                                   prefer_s=min(PREFER_MAX_S, seconds / 4))
             say("stopping the robot (the simulator writes its picture of the run)")
         except BaseException as exc:  # noqa: BLE001 - handed to the main thread
             # stopped by a signal (Ctrl-C also reaches the browser, which may fail first): an interruption
@@ -214,7 +218,7 @@ def make_pictures(*, out: Path = ROOT / "docs", seconds: float = DEFAULT_SECONDS
     try:
         worker.start()
         # a bound past every wait of the worker (which stops the supervisor when it is done, or fails)
-        limit = seconds + 3 * START_TIMEOUT_S + SHOT_TIMEOUT_S
+        limit = seconds + 3 * START_TIMEOUT_S + SHOT_TIMEOUT_S + PREFER_MAX_S
         with contextlib.redirect_stdout(sys.stderr):  # the supervisor's lines are progress lines too
             status = sup.run(seconds=limit)
         worker.join(SHOT_TIMEOUT_S)
@@ -293,11 +297,17 @@ def open_page(page: Any, url: str, *, stop: threading.Event) -> None:
             raise KeyboardInterrupt
 
 
+def shows_well(stats: dict[str, float], cameras: Sequence[str]) -> bool:
+    """Every camera's points cover WELL_SHOWN_PX pixels of the screenshot whose ``stats`` these are."""
+    return all(stats[f"camera_{node}"] >= WELL_SHOWN_PX for node in cameras)
+
+
 def shoot(url: str, *, cameras: Sequence[str], folder: Path, stop: threading.Event,
-          wait: Callable[[], None] = lambda: None) -> np.ndarray:
+          wait: Callable[[], None] = lambda: None, prefer_s: float = 0.0) -> np.ndarray:
     """sim-viewer's page at ``url`` in headless Chromium, loaded as soon as it is served; after ``wait()`` (the
-    robot's run) the first screenshot showing the run (BGR); Failed if none does within SHOT_TIMEOUT_S (the last
-    one is kept in ``folder``)."""
+    robot's run) the first screenshot showing the run (BGR), or, when a camera's points are few in it (seen edge
+    on, behind a wall), the first within ``prefer_s`` s more where each camera's ``shows_well``; Failed if none
+    shows the run within SHOT_TIMEOUT_S (the last one is kept in ``folder``)."""
     from playwright.sync_api import Error as PlaywrightError
     from playwright.sync_api import sync_playwright
 
@@ -314,9 +324,19 @@ def shoot(url: str, *, cameras: Sequence[str], folder: Path, stop: threading.Eve
                 say("sim-viewer's page is up")
                 wait()
                 say("screenshots until the scene shows the robot, the people, every camera's points and the scan")
-                bgr, stats, accepted = screenshot_until(
-                    page, lambda stats: shows_the_run(stats, cameras=cameras), timeout_s=SHOT_TIMEOUT_S,
-                    cameras=cameras, panel_left=panel_left, should_stop=stop.is_set)
+                def frames(accept: Callable[[dict[str, float]], bool], timeout_s: float) -> tuple:
+                    return screenshot_until(page, accept, timeout_s=timeout_s, cameras=cameras,
+                                            panel_left=panel_left, should_stop=stop.is_set)
+
+                bgr, stats, accepted = frames(lambda st: shows_the_run(st, cameras=cameras), SHOT_TIMEOUT_S)
+                if accepted and prefer_s > 0 and not shows_well(stats, cameras):
+                    counts = ", ".join(f"{n} {stats['camera_' + n]:.0f} px" for n in cameras)
+                    say(f"few points of a camera ({counts}): up to {prefer_s:g} s more for a frame with "
+                        f"{WELL_SHOWN_PX} px of each")
+                    better = frames(lambda st: shows_the_run(st, cameras=cameras) and shows_well(st, cameras),
+                                    prefer_s)
+                    if better[2]:
+                        bgr, stats = better[:2]
             finally:
                 browser.close()
     except PlaywrightError as exc:
