@@ -15,7 +15,6 @@ import time
 import cv2
 import numpy as np
 import pytest
-from test_sim_viewer import CHROMIUM, CHROMIUM_ARGS, colour_mask
 
 from helpers import REPO, free_port, wait_for
 from innermodel import InnerModel
@@ -25,6 +24,7 @@ from rclaser.components.lib.world import load_world
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.tools.calibrate import frames as fr
 from rclaser.tools.calibrate.session import CalibrationSession
+from rclaser.tools.scene_shot import CHROMIUM, CHROMIUM_ARGS, colour_mask
 
 VIEWPORT = {"width": 1100, "height": 700}
 
