@@ -40,8 +40,8 @@ def test_the_pictures_are_made_and_legible(tmp_path):
         pytest.skip(f"cannot shoot sim-viewer's page: {missing}")
     out = tmp_path / "out"
     t0 = time.monotonic()
-    proc = subprocess.run([str(TOOL), "--out", str(out), "--seconds", "3"], capture_output=True, text=True,
-                          timeout=180)
+    proc = subprocess.run([str(TOOL), "--out", str(out), "--seconds", "3", "--keep", str(tmp_path / "run")],
+                          capture_output=True, text=True, timeout=180)
     took = time.monotonic() - t0
     assert proc.returncode == 0, proc.stderr[-3000:]
     print(f"rc-docs-pictures --seconds 3: {took:.1f} s")
@@ -82,8 +82,8 @@ def test_ctrl_c_stops_every_component(tmp_path):
     missing = browser_missing()
     if missing:
         pytest.skip(f"cannot shoot sim-viewer's page: {missing}")
-    proc = subprocess.Popen([str(TOOL), "--out", str(tmp_path / "out"), "--seconds", "60"], stderr=subprocess.PIPE,
-                            text=True)
+    proc = subprocess.Popen([str(TOOL), "--out", str(tmp_path / "out"), "--seconds", "60", "--keep",
+                             str(tmp_path / "run")], stderr=subprocess.PIPE, text=True)
     lines = []
     try:
         for line in proc.stderr:
@@ -99,4 +99,4 @@ def test_ctrl_c_stops_every_component(tmp_path):
     assert proc.returncode == 130, text
     pids = [int(p) for p in re.findall(r"\[robot\] started \S+: .*\(pid (\d+)\)", text)]
     assert pids and all(gone(pid) for pid in pids), text
-    assert not (tmp_path / "out").exists()
+    assert not (tmp_path / "out").exists() and (tmp_path / "run" / "logs" / "simulator.log").exists()
