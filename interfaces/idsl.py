@@ -105,6 +105,15 @@ LASER_RGBD_DIAGNOSTICS = Interface(
     streams=(("pushOverlay", m.TImage),),
 )
 
+#: laserrgbd's local map (this project's own): what the robot knows around itself, as columns of a grid
+LOCAL_MAP = Interface(
+    "LocalMap",
+    methods=(Method("getLocalMap", m.Empty, m.TLocalMap),),
+    # pushLocalMap at laserrgbd's LocalMapRate; on another host only where something subscribes (Zenoh routes by
+    # interest: ~128 kB a map), or polled with getLocalMap
+    streams=(("pushLocalMap", m.TLocalMap),),
+)
+
 JOINT_MOTOR = Interface(
     "JointMotor",
     methods=(
@@ -174,6 +183,6 @@ COMMON_BEHAVIOR = Interface(
 #: every interface, by name.
 INTERFACES: dict[str, Interface] = {
     i.name: i for i in (LASER, GENERIC_BASE, DIFFERENTIAL_ROBOT, CAMERA_RGBD_SIMPLE, POINT_CLOUD,
-                        LASER_RGBD_DIAGNOSTICS, JOINT_MOTOR, SIMULATOR, TRAJECTORY_ROBOT_2D, NAVIGATION_CONTROL,
-                        EMERGENCY_STOP, COMMON_BEHAVIOR)
+                        LASER_RGBD_DIAGNOSTICS, LOCAL_MAP, JOINT_MOTOR, SIMULATOR, TRAJECTORY_ROBOT_2D,
+                        NAVIGATION_CONTROL, EMERGENCY_STOP, COMMON_BEHAVIOR)
 }

@@ -224,7 +224,7 @@ def test_teleop_and_the_navigator_drive_the_emulated_base(rig, tmp_path):
         while not quit_scan.is_set():
             scan = m.TLaserData(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), angle=angle,
                                 dist=np.full(360, 4000.0, np.float32), state=np.full(360, m.BeamState.FREE, np.uint8),
-                                near=np.full(360, 300.0, np.float32))
+                                near=np.zeros(360, np.float32))
             pub.put(*codec.encode(scan)[:1], attachment=codec.encode(scan)[1])
             time.sleep(0.05)
 

@@ -100,9 +100,9 @@ def test_pose_for_puts_the_camera_where_asked(seed):
 
 
 def test_a_yawed_cameras_pitch_is_not_its_nodes_rx():
-    im = InnerModel.load(SIM_XML)  # rgbd_right: yawed 120 degrees on one node, tilted 0.15 rad on the next
+    im = InnerModel.load(SIM_XML)  # rgbd_right: yawed 120 degrees on one node, tilted 0.45 rad on the next
     _, pitch, roll = mt.yaw_pitch_roll(im.rotation_matrix("robot", "rgbd_right"))
-    assert pitch == pytest.approx(0.15) and roll == pytest.approx(0.0, abs=1e-12)
+    assert pitch == pytest.approx(0.45) and roll == pytest.approx(0.0, abs=1e-12)
     mounts = mt.prepare_mounts(im, base_id="robot", cameras=["rgbd_right"])
     b = im.transformation_matrix("robot", "rgbd_right")
     level = b.copy()

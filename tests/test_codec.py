@@ -42,6 +42,8 @@ def random_message(cls: type):
         msg.width, msg.height, msg.depth, msg.compressed = 1, 1, 3, False
     if cls is m.TPoints:
         msg.points = RNG.random(6).astype(np.float32)
+    if cls is m.TLocalMap:
+        msg.width, msg.height = 3, 1  # the three random columns of each per-column array
     if cls is m.TRGBD:
         msg.image, msg.depth, msg.points = (random_message(m.TImage), random_message(m.TDepth),
                                            random_message(m.TPoints))
@@ -95,7 +97,7 @@ def test_scan_columns_and_tdata_view():
     assert td["dist"].tolist() == [100, 200]
     assert td.dtype.names == ("angle", "dist")
     assert out.near.tolist() == [50, 200]  # a laser observes a hit from its minimum range; an unknown beam: nothing
-    assert codec.envelope(m.TLaserData) == b"RoboCompLaser/TLaserData@3"
+    assert codec.envelope(m.TLaserData) == b"RoboCompLaser/TLaserData@4"
 
 
 def test_wrong_type_is_refused_naming_both():
@@ -164,4 +166,4 @@ def test_unregistered_class_cannot_be_encoded():
 def test_msg_definitions_are_derived_from_the_dataclasses():
     text = codec.msg_definition(m.TLaserData)
     assert text.splitlines() == ["robocompcommon/msg/THeader header", "float32[] angle", "float32[] dist",
-                                 "uint8[] state", "float32[] near", "float32[] freeNear"]
+                                 "uint8[] state", "float32[] near"]

@@ -37,9 +37,6 @@ _LINK = re.compile(r"\[(?:[^\[\]]|\[[^\[\]]*\])*\]\(\s*<?([^()\s<>]+)>?(?:\s+\"[
 _HEADING = re.compile(r"^ {0,3}#{1,6}[ \t]+(.+?)[ \t#]*$", re.M)
 #: (file, link) broken today in files being changed elsewhere; delete an entry once its link is fixed
 KNOWN_BROKEN = {
-    ("README.md", "docs/viewer.png"),           # pictures made by `bash docs/build` (tools/docs_pictures.py),
-    ("README.md", "docs/run.png"),              # not committed yet
-    ("interfaces/README.md", "components/laserrgbd/README.md#what-a-scan-holds"),  # wants ../ in front
 }
 
 

@@ -114,6 +114,8 @@ def messages(draw: st.DrawFn, cls: type) -> object:
     if cls is m.TImage:
         w, h, d = draw(st.integers(0, 6)), draw(st.integers(0, 6)), draw(st.sampled_from((1, 3, 4)))
         values.update(width=w, height=h, depth=d, compressed=False, image=draw(hnp.arrays(np.uint8, w * h * d)))
+    if cls is m.TLocalMap:  # the per-column arrays hold width x height columns; resolution > 0
+        values.update(width=n, height=1 if n else 0, resolution=draw(st.floats(1.0, 500.0)))
     return cls(**values)
 
 
@@ -139,6 +141,8 @@ def sample(cls: type, n: int = 3) -> object:
     if cls is m.TImage:
         msg.width, msg.height, msg.depth, msg.compressed = n, n, 3, False
         msg.image = np.arange(3 * n * n, dtype=np.uint8)
+    if cls is m.TLocalMap:
+        msg.width, msg.height = n, 1 if n else 0
     return msg
 
 

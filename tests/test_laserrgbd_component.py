@@ -181,7 +181,11 @@ def test_camera_with_a_node_not_in_the_innermodel_is_ignored(bus, world):
     assert bus.state().counters()["ignored/camera-node"][0] == 1
 
 
-def test_killed_camera_goes_unknown_within_max_frame_age_and_comes_back(bus, world):
+def test_a_killed_cameras_beams_are_remembered_or_invaded_never_free_beyond_what_was_seen_and_it_comes_back(bus,
+                                                                                                          world):
+    """The front camera is killed: within MaxFrameAge its hits are the local map's (REMEMBERED, where they were: no
+    odometry, the robot stands), what it saw free is no longer observed and is invaded from the unknown at
+    MaxObstacleSpeed (a beam stays FREE only up to where it was seen, and not for long); it comes back exactly."""
     _, frames = world
     bus.laserrgbd(extra="RGBDProxies = auto\nPeriod = 50\n")
     bus.listen()
@@ -191,18 +195,33 @@ def test_killed_camera_goes_unknown_within_max_frame_age_and_comes_back(bus, wor
     assert wait_for(lambda: matches(bus.latest(), both), timeout=30), bus.log("vlaser")
     only_right = reference(frames, ["rgbd_right"])
     front_only = (np.asarray(both.state) != m.BeamState.UNKNOWN) & (np.asarray(only_right.state) == m.BeamState.UNKNOWN)
-    assert front_only.sum() > 10
+    hits = front_only & (np.asarray(both.state) == m.BeamState.HIT)
+    assert front_only.sum() > 10 and hits.sum() > 3
+    before = bus.latest()
     killed = time.monotonic()
     bus.procs["cam_front"].send_signal(signal.SIGKILL)
-    assert wait_for(lambda: matches(bus.latest(), only_right), timeout=5)
-    first_ok = next(t for t, s in bus.scans if t > killed and matches(s, only_right))
-    assert first_ok - killed < 0.3 + 0.2  # MaxFrameAge 300 ms (+ the 50 ms period and slack)
-    # never free in between: every scan after the kill has the front beams hit or unknown
+
+    def remembered() -> bool:
+        t, s = bus.scans[-1]
+        return t > killed + 0.35 and bool(np.all(s.state[hits] == m.BeamState.REMEMBERED))
+
+    assert wait_for(remembered, timeout=3), [np.bincount(s.state[hits], minlength=4) for _, s in bus.scans[-5:]]
+    first = next(t for t, s in bus.scans if t > killed and np.all(s.state[hits] == m.BeamState.REMEMBERED))
+    assert first - killed < 0.3 + 0.2  # MaxFrameAge 300 ms (+ the 50 ms period and slack)
+    s = bus.latest()
+    np.testing.assert_allclose(s.dist[hits], np.asarray(both.dist)[hits], atol=60)  # a cell
+    time.sleep(3.0)  # 6 m at 2 m/s: whatever the camera saw free is invaded by now
     for t, s in bus.scans:
-        if t > killed:
-            assert not np.any(s.state[front_only] == m.BeamState.FREE) or matches(s, both)
+        if t > killed:  # never a hit (nothing sees it), never free further than it was seen
+            assert not np.any(s.state[front_only] == m.BeamState.HIT)
+            free = front_only & (s.state == m.BeamState.FREE)
+            assert np.all(s.dist[free] <= np.asarray(before.dist)[free] + 1.0)
+    s = bus.latest()
+    assert not np.any(s.state[front_only] == m.BeamState.FREE), np.flatnonzero(s.state[front_only] == 1)
+    assert np.all(s.state[hits] == m.BeamState.REMEMBERED)  # static: kept, however long it is unseen
     bus.camera("cam_front", "rgbd_front")
     assert wait_for(lambda: matches(bus.latest(), both), timeout=30)
+    assert "no DifferentialRobotProxy: the robot is taken as standing still" in bus.log("vlaser")
 
 
 def test_wrong_size_frames_and_truncated_messages_are_dropped_and_counted(bus, world, tmp_path):
@@ -279,34 +298,6 @@ def test_overlay_shows_each_pixel_class(bus, world):
     colours = {tuple(c) for c in img.array().reshape(-1, 3)}
     assert (0, 0, 255) in colours and (0, 160, 0) in colours  # obstacles (the box) and floor
     assert min(np.diff(times)) > 0.15  # at most OverlayRate (5) per second, not one per frame
-
-
-def test_memory_fills_a_dead_cameras_beams_then_expires(bus, world):
-    _, frames = world
-    bus.laserrgbd(extra="RGBDProxies = auto\nMemoryTime = 1500\nPeriod = 50\n")
-    bus.listen()
-    bus.camera("cam_front", "rgbd_front")
-    ref = reference(frames, ["rgbd_front"])
-    assert wait_for(lambda: matches(bus.latest(), ref), timeout=30), bus.log("vlaser")
-    hits = np.asarray(ref.state) == m.BeamState.HIT
-    assert hits.sum() > 5
-    killed = time.monotonic()
-    bus.procs["cam_front"].send_signal(signal.SIGKILL)
-
-    def remembered():
-        s = bus.latest()
-        return s is not None and bus.scans[-1][0] > killed + 0.4 and np.all(s.state[hits] == m.BeamState.REMEMBERED)
-
-    # no odometry: the robot is taken as standing still, so the box stays where it was
-    def history() -> list:
-        return [(round(t - killed, 3), np.bincount(s.state, minlength=4).tolist()) for t, s in bus.scans[-12:]]
-
-    assert wait_for(remembered, timeout=3), f"hits not remembered after the camera died: {history()}"
-    s = bus.latest()
-    assert np.allclose(s.dist[hits], np.asarray(ref.dist)[hits], atol=1.0)
-    assert np.all(s.state[~hits] != m.BeamState.FREE)  # what was free is now unknown, never free
-    assert wait_for(lambda: np.all(bus.latest().state == m.BeamState.UNKNOWN), timeout=4)  # expired
-    assert "without DifferentialRobotProxy" in bus.log("vlaser")
 
 
 def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):

@@ -235,101 +235,135 @@ def test_point_sensor_with_height_filter(im):
     assert src.capture_ns == 5 and src.fresh(1.1, 0.2) and not src.fresh(1.3, 0.2)
 
 
-# ---------------------------------------------------------------- 3. laser memory
+# ---------------------------------------------------------------- 3. laser memory: the local map
 MEM_SPEC = ScanSpec(laser_size=361, fov=2 * math.pi, **LIMITS)  # odd: 0 and -pi/2 fall inside beams
 
 
-def memory_policy(memory_ms: int) -> ScanPolicy:
-    return ScanPolicy(spec=MEM_SPEC, base_id="robot", rules=Rules(max_frame_age_s=1.0, memory_ms=memory_ms))
+def memory_policy() -> ScanPolicy:
+    return ScanPolicy(spec=MEM_SPEC, base_id="robot", rules=Rules(max_frame_age_s=1.0))
 
 
-def mem_step(policy: ScanPolicy, t_ms: int, pose_: tuple, partials: list) -> tuple[np.ndarray, ...]:
-    """One published scan through the publication policy: the base at pose_, one source per partial."""
-    now = t_ms * 1_000_000
+def mem_step(policy: ScanPolicy, t_ms: int, pose_: tuple, sources: list[Source]) -> tuple[np.ndarray, ...]:
+    """One published scan through the publication policy: the base at pose_; each source's latest message (if it
+    has one) taught to the local map first, as the worker does when it accepts it."""
+    now = (t_ms + 1000) * 1_000_000  # stamps from 1 s: 0 is "unstamped"
     policy.add_odometry(now, pose_)
-    sources = [Source("camera", f"cam{k}", "rgbd", partial=p, arrival_s=t_ms / 1000, capture_ns=now)
-               for k, p in enumerate(partials)]
+    for s in sources:
+        s.arrival_s, s.capture_ns = t_ms / 1000, now
+        policy.observe(s)
     scan = policy.scan(sources, now_s=t_ms / 1000, now_ns=now)
     return np.asarray(scan.dist), np.asarray(scan.state), np.asarray(scan.near)
 
 
-def ahead_obstacle() -> BeamPartial:
-    return points_partial(np.array([[0.0, 300.0, 1500.0]]), spec=MEM_SPEC)
+def sonar_points(im: InnerModel, base_points: np.ndarray, t_ms: int) -> PointsSource:
+    """A point sensor (node "robot": its points in the base frame) that saw ``base_points`` (P, 3) mm."""
+    src = PointsSource("points", "sonars", "robot")
+    msg = m.TPoints(header=m.THeader(stampNs=(t_ms + 1000) * 1_000_000, nodeId="robot"),
+                    points=np.asarray(base_points, np.float32).reshape(-1))
+    src.accept(msg, spec=MEM_SPEC, im=im, base_id="robot", arrival=arrived((t_ms + 1000) * 1_000_000, t_ms / 1000))
+    return src
 
 
-def at_beam(i: int, *, hit: float = np.inf, far: float = -np.inf, near: float = np.inf) -> BeamPartial:
-    """A partial with one beam: a hit, and/or floor seen from ``near`` to ``far`` mm."""
-    p = BeamPartial.empty(MEM_SPEC.laser_size)
-    p.hit[i], p.far[i], p.near[i] = hit, far, near
-    return p
+def laser_reading(im: InnerModel, angle: float, dist: float, state: int, t_ms: int) -> LaserSource:
+    """laser2 (at the base origin, 300 mm up) with five readings 0.01 rad apart around ``angle``, all alike (at
+    1500 mm they sweep 60 mm: both cells beside a ray along a cell boundary)."""
+    src = LaserSource("laser", "short", "laser2")
+    stamp = (t_ms + 1000) * 1_000_000
+    angles = angle + 0.01 * np.arange(-2, 3)
+    src.accept(laser_msg(angles, [dist] * 5, [state] * 5, stamp_ns=stamp), spec=MEM_SPEC, im=im, base_id="robot",
+               arrival=arrived(stamp, t_ms / 1000))
+    return src
 
 
-def test_laser_memory_remembers_clears_and_expires():
-    n = MEM_SPEC.laser_size
-    empty = [BeamPartial.empty(n)]
-    turned = (0.0, 0.0, math.pi / 2)  # turned 90 deg to the right in place
+AHEAD_300 = np.array([[10.0, 300.0, 1510.0]])  # 1510 mm ahead, 300 mm up (laser2's slice)
+#: the robot's odometry x: its beams' centre rays run through cells' middles, not along their edges
+X0 = 25.0
+
+
+def test_laser_memory_remembers_what_no_sensor_sees_and_forgets_it_only_when_its_place_is_seen(im):
+    turned = (X0, 0.0, math.pi / 2)  # turned 90 deg to the right in place
     ahead, left, right = beam_of(0.0, MEM_SPEC), beam_of(-math.pi / 2, MEM_SPEC), beam_of(math.pi / 2, MEM_SPEC)
     angles = MEM_SPEC.angles()
-
-    mem = memory_policy(1000)
-    dist, state, _ = mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
-    assert state[ahead] == HIT and abs(dist[ahead] - 1500) < 1
-    # turned right: the point is now at the robot's LEFT (-pi/2); no sensor sees anything
-    dist, state, near = mem_step(mem, 100, turned, empty)
-    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1, (int(state[left]), float(dist[left]))
-    assert near[left] == dist[left]  # a remembered obstacle: nothing observed before it
+    mem = memory_policy()
+    dist, state, _ = mem_step(mem, 0, (X0, 0.0, 0.0), [sonar_points(im, AHEAD_300, 0)])
+    assert state[ahead] == HIT and abs(dist[ahead] - 1510) < 1
+    # turned right (in 0.5 s: faster is an odometry jump): the point is now at the robot's LEFT (-pi/2); no sensor
+    # sees anything
+    dist, state, near = mem_step(mem, 500, turned, [])
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= mem.map.res, (int(state[left]), float(dist[left]))
+    assert near[left] == dist[left]  # nothing known free before it
     assert abs(angles[left] - (-math.pi / 2)) <= MEM_SPEC.beam_width / 2 + 1e-6
-    assert np.flatnonzero(state == REMEMBERED).tolist() == [left]
+    assert set(np.flatnonzero(state == REMEMBERED).tolist()) <= {left - 1, left, left + 1}
     assert state[right] == UNKNOWN and state[ahead] == UNKNOWN
     assert np.all(dist[state == UNKNOWN] == 4000)
+    # a static obstacle no sensor sees is not forgotten with time
+    dist, state, _ = mem_step(mem, 20_000, turned, [])
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= mem.map.res
 
-    # a current observation of that place always wins: a hit nearer, or floor seen through it
-    dist, state, _ = mem_step(mem, 200, turned, [at_beam(left, hit=800.0, far=600.0, near=300.0)])
+    # a current observation of that place always wins: a hit nearer
+    dist, state, _ = mem_step(mem, 20_100, turned, [laser_reading(im, -math.pi / 2, 800.0, HIT, 20_100)])
     assert state[left] == HIT and dist[left] == pytest.approx(800)
-    # free only up to 1000 mm does not see the point at 1500: still remembered afterwards
-    dist, state, _ = mem_step(mem, 300, turned, [at_beam(left, far=1000.0, near=300.0)])
-    assert state[left] == FREE and dist[left] == pytest.approx(1000)
-    dist, state, _ = mem_step(mem, 400, turned, empty)
-    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
-    # free space seen past the point, from nearer than it: its place observed free, it is forgotten
-    dist, state, _ = mem_step(mem, 500, turned, [at_beam(left, far=2500.0, near=300.0)])
-    assert state[left] == FREE and dist[left] == pytest.approx(2500)
-    dist, state, _ = mem_step(mem, 600, turned, empty)
-    assert np.all(state == UNKNOWN), np.flatnonzero(state != UNKNOWN)
-
-    # expiry: after MemoryTime the point is forgotten
-    mem = memory_policy(1000)
-    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
-    dist, state, _ = mem_step(mem, 900, turned, empty)
-    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= 1
-    dist, state, _ = mem_step(mem, 1100, turned, empty)
-    assert np.all(state == UNKNOWN) and np.all(dist == 4000)
+    # the laser's slice seen free only up to 1000 mm does not see the point at 1500: still remembered beyond
+    dist, state, near = mem_step(mem, 20_200, turned, [laser_reading(im, -math.pi / 2, 1000.0, FREE, 20_200)])
+    assert state[left] == REMEMBERED and abs(dist[left] - 1500) <= mem.map.res
+    # its slice seen free past the point: its place observed, it is forgotten (the rest of the column was never
+    # seen: unknown, not free)
+    dist, state, _ = mem_step(mem, 20_300, turned, [laser_reading(im, -math.pi / 2, 2500.0, FREE, 20_300)])
+    assert state[left] == FREE and dist[left] == pytest.approx(2500), (int(state[left]), float(dist[left]))
+    dist, state, _ = mem_step(mem, 20_400, turned, [])
+    assert REMEMBERED not in set(state.tolist()), np.flatnonzero(state == REMEMBERED)
 
 
-def test_a_remembered_obstacle_in_a_blind_zone_is_reported_and_never_forgotten_there():
+def test_a_remembered_obstacle_in_a_blind_zone_is_reported_and_kept_there(im):
     """The box seen at 1500 mm; the robot closes in until it stands in the cameras' blind zone: the beam
     is observed free only from 2000 mm on (the floor behind the box). The box is reported, remembered at
-    its distance, in the FREE beam -- and not forgotten, since its place was never observed."""
+    its distance -- and not forgotten, since its place was never observed."""
     ahead = beam_of(0.0, MEM_SPEC)
-    mem = memory_policy(3000)
-    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
+    mem = memory_policy()
+    mem_step(mem, 0, (X0, 0.0, 0.0), [sonar_points(im, AHEAD_300, 0)])
+
+    def floor_from_2000(t_ms: int) -> Source:
+        p = BeamPartial.empty(MEM_SPEC.laser_size)
+        p.far[ahead], p.near[ahead] = 3500.0, 2000.0
+        return Source("camera", "cam", "rgbd", partial=p)
+
     for k, z in enumerate((300.0, 600.0, 900.0)):  # drove forward: the box 1200, 900, 600 mm ahead
-        dist, state, near = mem_step(mem, 100 * (k + 1), (0.0, z, 0.0), [at_beam(ahead, far=3500.0, near=2000.0)])
-        assert state[ahead] == REMEMBERED and dist[ahead] == pytest.approx(1500 - z, abs=1), (z, state[ahead])
-    # a hit further out, behind the blind zone: the remembered box still wins
-    dist, state, _ = mem_step(mem, 500, (0.0, 900.0, 0.0), [at_beam(ahead, hit=2500.0, far=2400.0, near=2000.0)])
-    assert state[ahead] == REMEMBERED and dist[ahead] == pytest.approx(600, abs=1)
+        t = 100 * (k + 1)
+        dist, state, _ = mem_step(mem, t, (X0, z, 0.0), [floor_from_2000(t)])
+        assert state[ahead] == REMEMBERED and dist[ahead] == pytest.approx(1500 - z, abs=mem.map.res), (z, state[ahead])
 
 
-def test_laser_memory_after_translation_and_turn():
+def test_laser_memory_after_translation_and_turn(im):
     """Moved 500 mm forward (odometry Z) and turned left by 90 deg (alpha = -pi/2): the obstacle
     1500 mm ahead of the start is 1000 mm away at the robot's RIGHT (+pi/2)."""
-    mem = memory_policy(5000)
-    mem_step(mem, 0, (0.0, 0.0, 0.0), [ahead_obstacle()])
-    dist, state, _ = mem_step(mem, 100, (0.0, 500.0, -math.pi / 2), [BeamPartial.empty(MEM_SPEC.laser_size)])
+    mem = memory_policy()
+    mem_step(mem, 0, (X0, 0.0, 0.0), [sonar_points(im, AHEAD_300, 0)])
+    dist, state, _ = mem_step(mem, 500, (X0, 500.0, -math.pi / 2), [])
     right = beam_of(math.pi / 2, MEM_SPEC)
-    assert np.flatnonzero(state == REMEMBERED).tolist() == [right]
-    assert abs(dist[right] - 1000) <= 1
+    assert right in np.flatnonzero(state == REMEMBERED).tolist()
+    assert abs(dist[right] - 1000) <= mem.map.res
+
+
+def test_the_map_restarts_when_odometry_starts_late_or_jumps(im):
+    """What the map learnt before the base's first pose (taken at the origin), or before a jump no base can drive (a
+    base restarted: its odometry reset), would stand in the wrong place: the map starts afresh and says why."""
+    late = ScanPolicy(spec=MEM_SPEC, base_id="robot", rules=Rules(max_frame_age_s=1.0))
+    late.map.add_camera("cam", camera=PinholeCamera(width=8, height=8, fx=8, fy=8, cx=4, cy=4),
+                        robot_from_camera=np.eye(4))
+    src = sonar_points(im, AHEAD_300, 0)
+    late.observe(src)
+    late.tick(src.capture_ns)
+    assert (late.map.state == 100).any()
+    said = late.add_odometry(src.capture_ns + 10**8, (500.0, 200.0, 1.0))
+    assert said and "before the base's first odometry" in said[0] and not (late.map.state == 100).any()
+
+    mem = memory_policy()
+    mem_step(mem, 0, (X0, 0.0, 0.0), [sonar_points(im, AHEAD_300, 0)])
+    mem_step(mem, 1000, (X0 + 1000.0, 0.0, 0.5), [])  # 1 m/s, 0.5 rad/s: driven
+    assert REMEMBERED in mem_step(mem, 1100, (X0 + 1000.0, 0.0, 0.5), [])[1]
+    said = mem.add_odometry(2_200_000_000, (0.0, 0.0, 0.0))  # 1 m back in 100 ms: a restart
+    assert said and "odometry jumped" in said[0]
+    assert REMEMBERED not in mem_step(mem, 1300, (0.0, 0.0, 0.0), [])[1]
 
 
 # ---------------------------------------------------------------- 4. motion compensation

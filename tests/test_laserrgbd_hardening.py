@@ -32,7 +32,11 @@ XML = f"""<innerModel><transform id="world"><differentialrobot id="robot">
 <transform id="right_pose" ty="500" ry="1.5707963"><rgbd id="rgbd_right" width="{W}" height="{H}" focal="{F}" />
 </transform></differentialrobot></transform></innerModel>
 """
-WALL = np.full((H, W), 1500, np.uint16)  # a wall 1500 mm ahead of the camera, floor to 1.2 m up
+#: a wall 1500 mm ahead of the level camera 500 mm up, up to 1.2 m; the rows below it that meet the floor first see
+#: the floor (a frame of the wall alone would look through the floor: a hole)
+_ROWS = np.arange(H, dtype=np.float64)[:, None] - H / 2
+WALL = np.where(_ROWS > 0, np.minimum(1500.0, 500.0 * F / np.maximum(_ROWS, 1e-9)), 1500.0).repeat(W, 1).astype(
+    np.uint16)
 BLOCK = zenoh.CongestionControl.BLOCK
 
 
@@ -138,7 +142,8 @@ def test_frames_whose_metadata_cannot_be_true_never_reach_the_scan(rig):
         time.sleep(0.03)
     assert wait_for(lambda: rig.scans and rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.HIT,
                     timeout=10), rig.log()
-    assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.UNKNOWN, timeout=3)
+    # the camera stops: its wall is remembered (the local map's), static, where it was
+    assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.REMEMBERED, timeout=3)
     n = len(rig.scans)
     for fields in BAD_INTRINSICS.values():
         for _ in range(6):
@@ -149,9 +154,13 @@ def test_frames_whose_metadata_cannot_be_true_never_reach_the_scan(rig):
     time.sleep(0.4)  # MaxFrameAge: the last good frame is stale by now
     counters = rig.counters()
     assert not [k for k in counters if k.startswith("errors/")], counters
-    for scan in rig.scans[n:]:  # nothing of a bad frame was fused: no hit anywhere, least of all mirrored
-        assert not (np.asarray(scan.state) == m.BeamState.HIT).any(), np.flatnonzero(scan.state == m.BeamState.HIT)
-        assert not (np.asarray(scan.state) == m.BeamState.FREE).any()
+    behind = [beam(rig.scans[-1], a) for a in np.linspace(math.pi / 2, 3 * math.pi / 2, 37)]
+    for scan in rig.scans[n:]:  # nothing of a bad frame was fused or mapped: no hit anywhere, nothing behind
+        state = np.asarray(scan.state)
+        assert not (state == m.BeamState.HIT).any(), np.flatnonzero(state == m.BeamState.HIT)
+        assert (state[behind] == m.BeamState.UNKNOWN).all(), np.flatnonzero(state[behind] != m.BeamState.UNKNOWN)
+        ahead = beam(scan, 0.0)
+        assert state[ahead] == m.BeamState.REMEMBERED and abs(scan.dist[ahead] - 1500) < 60
     log = rig.log()
     assert "Traceback" not in log and log.count("dropped (intrinsics/rgbd_front") == 1  # logged once, then counted
     # the camera's last good model is kept: a good frame is fused at once, the wall where it is
@@ -208,11 +217,13 @@ def test_stamps_from_the_future_or_the_past_are_dropped_and_move_nothing(tmp_pat
         now = time.time_ns()
         stamps = [s.header.stampNs for s in rig.scans]
         assert max(stamps) <= now and min(stamps) > now - 60 * 10**9, (max(stamps) - now)
-        # the memory still learns: the camera stops; its wall is remembered in place, then expires
+        # the map still learns: the camera stops; its wall is remembered in place and, static, kept past MemoryTime
         scan = rig.scans[-1]
         assert scan.state[beam(scan, 0.0)] == m.BeamState.HIT
         assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.REMEMBERED, timeout=3)
-        assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.UNKNOWN, timeout=6)
+        time.sleep(3.5)
+        scan = rig.scans[-1]
+        assert scan.state[beam(scan, 0.0)] == m.BeamState.REMEMBERED and abs(scan.dist[beam(scan, 0.0)] - 1500) < 60
     finally:
         rig.close()
 

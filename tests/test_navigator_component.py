@@ -60,7 +60,7 @@ class Robot:
                 scan = m.TLaserData(header=m.THeader(stampNs=time.time_ns(), seq=seq, nodeId="robot"), angle=angle,
                                     dist=np.full(360, 4000.0, np.float32),
                                     state=np.full(360, m.BeamState.FREE, np.uint8),
-                                    near=np.full(360, 300.0, np.float32))
+                                    near=np.zeros(360, np.float32))
                 payload, attachment = codec.encode(scan)
                 pub.put(payload, attachment=attachment)
             time.sleep(0.05)

@@ -9,12 +9,13 @@ import math
 import numpy as np
 import pytest
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.robot import KinematicRobot, RobotState, Scan
 from rclaser.components.lib.scan import bin_centre_angles
 from rclaser.components.lib.world import load_world
 from rclaser.components.navigator.core import REACHED, Navigator, NavParams
 from rclaser.components.navigator.decision import Observation
-from rclaser.components.navigator.geometry import Footprint, ScanView
+from rclaser.components.navigator.geometry import ScanView
 from rclaser.components.navigator.rorm import Rorm, RormParams, orm_direction
 from rclaser.components.navigator.safety import (
     SafetyLimits,
@@ -40,12 +41,12 @@ ANGLES = bin_centre_angles(N, 2 * math.pi).astype(np.float64)
 FP = Footprint()
 
 
-def scan(dist: np.ndarray | float = 4000.0, state: np.ndarray | int = FREE, near: np.ndarray | float = 300.0,
-         free_near: np.ndarray | None = None) -> ScanView:
+def scan(dist: np.ndarray | float = 4000.0, state: np.ndarray | int = FREE, near: np.ndarray | float = 0.0
+         ) -> ScanView:
     d = np.broadcast_to(np.asarray(dist, np.float64), (N,)).copy()
     s = np.broadcast_to(np.asarray(state), (N,)).astype(np.uint8)
     nr = np.broadcast_to(np.asarray(near, np.float64), (N,)).copy()
-    return ScanView(ANGLES, d, s, nr, free_near, footprint=FP)
+    return ScanView(ANGLES, d, s, nr)
 
 
 def wall_ahead(at: float = 1000.0, half: float = 3000.0) -> np.ndarray:
@@ -83,12 +84,11 @@ def test_only_observed_floor_is_free():
     assert not all_free.known_free(2100 * np.sin(ANGLES), 2100 * np.cos(ANGLES)).any()
 
 
-def test_the_grid_reach_and_the_body_band():
-    v = scan(dist=3000.0, state=HIT, near=1500.0, free_near=np.full(N, 900.0))
-    r = np.array([280.0, 320.0, 800.0, 1200.0, 1600.0, 3100.0])
-    free = v.known_free(np.zeros_like(r), r)
-    assert free.tolist() == [True, True, True, False, True, False]  # band, grid, grid, gap, observed, past the hit
-    bare = scan(dist=3000.0, state=HIT, near=1500.0)  # nothing known near: not even the band
+def test_a_beam_is_free_from_its_near_limit_only_and_the_footprint_always():
+    v = scan(dist=3000.0, state=HIT, near=0.0)  # known free from the robot out (laserrgbd's local map)
+    r = np.array([100.0, 280.0, 1600.0, 2990.0, 3100.0])
+    assert v.known_free(np.zeros_like(r), r).tolist() == [True, True, True, True, False]
+    bare = scan(dist=3000.0, state=HIT, near=1500.0)  # a blind zone before 1500 mm: not even beside the body
     assert not bare.known_free(np.zeros(2), np.array([280.0, 800.0])).any()
     inside = bare.known_free(np.array([0.0]), np.array([200.0]), FP)  # where the robot stands
     assert inside.all()

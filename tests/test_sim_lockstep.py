@@ -339,7 +339,7 @@ def test_the_wander_never_drives_on_bad_or_unknown_beams():
                            state=np.full(360, m.BeamState.UNKNOWN, np.uint8), near=np.full(360, 4000.0, np.float32))
     assert wander_command(angles, clearance(unknown, unknown_clearance=400.0), **kw)[0] == 0.0
     free = m.TLaserData(angle=angles, dist=np.full(360, 4000.0, np.float32),
-                        state=np.full(360, m.BeamState.FREE, np.uint8), near=np.full(360, 300.0, np.float32))
+                        state=np.full(360, m.BeamState.FREE, np.uint8), near=np.zeros(360, np.float32))
     adv, rot, _ = wander_command(angles, clearance(free, unknown_clearance=400.0), **kw)
     assert adv > 0 and abs(rot) < 0.01  # all open: straight ahead, not circling
     with pytest.raises(ValueError):

@@ -312,26 +312,26 @@ def test_collides_arena_walls_pits_tables_and_walls():
     # a table: collision with the top's footprint even between the legs
     table = world_with(Table(x=0, z=1000, width=1200, depth=800))
     assert table.collides(0, 1000, 0) and table.collides(0, 350, 0) and not table.collides(0, 349, 0)
-    kinds = [f.kind for f in table.obstacle_footprints()]
+    kinds = [f.kind for f in table.obstacle_outlines()]
     assert kinds.count("table_leg") == 4 and kinds.count("table_top") == 1
-    legs = [f for f in table.obstacle_footprints() if f.kind == "table_leg"]
+    legs = [f for f in table.obstacle_outlines() if f.kind == "table_leg"]
     assert {tuple(np.round(f.points.mean(axis=0))) for f in legs} == {(-580, 620), (580, 620), (580, 1380),
                                                                        (-580, 1380)}
     wall = world_with(Wall(points=((-1000, 1000), (1000, 1000), (1000, 2000)), thickness=100))
     assert wall.collides(0, 700, 0) and not wall.collides(0, 699, 0)
     assert wall.collides(700, 1500, 0) and not wall.collides(699, 1500, 0)
-    footprints = wall.obstacle_footprints()
+    footprints = wall.obstacle_outlines()
     assert sum(isinstance(f, Polygon) for f in footprints) == 2 and sum(isinstance(f, Circle) for f in footprints) == 1
 
 
 def test_footprints_heights_and_rotation():
     box = Box(x=100, z=200, alpha=math.pi / 2, width=400, depth=100, height=300, y=50)
-    (fp,) = world_with(box).obstacle_footprints()
+    (fp,) = world_with(box).obstacle_outlines()
     assert (fp.y0, fp.y1) == (50, 350)
     # alpha = pi/2: the box's width (local X) lies along world -Z
     xs, zs = fp.points[:, 0], fp.points[:, 1]
     assert xs.max() - xs.min() == pytest.approx(100) and zs.max() - zs.min() == pytest.approx(400)
-    (pit,) = world_with(Pit(x=0, z=0, width=100, depth=100, pit_depth=300)).obstacle_footprints()
+    (pit,) = world_with(Pit(x=0, z=0, width=100, depth=100, pit_depth=300)).obstacle_outlines()
     assert (pit.kind, pit.y0, pit.y1) == ("pit", -300, 0)
 
 

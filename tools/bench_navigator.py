@@ -86,7 +86,7 @@ def bench_navigator(*, world: str = "arena5x5", repeat: int = 3) -> dict:
         for _ in range(repeat):
             alg = make()
             for t, st, scan, goal in cycles:
-                view = ScanView.of(scan, footprint=nav_params.footprint)
+                view = ScanView.of(scan)
                 obs = Observation(t_s=t, pose=st.pose, adv=st.adv, rot=st.rot, view=view, target=goal,
                                   footprint=nav_params.footprint, max_adv=nav_params.max_adv,
                                   max_rot=nav_params.max_rot,

@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.world import WorldError, load_world
 from rclaser.components.lib.world.caster import Scene, cast_rays
 from rclaser.components.lib.world.picture import top_down_png
-from rclaser.components.navigator.geometry import Footprint
 from rclaser.components.runtime import ConfigError
 from rclaser.components.runtime.conf import load_conf
 from rclaser.components.runtime.deployment import DeploymentError
@@ -41,7 +41,7 @@ CLEARANCE_EVERY_S = 0.5
 
 
 def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, goals: int, nav_conf: str | None,
-          width: int = 160, height: int = 120, rate: float = 10.0) -> Lockstep:
+          width: int = 160, height: int = 160, rate: float = 10.0) -> Lockstep:
     """The lockstep robot of an experiment."""
     period = max(1, int(round(1000 / rate)))
     comps: dict[str, dict] = {
@@ -59,8 +59,7 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     if sensor == "laser":
         exclude = ["camera-*"]
         settings["InnerModelPath"] = str(LASER_INNERMODEL)
-        comps["laserrgbd"] = {"RGBDProxies": "", "LaserProxy1": "laser-sim", "LaserID1": "laser", "MemoryTime": 0,
-                              "FreeSpaceTime": 0, "StartFreeRadius": 0, "MinRange": 100}
+        comps["laserrgbd"] = {"RGBDProxies": "", "LaserProxy1": "laser-sim", "LaserID1": "laser", "MinRange": 100}
     ls = Lockstep.from_deployment(deployment, folder=folder, settings=settings,
                                   camera_size=(width, height) if sensor == "rgbd" else None, components=comps,
                                   exclude=exclude)

@@ -1,11 +1,10 @@
 """camerargbd-sim: one simulated RGBD camera as a RoboComp CameraRGBDSimple component.
 
-Every Period ms it ray-casts the world (``lib/world/caster.py``) at the camera's pose -- the
-robot's true pose from the simulator's ground-truth stream composed with the InnerModel's
-robot -> camera transform -- with the people where the ground truth puts them, and
-publishes the depth (uint16 mm) and a simple colour image stamped with that ground
-truth's time. Size and focal length are the InnerModel ``rgbd`` node's. Without fresh
-ground truth (simulator gone) it publishes nothing: a stale world is never sent as new.
+Every Period ms it ray-casts the world (``lib/world/caster.py``) at the camera's pose (the robot's true pose from
+the simulator's ground truth composed with the InnerModel's robot -> camera transform), with the people where the
+ground truth puts them and the robot's own body (its collide planes, ``lib/robot_body.py``) where the robot stands,
+and publishes the depth (uint16 mm) and a simple colour image stamped with that ground truth's time. Without fresh
+ground truth it publishes nothing: a stale world is never sent as new.
 """
 
 from __future__ import annotations
@@ -17,8 +16,9 @@ import numpy as np
 
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
+from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
-from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, colour_image, to_depth16
+from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, body_rows, colour_image, to_depth16
 from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.components.runtime.joints import JOINT_PARAMS, follow_joints
@@ -83,6 +83,8 @@ class CameraRGBDSim(Worker):
         self.model = camera_of(cfg)
         self.im, self.robot_id = robot_of(cfg)
         follow_joints(self, self.im, cfg["JointMotorProxy"])
+        self.body = robot_body(self.im, self.robot_id)
+        self.body_boxes = [(b.x0, b.x1, b.y0, b.y1, b.z0, b.z1) for b in self.body.boxes]
         self.caster = DepthCaster(self.model, min_depth=cfg["MinDepth"], max_depth=cfg["MaxDepth"])
         self.caster.cast(self.scene, np.eye(4), with_ids=False)  # compile (or load) the loops now, not on frame 1
         self.noise = DepthNoise(sigma_per_m2=cfg["NoiseSigma"], edge_dropout=cfg["EdgeDropout"],
@@ -91,9 +93,9 @@ class CameraRGBDSim(Worker):
         self.truth = GroundTruthFollower(self)
         self.camera = CameraRGBDServant.of_conf(self.rt, camera_id=cfg["CameraID"], publish_image=cfg["PublishImage"])
         mdl = self.model
-        self.log.info("camera %s %dx%d focal %.1f px, depth %g-%g mm, every %d ms, following %s", cfg["CameraID"],
-                      mdl.width, mdl.height, mdl.fx, cfg["MinDepth"], cfg["MaxDepth"], cfg["Period"],
-                      cfg["SimulatorProxy"])
+        self.log.info("camera %s %dx%d focal %.1f px, depth %g-%g mm, every %d ms, following %s; the robot's %s",
+                      cfg["CameraID"], mdl.width, mdl.height, mdl.fx, cfg["MinDepth"], cfg["MaxDepth"], cfg["Period"],
+                      cfg["SimulatorProxy"], self.body.describe())
 
     def compute(self) -> None:
         """Render and publish one frame from the newest ground truth (nothing if it is stale)."""
@@ -101,8 +103,9 @@ class CameraRGBDSim(Worker):
         if truth is None:
             return
         robot_from_camera = self.im.transformation_matrix(self.robot_id, self.cfg["CameraID"])  # joints may move
+        body = body_rows(self.body_boxes, (truth.robotX, truth.robotZ, truth.robotAlpha))
         depth, ids = self.caster.cast(self.scene, world_from_sensor(truth, robot_from_camera), **people_of(truth),
-                                      with_ids=self.cfg["PublishImage"])
+                                      with_ids=self.cfg["PublishImage"], body=body)
         if self.noise is not None:
             depth = self.noise.apply(depth, self.rng)
         stamp = truth.header.stampNs

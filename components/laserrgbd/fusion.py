@@ -42,12 +42,18 @@ from . import kernel
 TWO_PI = 2.0 * math.pi
 
 
+#: the robot's own body as the fusion removes it: (half width, half depth, top) mm in the base frame -- the footprint's
+#: box grown by a margin, up to the body's top plus it
+Body = tuple[float, float, float]
+
+
 @dataclass(frozen=True, kw_only=True)
 class ScanSpec:
     """Geometry of the scan (the paper's Table I): lengths in mm, angles in rad.
 
     An obstacle is a point with min_height <= y <= max_height, or y < min_height_neg (a
-    hole), at planar range min_range <= r <= max_range. fov within 1e-3 of 2*pi is 2*pi.
+    hole), at planar range min_range <= r <= max_range, outside the robot's ``body`` (None: no body).
+    fov within 1e-3 of 2*pi is 2*pi.
     """
 
     laser_size: int = 360
@@ -57,6 +63,7 @@ class ScanSpec:
     min_height: float = 100.0
     max_height: float = 1800.0
     min_height_neg: float = -100.0
+    body: Body | None = None
 
     def __post_init__(self) -> None:
         if self.laser_size <= 0:
@@ -160,7 +167,8 @@ class CameraProjector:
     """Bins one camera's depth images into beams, for a fixed pose and intrinsics.
 
     base_from_camera: (4, 4) maps camera coordinates (X right, Y up, Z forward, mm) to
-    LaserBaseID coordinates. decimation n: every n-th row and column (0 and 1: all).
+    LaserBaseID coordinates. decimation n: every n-th row and column (0 and 1: all). The spec's body: the robot's
+    own points, which count nothing.
     """
 
     def __init__(self, *, spec: ScanSpec, camera: PinholeCamera, base_from_camera: np.ndarray,
@@ -178,8 +186,10 @@ class CameraProjector:
         self._t = T[:3, 3].astype(np.float32)
         self._factor: float | None = None
         b = self.binner
+        self.body = spec.body
+        hw, hd, top = spec.body if spec.body is not None else (-1.0, -1.0, -1.0)
         self._limits = np.array([spec.min_height, spec.max_height, spec.min_height_neg, b.min_r2, b.half,
-                                 b.inv_width, b.max_r2], np.float32)
+                                 b.inv_width, b.max_r2, hw, hd, top], np.float32)
         n = spec.laser_size  # out of the FOV: bin N; on the full circle a = +pi (rounded) is beam N-1
         below, above = (0, n - 1) if spec.full_circle else (n, n)
         self._bins = np.array([n, below, above, b.stride, 3 * b.stride], np.int32)  # the last: the dump bin
@@ -258,14 +268,19 @@ class CameraProjector:
         label[(y >= spec.min_height) & (y <= spec.max_height)] = PIXEL_CLASSES.index("obstacle")
         label[y < spec.min_height_neg] = PIXEL_CLASSES.index("hole")
         label[r2 > self.binner.max_r2] = PIXEL_CLASSES.index("out of range")
-        label[r2 < self.binner.min_r2] = PIXEL_CLASSES.index("body")
+        body = r2 < self.binner.min_r2
+        if self.body is not None:
+            hw, hd, top = self.body
+            body |= (np.abs(x) <= hw) & (np.abs(z) <= hd) & (y <= top)
+        label[body] = PIXEL_CLASSES.index("body")
         label[idx == spec.laser_size] = PIXEL_CLASSES.index("outside FOV")
         label[invalid] = PIXEL_CLASSES.index("no data")
         return label.reshape(self.shape)
 
 
 #: labels of CameraProjector.classify, by value: what each pixel counts for (obstacle and hole: a hit;
-#: floor: observed free space; ceiling, out of range (beyond MaxRange), body (nearer than MinRange),
+#: floor: observed free space; ceiling, out of range (beyond MaxRange), body (the robot itself: inside its footprint's
+#: box, or nearer than MinRange),
 #: outside FOV and no data: nothing)
 PIXEL_CLASSES = ("no data", "obstacle", "hole", "floor", "ceiling", "out of range", "body", "outside FOV")
 
@@ -318,6 +333,9 @@ def points_partial(points: np.ndarray, *, spec: ScanSpec, obstacle: np.ndarray |
     pts = np.asarray(points, np.float64).reshape(-1, 3)
     valid = np.isfinite(pts).all(axis=1)
     x, y, z = (np.where(valid, pts[:, i], 0.0) for i in range(3))
+    if spec.body is not None:  # the robot's own points count nothing
+        hw, hd, top = spec.body
+        valid &= ~((np.abs(x) <= hw) & (np.abs(z) <= hd) & (y <= top))
     if height_filter:
         obst = valid & (((y >= spec.min_height) & (y <= spec.max_height)) | (y < spec.min_height_neg))
         floor = valid & (y >= spec.min_height_neg) & (y < spec.min_height)

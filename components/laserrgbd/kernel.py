@@ -12,7 +12,8 @@ Per row of sampled pixels, two loops over row-sized buffers that stay in L1:
    bin stride + i with key -r^2 (the nearest obstacle); a floor point (MinHeightNeg <= y <
    MinHeight, in range) updates bin i with r^2 (the farthest observed floor) and bin
    2 stride + i with -r^2 (the nearest observed floor); every other pixel (no depth, the
-   robot's body, ceiling, beyond MaxRange) goes to a dump bin, twice.
+   robot's body -- inside its footprint's box, or nearer than MinRange --, ceiling, beyond MaxRange) goes to a dump
+   bin, twice.
 2. scalar: acc[bin] = max(acc[bin], key), two updates per pixel. Consecutive pixels mostly
    share a bin, so each update would wait for the previous store; alternate pixels go to
    LANES interleaved copies of the accumulator, merged by ``finish``.
@@ -90,7 +91,7 @@ def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarr
                   rowx: np.ndarray, rowy: np.ndarray, rowz: np.ndarray, t: np.ndarray, limits: np.ndarray,
                   bins: np.ndarray, acc: np.ndarray) -> None:
     min_h, max_h, min_neg, min_r2, half, inv_w = limits[0], limits[1], limits[2], limits[3], limits[4], limits[5]
-    max_r2 = limits[6]
+    max_r2, body_hw, body_hd, body_top = limits[6], limits[7], limits[8], limits[9]
     n, below, above, stride, dump = bins[0], bins[1], bins[2], bins[3], bins[4]
     tx, ty, tz = t[0], t[1], t[2]
     ncol = colx.shape[0]
@@ -122,7 +123,8 @@ def _bin_image_py(depth: np.ndarray, step: int, colx: np.ndarray, coly: np.ndarr
             i = np.int32(math.floor((_atan2_f32(x, z) + half) * inv_w))
             i = below if i < 0 else i
             i = above if i >= n else i
-            in_range = (r2 >= min_r2) & (r2 <= max_r2) & (raw != 0)
+            body = (abs(x) <= body_hw) & (abs(z) <= body_hd) & (y <= body_top)
+            in_range = (r2 >= min_r2) & (r2 <= max_r2) & (raw != 0) & ~body
             candidate = ((y >= min_h) & (y <= max_h) | (y < min_neg)) & in_range
             floor = (y >= min_neg) & (y < min_h) & in_range
             i1 = i + stride if candidate else i
@@ -144,7 +146,9 @@ def bin_image(depth: np.ndarray, step: int, col: tuple[np.ndarray, ...], row: tu
     depth: (H, W) uint16 C-contiguous raw units (0 = no data); col: (colx, coly, colz) (W',)
     and row: (rowx, rowy, rowz) (H',) float32, the base-frame ray per raw unit of pixel (u, v)
     is col[:][u] + row[:][v]; t: (3,) float32 camera origin in the base frame, mm.
-    limits: float32 (min_height, max_height, min_height_neg, min_range^2, fov/2, N/fov, max_range^2).
+    limits: float32 (min_height, max_height, min_height_neg, min_range^2, fov/2, N/fov, max_range^2, body half width,
+    body half depth, body top): a point inside the body's box (|x| <= hw, |z| <= hd, y <= top; hw < 0: no body)
+    is the robot itself and counts nothing.
     bins: int32 (N, beam of angles below the FOV, beam of angles at or above N, stride, dump = 3 stride);
     acc: ((dump + 1) * LANES,) float32 accumulator, bin b of lane l at b * LANES + l, updated in place.
     """
@@ -180,6 +184,6 @@ def warm_up() -> None:
     f = np.zeros(2, np.float32)
     depth = np.zeros((1, 2), np.uint16)
     depth.setflags(write=False)  # frames decoded from messages are read-only; the signature accepts both
-    bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.zeros(7, np.float32),
+    bin_image(depth, 1, (f, f, f), (f[:1], f[:1], f[:1]), np.zeros(3, np.float32), np.full(10, -1.0, np.float32),
               np.array([1, 0, 0, 2, 6], np.int32), np.zeros(7 * LANES, np.float32))
     finish(np.zeros(7 * LANES, np.float32), n=1, stride=2)

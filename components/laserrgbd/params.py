@@ -12,10 +12,18 @@ from pathlib import Path
 from typing import Any
 
 from innermodel import InnerModel, InnerModelError
+from rclaser.components.lib.robot_body import RobotBody, robot_body
 from rclaser.components.lib.servants import REMOTE_SCAN_PARAM
 from rclaser.components.runtime.conf import Config, Param
 
-from .fusion import TWO_PI, ScanSpec
+from .fusion import TWO_PI, Body, ScanSpec
+from .localmap import MapSpec
+
+#: keys this component no longer has, and what replaced them (a .conf naming one is told so)
+REMOVED_KEYS: dict[str, str] = {
+    "FreeSpaceTime": "the local map replaced the free-space grid: free knowledge no longer expires with time, it is "
+                     "invaded from where something could come unseen (MaxObstacleSpeed)",
+}
 
 PARAMS: tuple[Param, ...] = (
     Param("InnerModelPath", "path", required=True, help="RoboComp InnerModel XML (relative to this .conf)"),
@@ -26,7 +34,8 @@ PARAMS: tuple[Param, ...] = (
     Param("MaxHeight", "float", 1800.0, "highest obstacle height, mm", editable=True),
     Param("MinHeightNeg", "float", -100.0, "below this height a point is a hole (negative obstacle), mm",
           editable=True),
-    Param("MinRange", "float", 100.0, "nearer points are the robot's own body, mm", min=0, editable=True),
+    Param("MinRange", "float", 100.0, "nearer points count nothing, mm (the robot's own body is removed by its "
+          "footprint: BodyMargin)", min=0, editable=True),
     Param("MaxRange", "float", 4000.0, "farther points are not obstacles; empty beams report it, mm", min=0,
           editable=True),
     Param("DepthStream", "str", "pushDepth", "the cameras' stream fused: pushDepth (full frames: on their host, "
@@ -58,13 +67,22 @@ PARAMS: tuple[Param, ...] = (
           editable=True),
     Param("MotionCompensation", "bool", False, "move each camera's points to the scan's time with odometry "
           "(only sources whose clock is within 10 ms of this host's)"),
-    Param("MemoryTime", "int", 0, "keep obstacles seen in the last MemoryTime ms: they fill unobserved beams and "
-          "blind zones (0: off)", min=0, max=60000, editable=True),
-    Param("FreeSpaceTime", "int", 0, "keep floor seen free in the last FreeSpaceTime ms (a rolling grid in the "
-          "odometry frame): a blind zone seen free before is known free (0: off)", min=0, max=60000, editable=True),
-    Param("StartFreeRadius", "float", 0.0, "at start-up the disc of this radius (mm) around the robot is taken as "
-          "free until seen otherwise (the robot was put down in open space); 0: assume nothing", min=0,
-          max=10000),
+    Param("MemoryTime", "int", 3000, "the local map keeps the marks of an obstacle seen to move where no camera sees "
+          "them for this long, ms, then they are unknown (not free); static obstacles stay", min=0, max=600000,
+          editable=True),
+    Param("StartFreeRadius", "float", 0.0, "a start-up assumption, logged: the disc of this radius (mm) around the "
+          "robot taken as free until seen otherwise (the robot was put down in open space; its body hides the floor "
+          "right beside it); 0: assume nothing", min=0, max=10000),
+    Param("BodyMargin", "float", 30.0, "the robot's body (its InnerModel's collide planes under LaserBaseID) grown by "
+          "this, mm: its own points count nothing", min=0, max=500),
+    Param("LocalMapSize", "float", 8000.0, "side of the square local map around the robot, mm", min=1000,
+          max=40000),
+    Param("LocalMapResolution", "float", 50.0, "cell side of the local map, mm", min=10, max=500),
+    Param("LocalMapRate", "float", 5.0, "pushLocalMap per second (0: not published; getLocalMap still answers)",
+          min=0, max=50, editable=True),
+    Param("MaxObstacleSpeed", "float", 2000.0, "how fast something unseen may come, mm/s: known-free space is "
+          "invaded at this speed from unknown space and from obstacles seen to move, through cells no camera sees",
+          min=0, max=20000, editable=True),
     Param("OverlayRate", "float", 0.0, "per-camera debugging overlay images per second (0: off)", min=0, max=30,
           editable=True),
 )
@@ -86,6 +104,8 @@ class LaserRGBDSettings:
     innermodel: InnerModel
     base_id: str
     decimation: int
+    body: RobotBody
+    map_spec: MapSpec
     cameras: list[InputSpec] = field(default_factory=list)
     lasers: list[InputSpec] = field(default_factory=list)
     point_sensors: list[InputSpec] = field(default_factory=list)
@@ -109,24 +129,41 @@ def scan_spec_problem(values: Mapping[str, Any]) -> tuple[str, str] | None:
     return None
 
 
-def spec_of(values: Mapping[str, Any]) -> ScanSpec:
-    """The ScanSpec of SPEC_KEYS values (LaserSize beams, FOV rad, heights and ranges mm); ValueError
-    naming the key when they are impossible (MinHeight > MaxHeight, MinRange >= MaxRange, a FOV outside
-    (0, 2*pi])."""
+def spec_of(values: Mapping[str, Any], *, body: Body | None = None) -> ScanSpec:
+    """The ScanSpec of SPEC_KEYS values (LaserSize beams, FOV rad, heights and ranges mm) and the robot's ``body``;
+    ValueError naming the key when they are impossible (MinHeight > MaxHeight, MinRange >= MaxRange, a FOV
+    outside (0, 2*pi])."""
     problem = scan_spec_problem(values)
     if problem is not None:
         raise ValueError(problem[1])
     return ScanSpec(laser_size=values["LaserSize"], fov=values["FOV"], min_range=values["MinRange"],
                     max_range=values["MaxRange"], min_height=values["MinHeight"], max_height=values["MaxHeight"],
-                    min_height_neg=values["MinHeightNeg"])
+                    min_height_neg=values["MinHeightNeg"], body=body)
 
 
-def scan_spec(cfg: Config) -> ScanSpec:
+def body_box(body: RobotBody, margin: float) -> Body:
+    """The box the fusion removes as the robot itself: the footprint grown by ``margin`` mm, up to the body's top
+    plus it."""
+    fp = body.footprint
+    return (fp.width / 2 + margin, fp.depth / 2 + margin, body.height + margin)
+
+
+def map_spec(values: Mapping[str, Any], body: RobotBody) -> MapSpec:
+    """The local map's spec from the keys (LocalMap*, heights, MaxRange, MaxObstacleSpeed, MemoryTime, BodyMargin)
+    and the robot's body."""
+    return MapSpec(size=values["LocalMapSize"], resolution=values["LocalMapResolution"],
+                   min_height=values["MinHeight"], max_height=values["MaxHeight"],
+                   min_height_neg=values["MinHeightNeg"], max_range=values["MaxRange"], robot_height=body.height,
+                   footprint=body.footprint, body_margin=values["BodyMargin"],
+                   max_obstacle_speed=values["MaxObstacleSpeed"], memory_s=values["MemoryTime"] / 1000.0)
+
+
+def scan_spec(cfg: Config, *, body: Body | None = None) -> ScanSpec:
     """The ScanSpec of a checked config; ConfigError at the offending key."""
     problem = scan_spec_problem(cfg.values)
     if problem is not None:
         raise cfg.error(*problem)
-    return spec_of(cfg.values)
+    return spec_of(cfg.values, body=body)
 
 
 def _pairs(cfg: Config, proxy: str, node: str) -> list[InputSpec]:
@@ -139,8 +176,9 @@ def _pairs(cfg: Config, proxy: str, node: str) -> list[InputSpec]:
 
 
 def load_settings(cfg: Config) -> LaserRGBDSettings:
-    """Cross-check the keys and load the InnerModel; ConfigError naming the key."""
-    spec = scan_spec(cfg)
+    """Cross-check the keys and load the InnerModel (with the robot's body: its collide planes under LaserBaseID);
+    ConfigError naming the key."""
+    scan_spec(cfg)  # the geometry's own checks first
     path = cfg["InnerModelPath"]
     if not Path(path).is_file():
         raise cfg.error("InnerModelPath", f"no such InnerModel file {path}")
@@ -151,6 +189,11 @@ def load_settings(cfg: Config) -> LaserRGBDSettings:
     base = cfg["LaserBaseID"]
     if base not in im:
         raise cfg.error("LaserBaseID", f"{base!r} is not a node of {path}")
+    try:
+        body = robot_body(im, base)
+    except InnerModelError as exc:
+        raise cfg.error("InnerModelPath", str(exc)) from None
+    spec = scan_spec(cfg, body=body_box(body, cfg["BodyMargin"]))
     cameras = _pairs(cfg, "RGBDProxy", "RGBDID")
     if cfg["RGBDNumber"] and cfg["RGBDNumber"] != len(cameras):
         raise cfg.error("RGBDNumber", f"RGBDNumber = {cfg['RGBDNumber']} but {len(cameras)} RGBDProxyN are given")
@@ -170,6 +213,7 @@ def load_settings(cfg: Config) -> LaserRGBDSettings:
         if item.node_id not in im:
             raise cfg.error(key, f"{item.node_id!r} is not a node of {path}")
     return LaserRGBDSettings(spec=spec, innermodel=im, base_id=base, decimation=cfg["DecimationLevel"],
+                             body=body, map_spec=map_spec(cfg.values, body),
                              cameras=cameras, lasers=lasers, point_sensors=points,
                              auto_pattern=cfg["RGBDProxies"], odometry=cfg["DifferentialRobotProxy"] or
                              cfg["OmniRobotProxy"])

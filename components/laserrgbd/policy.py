@@ -1,63 +1,46 @@
-"""laserrgbd's publication policy, pure: when a scan is due, which sources count, and what the scan
-holds -- freshness, the rate cap, motion compensation, the laser memory, the free-space grid. No
-I/O and no clock: times come in as arguments (this host's monotonic seconds for arrivals, this
-host's wall-clock ns for everything stamped), so the same rules run live, in lockstep and in unit
-tests, and the shell (``worker.py``) only calls them.
-
-- **Freshness.** A source counts while its newest accepted message arrived within
-  ``max_frame_age_s`` (this host's clock, so laptops whose clocks differ still work).
-- **Rate.** At most ``publish_rate`` scans a second (0: one per new message); a scan held back is
-  ``pending`` and goes out at the next chance. ``stale_due`` says when compute() must publish
-  without a new message (stale sources must turn unknown).
-- **Stamp.** The oldest contributing capture time, in this host's clock (each source's stamps are
-  corrected by its measured clock offset; a stamp that cannot be true never got this far); with
-  motion compensation the newest, every camera's points moved there with odometry -- but only
-  cameras whose clock, and the odometry's, are within 10 ms of this host's (``Source.same_clock``);
-  the others are fused as captured, and ``problems`` says so.
-- **Blind zones.** Each beam says from where it was observed (``near``). The memory reports an
-  obstacle nearer than that (or in a beam observed not at all); the free-space grid shows a blind
-  zone free when the floor there was seen free lately and nothing since.
-- **Memory and grid** learn from one scan per 100 ms at most (the memory's hits from one scan with
-  hits per 100 ms, so an empty scan never blocks the only sighting), on this host's clock.
-- **Isolation.** A source whose recompute fails is left out of this scan and reported in
-  ``problems``; no source's failure stops the others or the publication.
+"""laserrgbd's publication policy, pure: when a scan is due, which sources count, what the local map learns from
+each input, and what the scan holds. No I/O and no clock: times come in as arguments (this host's monotonic
+seconds for arrivals, this host's wall-clock ns for everything stamped), so the same rules run live, in lockstep and
+in unit tests; the shell (``worker.py``) only calls them. The rules, one by one, are the docstrings of
+``ScanPolicy``'s methods.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.odometry import OdometryBuffer
 from rclaser.components.lib.pose import Pose, relative
 from rclaser.interfaces import messages as m
 
 from .clocks import StreamClock
-from .freespace import FreeSpaceGrid
 from .fusion import BeamPartial, ScanSpec, combine
-from .memory import LaserMemory
-from .sources import CameraSource, Source
+from .localmap import LocalMap, MapSpec
+from .sources import CameraSource, LaserSource, PointsSource, Source
 
-#: a remembered obstacle is reported in an observed beam only when nearer than its near limit by this, mm (the
-#: very obstacle seen now, remembered a scan ago, is not "in the blind zone")
-BLIND_MARGIN = 50.0
-#: the laser memory and the free-space grid learn from one scan per this many ns at most
-MEMORY_LEARN_NS = 100_000_000
+#: the local map's tick (its fronts, its moving obstacles, its columns) runs at most this often, s
+TICK_EVERY_S = 0.05
+#: an odometry step beyond what a base can drive (mm, rad, beyond MAX_BASE_SPEED (mm/s, rad/s) times the time between
+#: poses) is a jump: the base restarted and reset its odometry
+ODOMETRY_JUMP_MM, ODOMETRY_JUMP_RAD = 300.0, 0.5
+MAX_BASE_SPEED = (3000.0, 6.0)
 
 
 @dataclass(frozen=True, kw_only=True)
 class Rules:
     """The keys the policy follows: MaxFrameAge (s here), PublishRate (scans/s, 0 = every message),
-    MotionCompensation, MemoryTime (ms, 0 = off), FreeSpaceTime (ms, 0 = off), StartFreeRadius (mm)."""
+    MotionCompensation, StartFreeRadius (mm, the start-up assumption; 0: none), LocalMapRate (maps/s, 0: none)."""
 
     max_frame_age_s: float = 0.2
     publish_rate: float = 0.0
     motion_compensation: bool = False
-    memory_ms: int = 0
-    free_space_ms: int = 0
     start_free_radius: float = 0.0
+    map_rate: float = 5.0
 
 
 @dataclass
@@ -70,74 +53,123 @@ class OdometrySource:
 
 
 class ScanPolicy:
-    """Decides when laserrgbd publishes and builds each scan from its sources' cached partials."""
+    """Decides when laserrgbd publishes, feeds the local map, and builds each scan from its sources' cached
+    partials and the map. ``epoch_ns``: the wall-clock ns the map's times (s) count from."""
 
-    def __init__(self, *, spec: ScanSpec, base_id: str, rules: Rules) -> None:
+    def __init__(self, *, spec: ScanSpec, base_id: str, rules: Rules, map_spec: MapSpec | None = None) -> None:
         self.spec, self.base_id = spec, base_id
         self.angles = spec.angles()
         self.odometry = OdometrySource(OdometryBuffer())
-        self.memory = LaserMemory(spec=spec, memory_ms=rules.memory_ms)
-        self.grid: FreeSpaceGrid | None = None
         self.rules = rules
-        self.follow(rules)
-        self._assumed = False
-        self.memory_learned_ns = self.memory_forgot_ns = self.grid_learned_ns = -MEMORY_LEARN_NS
+        self.map = LocalMap(map_spec or MapSpec(min_height=spec.min_height, max_height=spec.max_height,
+                                                min_height_neg=spec.min_height_neg, max_range=spec.max_range))
+        self.epoch_ns: int | None = None
+        self.ticked_s = -math.inf
+        self.assumed: int | None = None  #: the columns the start-up assumption took as free (None: not yet)
         self.published_at = -np.inf
+        self.map_published_at = -np.inf
         self.pending = False
         #: what went wrong since the shell last looked: (drop reason, detail); the shell counts and logs them
         self.problems: list[tuple[str, str]] = []
 
+    # ------------------------------------------------------------------ configuration
     def follow(self, rules: Rules) -> None:
         """Editable parameters changed."""
         self.rules = rules
-        self.memory.memory_ns = rules.memory_ms * 1_000_000
-        if rules.free_space_ms or rules.start_free_radius:
-            if self.grid is None:
-                self.grid = FreeSpaceGrid(keep_ms=rules.free_space_ms)
-            self.grid.keep_ns = rules.free_space_ms * 1_000_000
-        else:
-            self.grid = None
 
-    def use_spec(self, spec: ScanSpec, *, band_changed: bool = False) -> list[str]:
-        """Build scans of a new geometry from now on (beam count, FOV, ranges mm, height band mm). The laser
-        memory keeps its points (odometry frame) and bins them into the new beams; with ``band_changed``
-        (what counts as an obstacle or as floor changed) the memory and the grid's floor seen free, learnt
-        under the old band, are forgotten. Returns what was reset, for the log."""
+    def follow_map(self, spec: MapSpec) -> None:
+        """The map's editable rules changed (MaxObstacleSpeed, MemoryTime): from now on (its geometry stays)."""
+        self.map.spec = replace(self.map.spec, max_obstacle_speed=spec.max_obstacle_speed, memory_s=spec.memory_s)
+
+    def use_spec(self, spec: ScanSpec, *, band_changed: bool = False, map_spec: MapSpec | None = None) -> list[str]:
+        """Build scans of a new geometry from now on (beam count, FOV, ranges mm, height band mm). With
+        ``band_changed`` (what counts as an obstacle or as floor changed) the local map, learnt under the old band,
+        starts afresh (``map_spec``: its new geometry). Returns what was reset, for the log."""
         self.spec, self.angles = spec, spec.angles()
-        self.memory.use_spec(spec)
-        reset = []
         if band_changed:
-            if len(self.memory):
-                reset.append(f"laser memory cleared ({len(self.memory)} points learnt under the old height band)")
-            self.memory.clear()
-            reset += self.forget_observed_free("learnt under the old height band")
-        return reset
+            return self.reset_map(map_spec or replace(self.map.spec, min_height=spec.min_height,
+                                                      max_height=spec.max_height, min_height_neg=spec.min_height_neg,
+                                                      max_range=spec.max_range), "learnt under the old height band")
+        return []
 
-    def forget_observed_free(self, why: str) -> list[str]:
-        """Forget the free-space grid's floor seen free (``why``: for the log); its start-up disc and its
-        obstacle marks stay. Returns what was reset, for the log."""
-        if self.grid is None:
-            return []
-        cells = self.grid.forget_observed()
-        return [f"free-space grid: {cells} cells of floor seen free forgotten ({why})"] if cells else []
+    def reset_map(self, spec: MapSpec, why: str) -> list[str]:
+        """Start the local map afresh (its cameras kept), ``why`` for the log; returns what was reset."""
+        known = int((self.map.state != 255).sum())
+        cameras = self.map.cameras
+        self.map = LocalMap(spec)
+        for node, cam in cameras.items():
+            self.map.add_camera(node, camera=cam.camera, robot_from_camera=cam.robot_from_camera,
+                                min_depth=cam.min_depth, max_depth=cam.max_depth)
+        return [f"local map cleared ({known} columns known, {why})"] if known else []
 
-    def add_odometry(self, stamp_ns: int, pose: Pose, *, clock: StreamClock | None = None) -> None:
+    def add_odometry(self, stamp_ns: int, pose: Pose, *, clock: StreamClock | None = None) -> list[str]:
         """A base pose at a stamp of this host's clock (x, z mm, alpha rad, odometry frame); ``clock``: the base's
-        stream clock as measured (None: keep the one it has, by default this host's)."""
-        first = not len(self.odometry.buffer)
-        self.odometry.buffer.add(stamp_ns, pose)
+        stream clock as measured (None: keep the one it has, by default this host's).
+
+        The local map lives in the odometry frame: what it learnt before the first pose (taken at the origin) or
+        before a jump no base can drive (a base restarted, its odometry reset: more than ODOMETRY_JUMP_MM or
+        ODOMETRY_JUMP_RAD faster than MAX_BASE_SPEED allows) would stand in the wrong place, so it starts afresh.
+        Returns what was reset, for the log."""
+        buf = self.odometry.buffer
+        last = buf.latest()
+        reset: list[str] = []
+        if last is None:
+            if self.map.cameras and self.epoch_ns is not None:
+                reset = self.reset_map(self.map.spec, "learnt before the base's first odometry")
+                self.assumed = None  # the start-up assumption, around where the robot really is
+        else:
+            (t0, p0) = last
+            dt = max((stamp_ns - t0) / 1e9, 0.0)
+            moved = math.hypot(pose[0] - p0[0], pose[1] - p0[1])
+            turned = abs(math.remainder(pose[2] - p0[2], 2 * math.pi))
+            if moved > ODOMETRY_JUMP_MM + MAX_BASE_SPEED[0] * dt or turned > ODOMETRY_JUMP_RAD + MAX_BASE_SPEED[1] * dt:
+                buf.clear()
+                reset = self.reset_map(self.map.spec, f"the odometry jumped {moved:.0f} mm, {turned:.2f} rad in "
+                                                      f"{dt * 1000:.0f} ms")
+        buf.add(stamp_ns, pose)
         if clock is not None:
             self.odometry.clock = clock
-        if first:
-            self.assume_start(pose)  # the robot's start, in the odometry frame
+        return reset
 
-    def assume_start(self, pose: Pose = (0.0, 0.0, 0.0)) -> None:
-        """Take the StartFreeRadius disc around the robot's start ``pose`` as free (once: at the first
-        odometry, or at start-up for a laserrgbd with no odometry, whose robot stands at the origin)."""
-        if self.grid is not None and self.rules.start_free_radius and not self._assumed:
-            self.grid.assume_free(pose, self.rules.start_free_radius)
-            self._assumed = True
+    def pose_at(self, stamp_ns: int) -> Pose:
+        """The robot's odometry pose at a stamp of this host's clock (the origin without odometry)."""
+        return self.odometry.buffer.pose_at(stamp_ns) or (0.0, 0.0, 0.0)
 
+    def _t(self, stamp_ns: int) -> float:
+        """A stamp (this host's wall clock, ns) as the map's time, s."""
+        if self.epoch_ns is None:
+            self.epoch_ns = int(stamp_ns)
+        return (int(stamp_ns) - self.epoch_ns) / 1e9
+
+    # ------------------------------------------------------------------ the map learns
+    def observe(self, src: Source) -> None:
+        """Teach the local map the source's latest message, once, when it is accepted: a camera's frame (taken at
+        the robot's pose at its capture), a laser's readings (only their slice), a point sensor's points. A
+        failure is this source's problem, never the others'."""
+        pose = self.pose_at(src.capture_ns)
+        t = self._t(src.capture_ns)
+        try:
+            if isinstance(src, CameraSource) and src.last_depth is not None and src.projector is not None:
+                known = self.map.cameras.get(src.node_id)
+                if known is None or not np.array_equal(known.robot_from_camera, src.projector.base_from_camera) \
+                        or known.camera != src.projector.camera:  # a new camera, pose (joints, reload) or size
+                    self.map.add_camera(src.node_id, camera=src.projector.camera,
+                                        robot_from_camera=src.projector.base_from_camera)
+                self.map.camera_frame(src.node_id, src.last_depth.array(), depth_factor=src.last_depth.depthFactor,
+                                      pose=pose, t_s=t)
+            elif isinstance(src, LaserSource) and src.last_msg is not None and src.ray_origin is not None:
+                msg = src.last_msg
+                state = np.asarray(msg.state)
+                seen = (state == m.BeamState.HIT) | (state == m.BeamState.FREE)
+                self.map.laser_scan(origin=src.ray_origin, heading=src.heading, angle=np.asarray(msg.angle)[seen],
+                                    near=np.asarray(msg.near)[seen], dist=np.asarray(msg.dist)[seen],
+                                    hit=state[seen] == m.BeamState.HIT, pose=pose)
+            elif isinstance(src, PointsSource) and src.last_points is not None:
+                self.map.points(src.last_points, pose=pose)
+        except Exception as exc:  # this source only
+            self.problems.append((f"map/{src.node_id}", f"{type(exc).__name__}: {exc}"))
+
+    # ------------------------------------------------------------------ when
     def due(self, now_s: float) -> bool:
         """May a scan go out now (the rate cap)? A scan held back becomes pending."""
         rate = self.rules.publish_rate
@@ -150,12 +182,26 @@ class ScanPolicy:
         """Must compute() publish now, no message having come (pending, or nothing sent for a while)?"""
         return self.pending or now_s - self.published_at >= max(period_s, self.rules.max_frame_age_s)
 
+    def map_due(self, now_s: float) -> bool:
+        """Is a local map due (LocalMapRate)? Marks it sent when it is."""
+        rate = self.rules.map_rate
+        if rate <= 0 or now_s - self.map_published_at < 1.0 / rate:
+            return False
+        self.map_published_at = now_s
+        return True
+
     def fresh(self, sources: Iterable[Source], now_s: float) -> list[Source]:
         """The sources that count now."""
         return [s for s in sources if s.fresh(now_s, self.rules.max_frame_age_s)]
 
+    # ------------------------------------------------------------------ the scan
     def _partials(self, fresh: list[Source]) -> tuple[list[BeamPartial], int | None]:
-        """Each fresh source's partial, motion-compensated where allowed, and the scan's stamp."""
+        """Each fresh source's partial, motion-compensated where allowed, and the scan's stamp.
+
+        The stamp is the oldest contributing capture time, in this host's clock; with motion compensation the
+        newest, every camera's points moved there with odometry -- but only cameras whose clock, and the
+        odometry's, are within 10 ms of this host's (``Source.same_clock``); the others are fused as captured, and
+        ``problems`` says so. A source whose recompute fails is left out and reported."""
         stamps = [s.capture_ns for s in fresh]
         if not stamps:
             return [], None
@@ -189,72 +235,94 @@ class ScanPolicy:
             partials.append(moved or s.partial)
         return partials, scan_ns
 
+    def tick(self, now_ns: int) -> None:
+        """Bring the local map to ``now_ns`` (at most every TICK_EVERY_S): the start-up assumption once (the
+        StartFreeRadius disc around the robot, logged by the shell from ``assumed``), then ``LocalMap.tick``."""
+        t = self._t(now_ns)
+        if t - self.ticked_s < TICK_EVERY_S:
+            return
+        self.ticked_s = t
+        pose = self.pose_at(now_ns)
+        if self.assumed is None:
+            radius = self.rules.start_free_radius
+            self.assumed = self.map.assume_free(pose, radius, t_s=t, grace_s=self.rules.max_frame_age_s) \
+                if radius > 0 else 0
+        self.map.tick(now_s=t, pose=pose, max_age_s=self.rules.max_frame_age_s)
+
     def scan(self, sources: Iterable[Source], *, now_s: float, now_ns: int) -> m.TLaserData:
-        """The scan of the fresh ``sources`` at this host's time (``now_s`` monotonic, ``now_ns`` wall).
-        Marks it published (``published_at``, no longer pending) and teaches the memory and the grid."""
-        rules = self.rules
+        """The scan of the fresh ``sources`` at this host's time (``now_s`` monotonic, ``now_ns`` wall), merged
+        with the local map (``merge_with_map``). Marks it published (``published_at``, no longer pending)."""
         partials, scan_ns = self._partials(self.fresh(sources, now_s))
         scan_ns = scan_ns or now_ns
         dist, state, near = combine(partials, spec=self.spec)
-        pose = self.odometry.buffer.pose_at(scan_ns) or (0.0, 0.0, 0.0)  # the base at the scan's time
-        # each learns from one scan per 100 ms at most (the memory from scans with hits only: an empty
-        # scan between frames must not block the only sighting); at 90 scans/s they would otherwise
-        # hold ~9x the points for the same picture of the world
-        learn = bool(np.any(state == m.BeamState.HIT)) and now_ns - self.memory_learned_ns >= MEMORY_LEARN_NS
-        forget = now_ns - self.memory_forgot_ns >= MEMORY_LEARN_NS
-        if self.grid is not None and now_ns - self.grid_learned_ns >= MEMORY_LEARN_NS:
-            self._observe_free(now_ns, pose, dist, state, near)
-            self.grid_learned_ns = now_ns
-        observed = (dist.copy(), state.copy(), near.copy())  # what the sensors saw, before memory and grid
-        if rules.memory_ms:
-            remembered = self.memory.remembered(now_ns=now_ns, pose=pose)
-            # in a blind zone: nearer than the beam was observed, by more than the memory's rounding
-            mem = np.isfinite(remembered) & ((state == m.BeamState.UNKNOWN) | (remembered < near - BLIND_MARGIN))
-            state[mem], dist[mem], near[mem] = m.BeamState.REMEMBERED, remembered[mem], remembered[mem]
-        free_near = self._fill_blind_zones(now_ns, pose, dist, state, near) if self.grid is not None else None
-        if rules.memory_ms and forget:  # what was observed free is forgotten, hits or not
-            self.memory.forget_seen(pose=pose, dist=observed[0], state=observed[1], near=observed[2])
-            self.memory_forgot_ns = now_ns
-        if rules.memory_ms and learn:
-            self.memory.learn(now_ns=now_ns, pose=pose, angle=self.angles, dist=observed[0], state=observed[1])
-            self.memory_learned_ns = now_ns
+        self.tick(now_ns)
+        self.merge_with_map(dist, state, near, pose=self.pose_at(scan_ns))
         self.published_at, self.pending = now_s, False
         return m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles, dist=dist,
-                            state=state, near=near,
-                            freeNear=free_near if free_near is not None else np.zeros(0, np.float32))
+                            state=state, near=near)
 
-    def _observe_free(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray, near: np.ndarray) -> None:
-        """Teach the grid what this scan observed: free floor [near, dist] (a hit: up to a cell before it)."""
-        grid = self.grid
+    def merge_with_map(self, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose) -> None:
+        """The current beams (``combine``'s: hits seen now, floor seen now) and the local map, in place (N,) each:
+
+        - an obstacle of the map nearer than what is seen now (by more than 1.5 cells; or on a beam nothing sees)
+          is REMEMBERED there: the paper's laser memory (a low box in the blind zone, a person gone from view) --
+          unless an unknown gap lies between it and a stretch known free from the robot: then that stretch is the
+          beam (FREE to its end);
+        - near is 0 where the map knows the beam free from the robot's footprint out to where the stretch observed
+          free now begins (or out to the remembered obstacle), else the start of the known-free stretch before it;
+        - an unknown beam the map knows free from the footprint out is FREE to where that knowledge ends.
+        """
+        spec = self.map.spec
+        fp: Footprint = spec.footprint
+        edge = fp.edge_distance(self.angles.astype(np.float64))
+        free_end, first, run = self.map.beams(self.angles, pose=pose, start=edge)
+        res = self.map.res
         hit = state == m.BeamState.HIT
         free = state == m.BeamState.FREE
-        free_to = np.where(free, dist, np.where(hit, dist - grid.cell, -np.inf))
-        grid.observe(now_ns=now_ns, pose=pose, angle=self.angles.astype(np.float64), near=near.astype(np.float64),
-                     free_to=free_to.astype(np.float64), hit=np.where(hit, dist, np.inf).astype(np.float64))
+        seen_at = np.where(hit, dist, np.inf)
+        remembered = np.isfinite(first) & (first < seen_at - 1.5 * res)
+        # known free from the robot out: the map's run from the footprint reaches where the current observation's
+        # known-free stretch begins (the two join)
+        from_robot = free_end >= np.minimum(near, dist) - 1.5 * res
+        # remembered: the map's obstacle, free before it from the robot or from its run's start
+        rem_near = np.where(free_end >= first - 1.5 * res, 0.0, np.where(run < first, run, first))
+        # hit: free from the robot when the map says so, else the nearer of the floor seen now and the map's run
+        hit_near = np.where(from_robot, 0.0, np.minimum(near, np.where(run < dist, run, np.inf)))
+        # free: from the robot out to the farther of the map's knowledge and the floor seen now
+        free_to = np.where(from_robot, np.maximum(dist, free_end), dist)
+        # a remembered obstacle beyond an unknown gap, past a run known free from the robot: the run is what the
+        # beam reports (FREE to where it ends): the robot's surroundings matter more than what lies behind the gap
+        beyond_gap = remembered & (first - free_end > 1.5 * res) & (free_end > edge + res / 2)
+        remembered &= ~beyond_gap
+        opened = ~hit & ~free & ~remembered & (free_end > edge + res / 2)
+        state[remembered] = m.BeamState.REMEMBERED
+        dist[remembered] = first[remembered]
+        near[remembered] = np.minimum(rem_near[remembered], first[remembered])
+        keep_hit = hit & ~remembered
+        near[keep_hit] = hit_near[keep_hit]
+        keep_free = free & ~remembered
+        near[keep_free] = np.where(from_robot[keep_free], 0.0, near[keep_free])
+        dist[keep_free] = np.minimum(free_to[keep_free], spec.max_range)
+        state[opened] = m.BeamState.FREE
+        dist[opened] = np.minimum(free_end[opened], spec.max_range)
+        near[opened] = 0.0
 
-    def _fill_blind_zones(self, now_ns: int, pose: Pose, dist: np.ndarray, state: np.ndarray,
-                          near: np.ndarray) -> np.ndarray:
-        """Where the grid knows the floor free from MinRange out: a blind zone becomes observed (near =
-        MinRange) when known free all the way to the beam's near limit (a remembered beam's: its
-        remembered obstacle, which stays); an unknown beam becomes free out to where the grid knows it.
-        Returns freeNear (N,): how far the grid knows each beam free from MinRange (0: not at all), up
-        to its near limit (hit, free), its remembered obstacle, or MaxRange (unknown)."""
-        grid, start = self.grid, self.spec.min_range
-        free_near = np.zeros(len(dist), np.float32)
-        blind = ((state == m.BeamState.FREE) | (state == m.BeamState.HIT) | (state == m.BeamState.REMEMBERED)) \
-            & (near > start + grid.cell)
-        unknown = state == m.BeamState.UNKNOWN
-        ask = blind | unknown
-        if not ask.any():
-            return free_near
-        end = np.where(unknown, self.spec.max_range, near)[ask].astype(np.float64)
-        reach = grid.free_reach(now_ns=now_ns, pose=pose, angle=self.angles[ask].astype(np.float64), start=start,
-                                end=end)
-        idx = np.flatnonzero(ask)
-        free_near[idx] = np.where(reach > start + grid.cell / 2, reach, 0.0)
-        covered = blind[idx] & (reach >= end - 2 * grid.cell)  # the sliver just before a hit: its rays crossed it
-        near[idx[covered]] = start
-        opened = unknown[idx] & (reach > start + grid.cell)
-        j = idx[opened]
-        state[j], dist[j], near[j] = m.BeamState.FREE, reach[opened], start
-        return free_near
+    def local_map(self, *, now_ns: int) -> m.TLocalMap:
+        """The local map as a message, stamped ``now_ns`` (this host's wall clock), the robot's raw odometry pose at
+        it, and the obstacles seen moving."""
+        lm = self.map
+        self.tick(now_ns)
+        t = self._t(now_ns)
+        x, z, a = self.pose_at(now_ns)
+        moving = lm.moving.moving()
+
+        def column(values: list[float]) -> np.ndarray:
+            return np.array(values, np.float32)
+
+        return m.TLocalMap(header=m.THeader(stampNs=now_ns, nodeId=self.base_id), robotX=x, robotZ=z, robotAlpha=a,
+                           originX=lm.x0, originZ=lm.z0, resolution=lm.res, width=lm.n, height=lm.n,
+                           state=lm.state.reshape(-1).copy(), top=lm.top.reshape(-1).copy(),
+                           freeFor=lm.free_for_ms(t).reshape(-1),
+                           obstacleX=column([o.x for o in moving]), obstacleZ=column([o.z for o in moving]),
+                           obstacleVx=column([o.vx for o in moving]), obstacleVz=column([o.vz for o in moving]),
+                           obstacleRadius=column([o.radius for o in moving]))

@@ -97,9 +97,11 @@ class ScanOutput:
         g("sources/fresh", float(len(policy.fresh(sources, now))))
         if odometry is not None and odometry.offset_ns is not None:
             g("odometry/clock_offset_ms", round(odometry.offset_ns / 1e6, 3))
-        g("memory/points", float(len(policy.memory)))
-        if policy.grid is not None:
-            g("freespace/cells", float(policy.grid.free_cells(self.rt.clock.now_ns())))
+        state = policy.map.state
+        g("map/free_columns", float((state == 0).sum()))
+        g("map/occupied_columns", float((state == 100).sum()))
+        g("map/unknown_columns", float((state == 255).sum()))
+        g("map/moving_obstacles", float(len(policy.map.moving.moving())))
         scan = self.laser.scan
         if scan is not None:
             for st in m.BeamState:

@@ -4,6 +4,7 @@ BeamPartial in the LaserBaseID frame and cached until its next message. No I/O h
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 from dataclasses import dataclass, field
@@ -179,9 +180,12 @@ class CameraSource(Source):
 
 @dataclass
 class LaserSource(Source):
-    """A 2D laser (or another laserRGBD's scan) at an InnerModel node."""
+    """A 2D laser (or another laserRGBD's scan) at an InnerModel node: ray_origin (x, y, z) mm and heading (rad,
+    about Y) of its node in the base frame, as of its latest message."""
 
     last_msg: m.TLaserData | None = None
+    ray_origin: tuple[float, float, float] | None = None
+    heading: float = 0.0
 
     def accept(self, msg: m.TLaserData, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Readings -> points in the laser's node frame (x = d sin a, z = d cos a, y = 0) ->
@@ -198,7 +202,10 @@ class LaserSource(Source):
         a, d = np.asarray(msg.angle, np.float64)[use], np.asarray(msg.dist, np.float64)[use]
         pts = np.stack([d * np.sin(a), np.zeros_like(d), d * np.cos(a)], axis=1)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
-        origin = im.transform(base_id, np.zeros(3), self.node_id)
+        T = im.transformation_matrix(base_id, self.node_id)
+        origin = T[:3, 3]
+        self.ray_origin = (float(origin[0]), float(origin[1]), float(origin[2]))
+        self.heading = math.atan2(float(T[0, 2]), float(T[2, 2]))
         return points_partial(pts, spec=spec, obstacle=state[use] != BeamState.FREE, origin=origin,
                               near=np.asarray(msg.near, np.float64)[use])
 
@@ -208,9 +215,11 @@ class LaserSource(Source):
 
 @dataclass
 class PointsSource(Source):
-    """A generic point sensor (sonar, IR, bumper, 3D): points in its node's frame."""
+    """A generic point sensor (sonar, IR, bumper, 3D): points in its node's frame (``last_points``: its latest, in
+    the base frame, (P, 3) mm)."""
 
     last_msg: m.TPoints | None = None
+    last_points: np.ndarray | None = None
 
     def accept(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str, arrival: Arrival) -> None:
         """Points -> base frame -> binned with the height filter."""
@@ -221,6 +230,7 @@ class PointsSource(Source):
     def _bin(self, msg: m.TPoints, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial:
         pts = msg.array().astype(np.float64)
         pts = im.transform(base_id, pts, self.node_id) if len(pts) else pts.reshape(0, 3)
+        self.last_points = pts
         return points_partial(pts, spec=spec, height_filter=True)
 
     def _bin_last(self, *, spec: ScanSpec, im: InnerModel, base_id: str) -> BeamPartial | None:

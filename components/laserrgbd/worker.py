@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import fnmatch
+import logging
 from collections.abc import Sequence
 from typing import Any
 
@@ -27,6 +28,7 @@ from rclaser.interfaces.idsl import (
     GENERIC_BASE,
     LASER,
     LASER_RGBD_DIAGNOSTICS,
+    LOCAL_MAP,
     POINT_CLOUD,
     Interface,
 )
@@ -34,7 +36,8 @@ from rclaser.interfaces.idsl import (
 from . import kernel
 from .clocks import StreamClock
 from .fusion import ScanSpec
-from .params import PARAMS, SPEC_KEYS, LaserRGBDSettings, fov_degrees, load_settings, spec_of
+from .localmap import MapSpec
+from .params import PARAMS, REMOVED_KEYS, SPEC_KEYS, LaserRGBDSettings, fov_degrees, load_settings, map_spec, spec_of
 from .policy import Rules, ScanPolicy
 from .publication import ScanOutput
 from .reload import CurrentModel, carry_joints, joints_refusal, plan_switch, reload_report
@@ -55,31 +58,38 @@ class LaserRGBD(Worker):
     NAME = "laserrgbd"
     HELP = "Fuse RGBD cameras (and lasers, point sensors) into one virtual 2D laser served as Laser."
     PARAMS: tuple[Param, ...] = PARAMS
-    IMPLEMENTS = ((LASER, "laserRGBComp"), (LASER_RGBD_DIAGNOSTICS, "laserRGBDDiagnostics"))
+    IMPLEMENTS = ((LASER, "laserRGBComp"), (LOCAL_MAP, "localMapComp"), (LASER_RGBD_DIAGNOSTICS,
+                                                                         "laserRGBDDiagnostics"))
     DEFAULT_PERIOD_MS = 50
 
     @classmethod
     def check(cls, cfg: Config) -> None:
-        """Impossible values and unknown nodes are errors before the bus is touched."""
+        """Impossible values and unknown nodes are errors before the bus is touched; a removed key is told what
+        replaced it."""
         load_settings(cfg)
+        for key, why in REMOVED_KEYS.items():
+            if key in cfg.conf.entries:
+                logging.getLogger(cfg["Name"] or cls.NAME).warning("%s: %s is no longer a key of laserrgbd (ignored): "
+                                                                   "%s", cfg.conf.entries[key].where(cfg.conf.path),
+                                                                   key, why)
 
     def node_id(self) -> str:
         """The scan's frame."""
         return self.cfg["LaserBaseID"]
 
     def servant(self, interface: Interface) -> object:
-        """Laser is the shared laser servant; LaserRGBDDiagnostics has only a stream."""
+        """Laser is the shared laser servant; LocalMap and LaserRGBDDiagnostics the worker."""
         return self.laser if interface is LASER else self
 
     def _rules(self) -> Rules:
         cfg = self.cfg
         return Rules(max_frame_age_s=cfg["MaxFrameAge"] / 1000, publish_rate=cfg["PublishRate"],
-                     motion_compensation=cfg["MotionCompensation"], memory_ms=cfg["MemoryTime"],
-                     free_space_ms=cfg["FreeSpaceTime"], start_free_radius=cfg["StartFreeRadius"])
+                     motion_compensation=cfg["MotionCompensation"], start_free_radius=cfg["StartFreeRadius"],
+                     map_rate=cfg["LocalMapRate"])
 
     def on_parameters(self, changed: dict[str, Any]) -> None:
-        """Editable parameters changed (their new values already in cfg): MaxFrameAge, PublishRate,
-        MemoryTime, FreeSpaceTime, OverlayRate (the policy follows), and the scan's geometry (SPEC_KEYS:
+        """Editable parameters changed (their new values already in cfg): MaxFrameAge, PublishRate, LocalMapRate,
+        MemoryTime, MaxObstacleSpeed, OverlayRate (the policy and the map follow), and the scan's geometry (SPEC_KEYS:
         LaserSize beams, FOV rad, MinHeight/MaxHeight/MinHeightNeg/MinRange/MaxRange mm): every source's
         cached contribution is re-binned and the next scan has the new geometry. An impossible combination
         (MinHeight > MaxHeight, MinRange >= MaxRange, a FOV outside (0, 2*pi]) raises ValueError before
@@ -94,12 +104,12 @@ class LaserRGBD(Worker):
         poses that changed are logged (mm, rad). A model that does not load (or lacks a configured node,
         or whose joints differ while following a JointMotor) raises ValueError and the running model,
         geometry and parameters are kept, all of them."""
-        spec = self._checked_spec() if SPEC_KEYS & changed.keys() else self.spec
         path = self.cfg["InnerModelPath"]
         try:
-            settings = load_settings(self.cfg)
+            settings = load_settings(self.cfg)  # the geometry now in cfg, with the body the model states
         except ConfigError as exc:
             raise ValueError(f"InnerModel {path} not reloaded (the running model is kept): {exc}") from None
+        spec = settings.spec
         if self.joints is not None:
             refusal = joints_refusal(self.im, settings.innermodel, path=path, follower=self.cfg["JointMotorProxy"])
             if refusal:
@@ -110,7 +120,7 @@ class LaserRGBD(Worker):
     def _checked_spec(self) -> ScanSpec:
         """The ScanSpec of the values now in cfg; ValueError (nothing changed) when they are impossible."""
         try:
-            return spec_of(self.cfg.values)
+            return spec_of(self.cfg.values, body=self.spec.body)
         except ValueError as exc:
             raise ValueError(f"{exc} (refused: nothing changed)") from None
 
@@ -118,16 +128,19 @@ class LaserRGBD(Worker):
         """Adopt the editable parameters now in cfg, a scan geometry ``spec`` and the InnerModel of
         ``settings``: every source's cached contribution is re-binned first (``reload.plan_switch``: a source
         whose last message does not fit any more is dropped and counted, its beams unknown until its next
-        message), then all is swapped in together and a scan goes out at once. Learnt state that cannot be kept
-        is reset and logged: the laser memory and the grid's floor seen free when the height band changed, the
-        grid's floor seen free when a sensor's pose changed (its start-up disc and obstacle marks stay)."""
+        message), then all is swapped in together and a scan goes out at once. The local map, learnt under the
+        old height band, range or body, starts afresh when one of them changed (logged); a sensor that moved is
+        re-registered at its next message (the map keeps what it knew: the world did not move)."""
         plan = plan_switch(cameras=self.cameras, others=self.others, im_now=self.im, spec_now=self.spec,
                            base_id=self.base_id, spec=spec, im=settings.innermodel, decimation=settings.decimation)
         # ---- commit: nothing below fails
         self.policy.follow(self._rules())
-        reset: list[str] = self.policy.use_spec(spec, band_changed=plan.band) if plan.geometry else []
-        if plan.changes:
-            reset += self.policy.forget_observed_free("seen from the old sensor poses")
+        new_map = map_spec(self.cfg.values, settings.body)
+        reset: list[str] = self.policy.use_spec(spec) if plan.geometry else []
+        if _map_geometry(new_map) != _map_geometry(self.policy.map.spec):
+            reset += self.policy.reset_map(new_map, "its height band, range, size or the robot's body changed")
+        else:
+            self.policy.follow_map(new_map)
         for src, rebinned in plan.rebins:
             src.adopt(rebinned)
         users: dict[str, list[str]] = {}
@@ -171,7 +184,12 @@ class LaserRGBD(Worker):
         self.laser = LaserServant(self.rt, conf=self._conf, base_state=lambda: self.base_state,
                                   remote=self.cfg["RemoteScan"])
         self.output = ScanOutput(self.rt, self.laser)
-        self.policy = ScanPolicy(spec=self.spec, base_id=self.base_id, rules=self._rules())
+        self.map_pub = self.rt.publisher(LOCAL_MAP, "pushLocalMap")
+        self.policy = ScanPolicy(spec=self.spec, base_id=self.base_id, rules=self._rules(), map_spec=s.map_spec)
+        self.log.info("the robot's %s; a local map of %.0f x %.0f mm at %.0f mm, slices %s mm, free up to %.0f mm",
+                      s.body.describe(), s.map_spec.size, s.map_spec.size, s.map_spec.resolution,
+                      "/".join(f"{b:.0f}" for b in s.map_spec.bounds), s.body.height)
+        self.said_assumption = False
         self.cameras: dict[str, CameraSource] = {}
         self.others: list[Source] = []
         self.base_state = m.TBaseState()
@@ -198,11 +216,10 @@ class LaserRGBD(Worker):
                 src, msg, a), max_bytes=MAX_POINTS_BYTES)
         if s.odometry:
             self.rt.subscribe(s.odometry, GENERIC_BASE, "pushBaseState", self._on_base_state)
-        else:
-            self.policy.assume_start()  # no odometry: the robot is taken as standing at the origin
-            if self.cfg["MotionCompensation"] or self.cfg["MemoryTime"] or self.cfg["FreeSpaceTime"]:
-                self.log.warning("MotionCompensation/MemoryTime/FreeSpaceTime without DifferentialRobotProxy: "
-                                 "the robot is taken as standing still")
+        else:  # no odometry: the robot is taken as standing at the origin
+            self.log.warning("no DifferentialRobotProxy: the robot is taken as standing still at the origin (the "
+                             "local map%s cannot follow it)", " and MotionCompensation" if self.cfg[
+                                 "MotionCompensation"] else "")
         self.joints: CurrentModel | None = None
         if self.cfg["UpdateJoint"] and self.cfg["JointMotorProxy"]:
             # the motors move the joints of whatever model is current (reloadConfig replaces it); cameras are
@@ -310,6 +327,7 @@ class LaserRGBD(Worker):
             return
         src.alive = True
         self.rt.stats.count(f"camera/{src.node_id}/frames")
+        self.policy.observe(src)
         self.output.overlay(src, rate=self.cfg["OverlayRate"])
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
@@ -323,6 +341,7 @@ class LaserRGBD(Worker):
             self.rt.drop(f"{src.kind}/{src.node_id}", f"{type(exc).__name__}: {exc}")
             return
         self.rt.stats.count(f"{src.kind}/{src.node_id}/messages")
+        self.policy.observe(src)
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
     def _on_base_state(self, msg: m.TBaseState, arrival: Arrival) -> None:
@@ -339,11 +358,24 @@ class LaserRGBD(Worker):
             self.rt.drop("odometry", f"a base state with a pose that is not finite: {pose}")
             return
         self.base_state = msg
-        self.policy.add_odometry(stamp, pose, clock=clock)
+        for what in self.policy.add_odometry(stamp, pose, clock=clock):
+            self.rt.stats.count("map/resets")
+            self.log.warning("%s", what)
 
     # ------------------------------------------------------------------ the scan
     def _publish(self, now: float, *, trigger_s: float | None) -> None:
         self.output.publish(self.policy, (*self.cameras.values(), *self.others), now=now, trigger_s=trigger_s)
+        if not self.said_assumption and self.policy.assumed is not None:
+            self.said_assumption = True
+            if self.policy.assumed:
+                self.log.warning("start-up assumption (StartFreeRadius = %g mm): the %d columns within it taken as "
+                                 "free until seen otherwise", self.cfg["StartFreeRadius"], self.policy.assumed)
+        if self.policy.map_due(now):
+            self.map_pub.put(self.policy.local_map(now_ns=self.rt.clock.now_ns()))
+
+    def getLocalMap(self) -> m.TLocalMap:
+        """LocalMap: the local map now."""
+        return self.policy.local_map(now_ns=self.rt.clock.now_ns())
 
     def update_gauges(self) -> None:
         """Per source: age, freshness, binning time and clock; the scan's latency and beams; the memories."""
@@ -360,6 +392,11 @@ class LaserRGBD(Worker):
             minRange=round(spec.min_range), iniRange=0, endRange=spec.laser_size - 1, cluster=1,
             sampleRate=round(self.cfg["PublishRate"]) if self.cfg["PublishRate"] else 0,
             angleRes=spec.beam_width, angleIni=float(spec.angles()[0]))
+
+
+def _map_geometry(spec: MapSpec) -> tuple:
+    """What a local map's content depends on (all but its editable rules)."""
+    return dataclasses.astuple(dataclasses.replace(spec, max_obstacle_speed=0.0, memory_s=0.0))
 
 
 WORKER = LaserRGBD

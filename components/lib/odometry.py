@@ -31,6 +31,15 @@ class OdometryBuffer:
     def __len__(self) -> int:
         return len(self._t)
 
+    def latest(self) -> tuple[int, Pose] | None:
+        """The newest (t_ns, pose); None if empty."""
+        return (self._t[-1], self._p[-1]) if self._t else None
+
+    def clear(self) -> None:
+        """Forget every pose (the odometry restarted)."""
+        self._t.clear()
+        self._p.clear()
+
     def pose_at(self, t_ns: int) -> Pose | None:
         """The pose at t_ns, interpolated (clamped to the ends); None if empty."""
         if not self._t:

@@ -35,16 +35,14 @@ class RobotState:
 
 @dataclass(frozen=True, kw_only=True)
 class Scan:
-    """A scan in the base frame: angle (N,) rad, dist (N,) mm, state (N,) BeamState, near (N,) mm (each
-    beam observed from there out; nearer is a blind zone), free_near (N,) mm or empty (known free from
-    the minimum range out by memory: ``TLaserData.freeNear``); t_s its time (s)."""
+    """A scan in the base frame: angle (N,) rad, dist (N,) mm, state (N,) BeamState, near (N,) mm (what each
+    promises: ``messages.BeamState``); t_s its time (s)."""
 
     t_s: float
     angle: np.ndarray
     dist: np.ndarray
     state: np.ndarray
     near: np.ndarray
-    free_near: np.ndarray = field(default_factory=lambda: np.zeros(0, np.float32))
 
 
 class Robot(Protocol):
@@ -109,7 +107,7 @@ class BusRobot:
             return None
         s = self._scan
         return Scan(t_s=self._scan_s, angle=np.asarray(s.angle), dist=np.asarray(s.dist), state=np.asarray(s.state),
-                    near=np.asarray(s.near), free_near=np.asarray(s.freeNear))
+                    near=np.asarray(s.near))
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """setSpeedBase; False (dropped and counted) when the base does not answer."""

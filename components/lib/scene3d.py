@@ -48,7 +48,7 @@ PERSON_COLOUR: RGB = (255, 120, 0)
 FLOOR_COLOUR: RGB = (70, 76, 88)
 GRID_COLOUR: RGB = (120, 128, 142)
 ARENA_WALL_COLOUR: RGB = (200, 200, 210)
-#: Obstacles by footprint kind (``World.obstacle_footprints``); anything else is OBSTACLE_COLOUR.
+#: Obstacles by footprint kind (``World.obstacle_outlines``); anything else is OBSTACLE_COLOUR.
 OBSTACLE_COLOUR: RGB = (215, 175, 110)
 KIND_COLOURS: dict[str, RGB] = {"wall": ARENA_WALL_COLOUR, "table_top": (165, 110, 60), "table_leg": (165, 110, 60),
                                 "pit": (5, 5, 5)}
@@ -137,7 +137,7 @@ def draw_world(scene: viser.SceneApi, world: World, *, name: str = "/world") -> 
     """The floor with its grid, every static obstacle (boxes, tables, cylinders, walls, pits) and the
     arena walls exactly as the simulated cameras see them (``caster.Scene``)."""
     draw_floor(scene, world.arena.bounds, name=name)
-    for k, fp in enumerate(world.obstacle_footprints()):
+    for k, fp in enumerate(world.obstacle_outlines()):
         colour = KIND_COLOURS.get(fp.kind, OBSTACLE_COLOUR)
         y0, y1 = (fp.y0, fp.y1) if fp.kind != "pit" else (-10.0, 1.0)  # a pit: a black patch on the floor
         height = (y1 - y0) / 1000.0

@@ -10,13 +10,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.pose import wrap
 from rclaser.components.lib.robot import Robot
 
 from .decision import Algorithm, Decision, Observation
-from .geometry import Footprint, ScanView
+from .geometry import ScanView
 from .moving import MovingObstacles, YieldParams
-from .rest import RestMemory
 from .safety import SafetyLimits, govern, ramp, turn_clear
 
 #: NavState.state values
@@ -82,7 +82,6 @@ class Navigator:
         self.max_adv, self.max_rot = params.max_adv, params.max_rot
         self.counts: dict[str, int] = {}
         self.moving = MovingObstacles(params.yield_params)
-        self.rest = RestMemory()
         self.last = Status(state=IDLE, adv=0.0, rot=0.0, decision=None, allowed_adv=0.0, distance=0.0, elapsed_s=0.0,
                            reason="idle")
         self._stopped = True
@@ -144,11 +143,10 @@ class Navigator:
             self._count("no-scan" if scan is None else "no-odometry")
             return self._halt(robot, EXECUTING, "no-scan" if scan is None else "no-odometry", distance, elapsed)
         try:
-            view = ScanView.of(scan, footprint=self.p.footprint)
+            view = ScanView.of(scan)
         except ValueError:
             self._count("bad-scan")
             return self._halt(robot, EXECUTING, "bad-scan", distance, elapsed)
-        self.rest.apply(view, state.pose)  # what was known where it stopped, while it stays (rest.py)
         fp = self.p.footprint
         limits = SafetyLimits(safety_distance=self.p.safety_distance,
                               deceleration=min(self.p.deceleration, self.p.base_deceleration),

@@ -12,9 +12,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.pose import Pose, to_base, to_parent
 
-from .geometry import Footprint, ScanView
+from .geometry import ScanView
 
 
 @dataclass(frozen=True, kw_only=True)

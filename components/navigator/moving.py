@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.pose import Pose, to_base, to_parent
 
-from .geometry import FREE, HIT, Footprint, ScanView
+from .geometry import FREE, HIT, ScanView
 
 
 @dataclass(frozen=True, kw_only=True)

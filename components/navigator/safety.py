@@ -12,7 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import Footprint, ScanView
+from rclaser.components.lib.footprint import Footprint
+
+from .geometry import ScanView
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -13,13 +13,13 @@ import sys
 import time
 from collections.abc import Sequence
 
+from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.robot import BusRobot
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
 
 from .core import EXECUTING, Navigator, NavParams
-from .geometry import Footprint
 from .rorm import Rorm, RormParams
 from .vfhstar import VfhParams, VfhStar
 

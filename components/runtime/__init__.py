@@ -15,6 +15,7 @@ from .proxies import (
     GenericBasePrx,
     JointMotorPrx,
     LaserPrx,
+    LocalMapPrx,
     NavigationControlPrx,
     PointCloudPrx,
     ProxyUnavailable,
@@ -33,6 +34,6 @@ def run_component(worker_cls: type[Worker], argv: list[str] | None = None) -> in
 
 
 __all__ = ["Arrival", "CameraRGBDSimplePrx", "CommonBehaviorPrx", "Config", "ConfigError", "DifferentialRobotPrx",
-           "ForeignKeys", "GenericBasePrx", "JointMotorPrx", "LaserPrx", "NavigationControlPrx", "Param",
-           "PointCloudPrx", "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx",
+           "ForeignKeys", "GenericBasePrx", "JointMotorPrx", "LaserPrx", "LocalMapPrx", "NavigationControlPrx",
+           "Param", "PointCloudPrx", "ProxyUnavailable", "Prx", "Publisher", "RemoteError", "Runtime", "SimulatorPrx",
            "Subscription", "TrajectoryRobot2DPrx", "Worker", "current_caller", "run_component"]

@@ -23,6 +23,7 @@ from rclaser.interfaces.idsl import (
     GENERIC_BASE,
     JOINT_MOTOR,
     LASER,
+    LOCAL_MAP,
     NAVIGATION_CONTROL,
     POINT_CLOUD,
     SIMULATOR,
@@ -78,6 +79,16 @@ class Prx:
     def call(self, method_name: str, request: object | None = None) -> Any:
         """Call any method of the interface by name (for tools that relay requests)."""
         return self._caller.call(method_name, request)
+
+
+class LocalMapPrx(Prx):
+    """RclaserLocalMap::LocalMap: laserrgbd's local map."""
+
+    INTERFACE = LOCAL_MAP
+
+    def getLocalMap(self) -> m.TLocalMap:
+        """The latest local map."""
+        return self.call("getLocalMap")
 
 
 class LaserPrx(Prx):
@@ -299,5 +310,5 @@ class EmergencyStopPrx(Prx):
 
 #: the typed proxy of every interface that has methods, by interface name
 PROXIES: dict[str, type[Prx]] = {cls.INTERFACE.name: cls for cls in (
-    LaserPrx, GenericBasePrx, DifferentialRobotPrx, CameraRGBDSimplePrx, PointCloudPrx, JointMotorPrx, SimulatorPrx,
-    TrajectoryRobot2DPrx, NavigationControlPrx, EmergencyStopPrx, CommonBehaviorPrx)}
+    LaserPrx, LocalMapPrx, GenericBasePrx, DifferentialRobotPrx, CameraRGBDSimplePrx, PointCloudPrx, JointMotorPrx,
+    SimulatorPrx, TrajectoryRobot2DPrx, NavigationControlPrx, EmergencyStopPrx, CommonBehaviorPrx)}

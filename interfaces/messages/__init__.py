@@ -1,7 +1,7 @@
 """Every wire message, declared once, as a dataclass (RoboComp IDSL names and units), one module per
 RoboComp module: ``common`` (THeader, Empty), ``laser``, ``camera_rgbd``, ``base`` (GenericBase,
 DifferentialRobot, EmergencyStop), ``joint_motor``, ``trajectory`` (TrajectoryRobot2D),
-``common_behavior``, and ``rclaser`` (the project's own: the simulator's and the navigator's).
+``common_behavior``, and the project's own: ``rclaser`` (the simulator's and the navigator's) and ``localmap``.
 
 Units are RoboComp's: millimetres, radians, milliseconds unless a field says otherwise. Frames are
 InnerModel's: X right, Y up, Z forward. Each class is registered (``registry.message``) under a wire
@@ -21,7 +21,17 @@ from .camera_rgbd import MAX_DEPTH_PIXELS, MAX_DEPTH_SIDE, TRGBD, TCameraRequest
 from .common import Empty, THeader
 from .common_behavior import TComponentState, TParameterList, TPeriod, TTimeAwake
 from .joint_motor import TMotorGoalPosition, TMotorStateMap
-from .laser import COMPACT_MAX_MM, BeamState, LaserConfData, TLaserAndBState, TLaserData, TLaserDataCompact
+from .laser import (
+    COMPACT_MAX_MM,
+    BeamState,
+    LaserConfData,
+    TLaserAndBState,
+    TLaserData,
+    TLaserDataCompact,
+    known_free,
+    obstacle_range,
+)
+from .localmap import TLocalMap
 from .rclaser import TCollision, TGroundTruth, TMaxSpeed, TNavStatus
 from .registry import REGISTRY, message
 from .trajectory import NavigationParameterMap, NavState, TargetPose, TFloatResult, TGoReferenced
@@ -29,7 +39,7 @@ from .trajectory import NavigationParameterMap, NavState, TargetPose, TFloatResu
 #: the wire modules in the order the wire tables list them
 MODULE_ORDER = ("RoboCompCommon", "RoboCompLaser", "RoboCompGenericBase", "RoboCompDifferentialRobot",
                 "RoboCompEmergencyStop", "RoboCompCameraRGBDSimple", "RoboCompJointMotor", "RoboCompSimulator",
-                "RoboCompTrajectoryRobot2D", "RclaserNavigation", "RoboCompCommonBehavior")
+                "RoboCompTrajectoryRobot2D", "RclaserNavigation", "RclaserLocalMap", "RoboCompCommonBehavior")
 #: every message class, by module (MODULE_ORDER), then in declaration order
 ALL_MESSAGES: tuple[type, ...] = tuple(sorted(REGISTRY.values(),
                                               key=lambda c: MODULE_ORDER.index(c.WIRE_NAME.split("/")[0])))
@@ -38,7 +48,7 @@ __all__ = [
     "ALL_MESSAGES", "COMPACT_MAX_MM", "MAX_DEPTH_PIXELS", "MAX_DEPTH_SIDE", "REGISTRY", "BeamState", "Empty",
     "LaserConfData", "NavState", "NavigationParameterMap", "TBasePose", "TBaseState", "TCameraRequest",
     "TCollision", "TComponentState", "TDepth", "TEmergencyStop", "TFloatResult", "TGoReferenced",
-    "TGroundTruth", "TImage", "TLaserAndBState", "TLaserData", "TLaserDataCompact", "TMaxSpeed",
+    "TGroundTruth", "TImage", "TLaserAndBState", "TLaserData", "TLaserDataCompact", "TLocalMap", "TMaxSpeed",
     "TMotorGoalPosition", "TMotorStateMap", "TNavStatus", "TParameterList", "TPeriod", "TPoints", "TRGBD",
-    "TSpeedBase", "TTimeAwake", "TargetPose", "THeader", "message",
+    "TSpeedBase", "TTimeAwake", "TargetPose", "THeader", "known_free", "message", "obstacle_range",
 ]

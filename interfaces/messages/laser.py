@@ -24,30 +24,61 @@ from .registry import u8 as _u8
 
 
 class BeamState(enum.IntEnum):
-    """Per-beam state of a TLaserData (uint8 on the wire)."""
+    """Per-beam state of a TLaserData (uint8 on the wire), and what each promises about the beam's ray from the
+    scan's origin (every reader -- navigator, ROS 2 bridge, Foxglove export, viewer -- takes these promises from
+    ``known_free`` and ``obstacle_range`` rather than re-deriving them):
 
-    HIT = 0  #: obstacle at dist
-    FREE = 1  #: observed free up to dist, unknown beyond
-    UNKNOWN = 2  #: no fresh sensor sees this direction; dist = maxRange
-    REMEMBERED = 3  #: obstacle at dist from the laser memory
+    - HIT: an obstacle seen now (by a sensor's latest reading) at ``dist``; the ray is known free from ``near`` up
+      to it.
+    - FREE: no obstacle seen, and the ray known free from ``near`` out to ``dist``; beyond ``dist`` unknown.
+    - UNKNOWN: nothing is known along the ray (no fresh sensor sees it and nothing known free reaches it); ``dist``
+      is the maximum range and ``near`` = ``dist``: free nowhere.
+    - REMEMBERED: an obstacle at ``dist`` that no sensor sees now but the local map still holds (the paper's laser
+      memory, Fig. 7: a low box in a blind zone, a person who walked out of view); the ray is known free from
+      ``near`` up to it when ``near`` < ``dist``.
+
+    ``near``, for every state: where the known-free part of the ray begins. 0 means known free from the robot
+    itself out (the footprint is free by construction); a larger value leaves a stretch nearer than it that is not
+    known free (a blind zone: a sensor's minimum range, the floor its body hides). A 2D laser's near is its minimum
+    range.
+    """
+
+    HIT = 0
+    FREE = 1
+    UNKNOWN = 2
+    REMEMBERED = 3
 
 
-@message("RoboCompLaser", version=3)
+def known_free(state: np.ndarray, dist: np.ndarray, near: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) (N,) float64 mm per beam: the stretch of its ray known free, from lo to hi (empty, lo > hi, where
+    nothing is: unknown beams, remembered ones with near >= dist, malformed ones -- a non-finite or negative
+    range, a state that is none of the four)."""
+    state = np.asarray(state).astype(np.int64, copy=False)
+    dist, near = np.asarray(dist, np.float64), np.asarray(near, np.float64)
+    ok = np.isfinite(dist) & np.isfinite(near) & (dist >= 0) & (near >= 0)
+    seen = ok & ((state == BeamState.HIT) | (state == BeamState.FREE) | ((state == BeamState.REMEMBERED)
+                                                                          & (near < dist)))
+    return np.where(seen, near, np.inf), np.where(seen, dist, -np.inf)
+
+
+def obstacle_range(state: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """(N,) float64 mm per beam: its obstacle (hit: seen now; remembered: held by the map), inf where there is
+    none (free, unknown, malformed)."""
+    state = np.asarray(state).astype(np.int64, copy=False)
+    dist = np.asarray(dist, np.float64)
+    ok = np.isfinite(dist) & (dist >= 0)
+    return np.where(ok & ((state == BeamState.HIT) | (state == BeamState.REMEMBERED)), dist, np.inf)
+
+
+@message("RoboCompLaser", version=4)
 @dataclass(kw_only=True)
 class TLaserData:
-    """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns, plus each beam's
-    state, near limit and known-free reach.
+    """A scan: RoboComp's ``sequence<TData{angle, dist}>`` as parallel columns, plus each beam's state and near
+    limit (what they promise: ``BeamState``).
 
     angle: (N,) float32 rad, 0 = forward (+Z), positive towards +X (clockwise from above).
     dist: (N,) float32 mm. state: (N,) uint8 BeamState. Beam i is (angle[i], dist[i]).
-    near: (N,) float32 mm, the nearest range the beam was observed at: nearer than it the beam is
-    unobserved (a blind zone; hit: free from near to dist; free: free from near to dist; unknown:
-    near = dist; remembered: near = dist, or nearer where the floor up to the remembered obstacle
-    is known free, then free from near to dist). A 2D laser's near is its minimum range.
-    freeNear: (N,) float32 mm, or empty (nothing known): how far the floor is known free along the
-    beam from the scan's minimum range out, by memory rather than by this scan (laserrgbd's
-    free-space grid: floor seen lately, or assumed at start-up), so a blind zone known free only in
-    part is not lost; 0 where nothing is known.
+    near: (N,) float32 mm, where the known-free stretch of the beam begins (0: from the robot out).
     """
 
     MAX_BYTES = 4 * 1024 * 1024  #: a subscriber's default cap, bytes (100 000 beams)
@@ -57,15 +88,20 @@ class TLaserData:
     dist: Float32Array = field(default_factory=_f32)
     state: UInt8Array = field(default_factory=_u8)
     near: Float32Array = field(default_factory=_f32)
-    freeNear: Float32Array = field(default_factory=_f32)
 
     def validate(self) -> None:
-        """Raise ValueError unless the four columns have one length (and freeNear it too, or none)."""
+        """Raise ValueError unless the four columns have one length."""
         if not (len(self.angle) == len(self.dist) == len(self.state) == len(self.near)):
             raise ValueError(f"angle/dist/state/near lengths differ: {len(self.angle)}/{len(self.dist)}/"
                              f"{len(self.state)}/{len(self.near)}")
-        if len(self.freeNear) not in (0, len(self.angle)):
-            raise ValueError(f"{len(self.freeNear)} freeNear for {len(self.angle)} beams")
+
+    def known_free(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per beam the stretch known free, (lo, hi) mm (``known_free``)."""
+        return known_free(self.state, self.dist, self.near)
+
+    def obstacle_range(self) -> np.ndarray:
+        """Per beam its obstacle, mm, inf where none (``obstacle_range``)."""
+        return obstacle_range(self.state, self.dist)
 
     @classmethod
     def laser(cls, *, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, min_range: float = 0.0,
@@ -90,15 +126,15 @@ class TLaserData:
 COMPACT_MAX_MM = 65535
 
 
-@message("RoboCompLaser")
+@message("RoboCompLaser", version=2)
 @dataclass(kw_only=True)
 class TLaserDataCompact:
     """A TLaserData for another host (``pushLaserDataRemote``, hierarchical fusion between hosts): the
     constant angle column sent as ``angleMin`` + i * ``angleIncrement`` (rad, RoboComp's convention), and
-    dist, near and freeNear rounded to whole mm as uint16 (at most 0.5 mm off; beyond COMPACT_MAX_MM
-    clipped). 7 bytes a beam instead of 17: a 360-beam scan is ~2.6 kB, 30 of them ~80 kB/s.
+    dist and near rounded to whole mm as uint16 (at most 0.5 mm off; beyond COMPACT_MAX_MM clipped). 5 bytes
+    a beam instead of 13: a 360-beam scan is ~1.9 kB.
 
-    dist, near, freeNear: (N,) uint16 mm (freeNear empty: nothing known). state: (N,) uint8 BeamState.
+    dist, near: (N,) uint16 mm. state: (N,) uint8 BeamState.
     """
 
     MAX_BYTES = 4 * 1024 * 1024  #: a subscriber's default cap, bytes
@@ -109,15 +145,11 @@ class TLaserDataCompact:
     dist: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
     state: UInt8Array = field(default_factory=_u8)
     near: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
-    freeNear: UInt16Array = field(default_factory=lambda: np.zeros(0, np.uint16))
 
     def validate(self) -> None:
-        """Raise ValueError unless the columns have one length (freeNear it too, or none) and the angles are
-        finite."""
+        """Raise ValueError unless the columns have one length and the angles are finite."""
         if not (len(self.dist) == len(self.state) == len(self.near)):
             raise ValueError(f"dist/state/near lengths differ: {len(self.dist)}/{len(self.state)}/{len(self.near)}")
-        if len(self.freeNear) not in (0, len(self.dist)):
-            raise ValueError(f"{len(self.freeNear)} freeNear for {len(self.dist)} beams")
         if not (np.isfinite(self.angleMin) and np.isfinite(self.angleIncrement)):
             raise ValueError("angleMin/angleIncrement must be finite")
 
@@ -135,14 +167,14 @@ class TLaserDataCompact:
             return np.clip(np.rint(v), 0, COMPACT_MAX_MM).astype(np.uint16)
 
         return cls(header=scan.header, angleMin=a0, angleIncrement=step, dist=mm(scan.dist), state=scan.state,
-                   near=mm(scan.near), freeNear=mm(scan.freeNear))
+                   near=mm(scan.near))
 
     def laser_data(self) -> TLaserData:
         """Back to a TLaserData (float32 columns, the angles recomputed)."""
         n = len(self.dist)
         angle = (np.float64(self.angleMin) + np.float64(self.angleIncrement) * np.arange(n)).astype(np.float32)
         return TLaserData(header=self.header, angle=angle, dist=self.dist.astype(np.float32), state=self.state,
-                          near=self.near.astype(np.float32), freeNear=self.freeNear.astype(np.float32))
+                          near=self.near.astype(np.float32))
 
 
 @message("RoboCompLaser")

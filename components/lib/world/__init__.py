@@ -9,7 +9,7 @@ from .shapes import (
     Box,
     Circle,
     Cylinder,
-    Footprint,
+    Outline,
     Pit,
     Polygon,
     Shape,
@@ -19,6 +19,6 @@ from .shapes import (
     rect_corners,
 )
 
-__all__ = ["DEFAULT_FOOTPRINT", "Arena", "Box", "Circle", "Cylinder", "Footprint", "GoalRules", "People", "Pit",
+__all__ = ["DEFAULT_FOOTPRINT", "Arena", "Box", "Circle", "Cylinder", "GoalRules", "Outline", "People", "Pit",
            "Polygon", "Pose", "Shape", "Table", "Wall", "World", "WorldError", "check_world", "load_world",
            "parse_world", "read_world_file", "rect_corners", "shipped_worlds"]

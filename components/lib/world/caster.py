@@ -25,8 +25,8 @@ from .shapes import Box, Circle
 ARENA_WALL_THICKNESS = 100.0
 ARENA_WALL_HEIGHT = 1000.0
 
-#: Object classes in the id image (the simple colour image shades them).
-FLOOR, OBSTACLE, PERSON, PIT, WALL = 1, 2, 3, 4, 5
+#: Object classes in the id image (the simple colour image shades them); ROBOT: the robot's own body.
+FLOOR, OBSTACLE, PERSON, PIT, WALL, ROBOT = 1, 2, 3, 4, 5, 6
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ class Scene:
         self.prisms: list[_Prism] = []
         self.cylinders: list[_Cyl] = []
         self.pits: list[_Prism] = []
-        for fp in world.obstacle_footprints():
+        for fp in world.obstacle_outlines():
             if isinstance(fp, Circle):
                 self.cylinders.append(_Cyl(fp.x, fp.z, fp.radius, fp.y0, fp.y1, OBSTACLE))
                 continue
@@ -127,6 +127,26 @@ class Scene:
         self.wall_corners = np.array([p.corners() for p in self.walls]).reshape(-1, 8, 3)
         self.cylinder_rows = _cylinder_rows(self.cylinders)
         self.room_row = np.array(self.room if self.room is not None else (0.0, 0.0, 0.0, 0.0), dtype=np.float64)
+
+
+def body_rows(boxes: list[tuple[float, float, float, float, float, float]], pose: tuple[float, float, float]
+              ) -> np.ndarray:
+    """(B, 11) prism rows (the compiled caster's) of the robot's body boxes at its pose: each box (x0, x1, y0, y1,
+    z0, z1) mm in the robot's frame, the pose (x, z mm, alpha rad) in the world frame; kind ROBOT."""
+    x, z, alpha = pose
+    c, s = math.cos(alpha), math.sin(alpha)
+    rows = []
+    for x0, x1, y0, y1, z0, z1 in boxes:
+        bx, bz = (x0 + x1) / 2, (z0 + z1) / 2  # the box centre in the robot frame, then in the world
+        rows.append([x + c * bx + s * bz, z - s * bx + c * bz, c, -s, s, c, (x1 - x0) / 2, (z1 - z0) / 2, y0, y1,
+                     ROBOT])
+    return np.array(rows, dtype=np.float64).reshape(-1, 11)
+
+
+def _row_corners(rows: np.ndarray) -> np.ndarray:
+    """(K, 8, 3) corners of prism rows."""
+    return np.array([_Prism(r[0], r[1], (r[2], r[3]), (r[4], r[5]), r[6], r[7], r[8], r[9], int(r[10])).corners()
+                     for r in rows]).reshape(-1, 8, 3)
 
 
 def _cylinder_rows(cs: list[_Cyl]) -> np.ndarray:
@@ -198,12 +218,14 @@ class DepthCaster:
 
     def cast(self, scene: Scene, world_from_camera: np.ndarray, *,
              people: np.ndarray | None = None, person_radius: float = 250.0,
-             person_height: float = 1700.0, with_ids: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+             person_height: float = 1700.0, with_ids: bool = True,
+             body: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
         """(depth (H, W) float32 mm z-depth, 0 = no return; ids (H, W) uint8 object class, 0 = none,
         or None without ``with_ids``).
 
-        world_from_camera: 4x4 (mm). people: (P, 2) person centres (x, z) mm, upright cylinders.
-        A return nearer than min_depth or beyond max_depth is no return.
+        world_from_camera: 4x4 (mm). people: (P, 2) person centres (x, z) mm, upright cylinders. body: the
+        robot's own body as prism rows in the world frame (``body_rows``), seen from outside only (a camera
+        inside a box does not see it). A return nearer than min_depth or beyond max_depth is no return.
         """
         cam = self.camera
         w2c = np.ascontiguousarray(world_from_camera, dtype=np.float64)
@@ -217,6 +239,8 @@ class DepthCaster:
         rows, corners = scene.prism_rows, scene.prism_corners
         if not use_room and len(scene.wall_rows):
             rows, corners = np.concatenate([scene.wall_rows, rows]), np.concatenate([scene.wall_corners, corners])
+        if body is not None and len(body):
+            rows, corners = np.concatenate([rows, body]), np.concatenate([corners, _row_corners(body)])
         ck.prisms(tbuf, ids, rot, self._un64, self._vn64, origin, rows, self._windows(corners, camera_from_world))
         cyl = scene.cylinder_rows
         if people is not None and len(people):
@@ -494,7 +518,8 @@ class DepthNoise:
         return np.maximum(out, 0.0)
 
 
-PALETTE = np.array([[0, 0, 0], [150, 150, 150], [40, 90, 170], [60, 60, 200], [30, 30, 30], [200, 200, 210]],
+PALETTE = np.array([[0, 0, 0], [150, 150, 150], [40, 90, 170], [60, 60, 200], [30, 30, 30], [200, 200, 210],
+                    [40, 160, 230]],
                    dtype=np.float32)  # BGR per object class
 
 
@@ -509,4 +534,4 @@ def to_depth16(depth: np.ndarray) -> np.ndarray:
     return np.clip(np.rint(depth), 0, 65535).astype(np.uint16)
 
 
-__all__ = ["DepthCaster", "DepthNoise", "Scene", "cast_rays", "colour_image", "to_depth16"]
+__all__ = ["DepthCaster", "DepthNoise", "Scene", "body_rows", "cast_rays", "colour_image", "to_depth16"]

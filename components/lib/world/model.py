@@ -16,7 +16,7 @@ from .shapes import (
     CONTACT_EPS,
     DEFAULT_FOOTPRINT,
     Box,
-    Footprint,
+    Outline,
     Point,
     Polygon,
     Region,
@@ -105,12 +105,12 @@ class World:
     def _geometry(self) -> Geometry:
         return Geometry(self.shapes)
 
-    def obstacle_footprints(self) -> list[Footprint]:
+    def obstacle_outlines(self) -> list[Outline]:
         """Every static obstacle's footprint in the ground plane: boxes, table tops AND table legs, cylinders,
         walls (one rectangle per segment, a circle at each bend) and pits (kind ``pit``). Arena walls are not
         included (they are the outside of ``arena.bounds``)."""
         geo = self._geometry
-        polys: list[Footprint] = [Polygon(points=rect_corners(o.x, o.z, o.alpha, o.width, o.depth), kind=o.kind,
+        polys: list[Outline] = [Polygon(points=rect_corners(o.x, o.z, o.alpha, o.width, o.depth), kind=o.kind,
                                           y0=o.y0, y1=o.y1) for o in geo.rects]
         return polys + list(geo.circles)
 

@@ -179,7 +179,7 @@ def top_down_png(world: World, path: str | Path, *, trajectory: np.ndarray | Non
     if world.arena.walls:
         cv2.rectangle(img, (int(floor[0][0]), int(floor[1][1])), (int(floor[1][0]), int(floor[0][1])), WALL_COLOUR,
                       max(2, int(round(100 * scale))))
-    footprints = world.obstacle_footprints()
+    footprints = world.obstacle_outlines()
     order = {"pit": 0, "table_leg": 1, "table_top": 2}
     for fp in sorted(footprints, key=lambda f: order.get(f.kind, 3)):
         if isinstance(fp, Polygon):

@@ -122,7 +122,7 @@ class Circle:
     y1: float
 
 
-Footprint = Polygon | Circle
+Outline = Polygon | Circle
 
 
 def rect_corners(x: float, z: float, alpha: float, width: float, depth: float) -> np.ndarray:

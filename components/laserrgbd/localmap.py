@@ -1,0 +1,546 @@
+"""The local map: one voxel map of what the robot knows around itself, robot-centred and rolling, in the raw odometry
+frame -- what every camera's latest frame, every laser and point sensor decided, the robot's own footprint, and
+how long what is known free stays so (the invasion fronts). Pure: times, poses and frames come in as arguments.
+
+Frames and units: the raw odometry frame (mm; X right, Y up, Z forward, the floor at y = 0; a pose is (x, z, alpha)
+with alpha about Y, positive clockwise from above); times in s on this host's clock; cells ``res`` mm square, the
+grid ``n`` x ``n`` cells, row-major with rows along Z (cell (jz, ix)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.footprint import Footprint
+from rclaser.components.lib.pose import Pose, base_pose_matrix
+
+from . import localmap_kernel as kn
+from .tracks import MovingObstacles
+
+#: widths of the obstacle slices from MinHeight up, mm (the last repeats up to MaxHeight): thin near the floor, so a
+#: box MinHeight + 20 mm tall keeps a slice no ray above it crosses
+SLICE_WIDTHS = (20.0, 40.0, 80.0, 160.0, 300.0)
+#: the octile metric of an 8-connected front overestimates a straight path by at most this factor: fronts move this
+#: much faster on the grid, so they never arrive later than something moving straight at MaxObstacleSpeed
+OCTILE_FACTOR = 1.0824
+#: column states (TLocalMap.state)
+FREE_COL, OCCUPIED_COL, HOLE_COL, UNKNOWN_COL = 0, 100, 101, 255
+#: "free for" is at most this many ms (uint16): free for as long as anyone can tell
+FREE_FOR_MAX_MS = 65535
+#: the band beside the body (its floor hidden by the body), mm beyond the footprint's edge, and the ring around it
+BAND_MM, RING_MM = 250.0, 150.0
+#: a mover this near the footprint (mm, its edge to the footprint's bounding circle) is "about"
+MOVER_NEAR_MM = 1500.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapSpec:
+    """The local map's geometry and rules (laserrgbd's LocalMap* keys and the robot's body).
+
+    size: side of the square map, mm; resolution: cell side, mm; min_height, max_height, min_height_neg, max_range:
+    laserrgbd's height band and range, mm; robot_height: the top of the robot's body, mm (a column is free when its
+    floor and every slice up to this height are); footprint and body_margin (mm): the robot's own body, removed from
+    the points and free by construction; max_obstacle_speed: how fast unseen things may come, mm/s; memory_s: how
+    long the marks of an obstacle seen moving stay where no camera sees them, s; margin: how far a return must lie
+    beyond a voxel to see through it, mm."""
+
+    size: float = 8000.0
+    resolution: float = 50.0
+    min_height: float = 100.0
+    max_height: float = 1800.0
+    min_height_neg: float = -100.0
+    max_range: float = 4000.0
+    robot_height: float = 950.0
+    footprint: Footprint = field(default_factory=Footprint)
+    body_margin: float = 30.0
+    max_obstacle_speed: float = 2000.0
+    memory_s: float = 3.0
+    margin: float = 50.0
+
+    @property
+    def n(self) -> int:
+        """Cells along each side."""
+        return int(round(self.size / self.resolution))
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(S + 2,) the slices' boundaries, mm: the floor slice [min_height_neg, min_height), then the obstacle
+        slices up to max_height."""
+        out = [self.min_height_neg, self.min_height]
+        k = 0
+        while out[-1] < self.max_height - 1e-9:
+            out.append(min(out[-1] + SLICE_WIDTHS[min(k, len(SLICE_WIDTHS) - 1)], self.max_height))
+            k += 1
+        return np.array(out)
+
+    @property
+    def slices(self) -> int:
+        """Obstacle slices S (slice 0 is the floor)."""
+        return len(self.bounds) - 2
+
+    @property
+    def robot_slice(self) -> int:
+        """K: the highest slice a free column must have free (the one holding the robot's top)."""
+        tops = self.bounds[2:]
+        return int(min(np.searchsorted(tops, self.robot_height - 1e-9) + 1, self.slices))
+
+
+@dataclass
+class CameraMapView:
+    """A camera as the map uses it: intrinsics, robot_from_camera (4x4, mm), its depth range (min_depth, max_depth mm:
+    a ray with no return says nothing beyond it), the pixels between marks,
+    the ground-plane polygon its frustum covers (base frame, ``view_polygon``), and its latest frame's decisions
+    (``observed``: the columns it saw fully; ``time_s``)."""
+
+    camera: PinholeCamera
+    robot_from_camera: np.ndarray
+    min_depth: float
+    max_depth: float
+    stride: int
+    polygon: np.ndarray
+    observed: np.ndarray
+    time_s: float = -math.inf
+    _rays: dict = field(default_factory=dict)
+
+    @property
+    def origin32(self) -> np.ndarray:
+        """(3,) float32 the camera's centre in the base frame, mm."""
+        return self.robot_from_camera[:3, 3].astype(np.float32)
+
+    def rays(self, depth_factor: float) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+        """The base-frame ray of every ``stride``-th pixel per raw depth unit as outer sums col[:][u] + row[:][v]
+        (float32 (W',) and (H',) each), cached per depth factor."""
+        got = self._rays.get(depth_factor)
+        if got is None:
+            R = self.robot_from_camera[:3, :3] * depth_factor
+            xu, yv = self.camera.ray_terms(self.stride)
+            col = (R[:, 0:1] * xu).astype(np.float32)
+            row = (R[:, 1:2] * yv + R[:, 2:3]).astype(np.float32)
+            got = self._rays[depth_factor] = (tuple(np.ascontiguousarray(c) for c in col),
+                                              tuple(np.ascontiguousarray(r) for r in row))
+        return got
+
+
+def sample_heights(bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The heights (mm) at which each obstacle slice is looked through, and their slices: one sample in the middle
+    of a slice at most 40 mm thick, else two, 10 mm inside its ends."""
+    ys, ks = [], []
+    for k in range(1, len(bounds) - 1):
+        lo, hi = bounds[k], bounds[k + 1]
+        if hi - lo <= 40.0:
+            ys.append((lo + hi) / 2)
+            ks.append(k)
+        else:
+            ys += [lo + 10.0, hi - 10.0]
+            ks += [k, k]
+    return np.array(ys, np.float64), np.array(ks, np.int64)
+
+
+def view_polygon(camera: PinholeCamera, robot_from_camera: np.ndarray, *, depth: float) -> np.ndarray:
+    """(V, 2) the convex polygon (x, z) mm in the base frame holding the ground-plane projection of the camera's
+    frustum out to z-depth ``depth`` (the hull of its apex and its far corners)."""
+    corners = np.array([[-camera.cx, -camera.cy], [camera.width - camera.cx, -camera.cy],
+                        [camera.width - camera.cx, camera.height - camera.cy], [-camera.cx, camera.height - camera.cy]])
+    rays = np.stack([corners[:, 0] / camera.fx, -corners[:, 1] / camera.fy, np.ones(4)], axis=1) * depth
+    pts = np.vstack([np.zeros(3), rays]) @ robot_from_camera[:3, :3].T + robot_from_camera[:3, 3]
+    hull = cv2.convexHull(pts[:, [0, 2]].astype(np.float32)).reshape(-1, 2)
+    return hull.astype(np.float64)
+
+
+class LocalMap:
+    """The voxel map, its fronts and its moving obstacles. See the module docstring for frames; ``spec`` its rules.
+
+    Arrays, (n, n) unless said: ``vox`` (n, n, S+1) uint8 voxel states (localmap_kernel: UNKNOWN, FREE, OCCUPIED;
+    the floor slice's OCCUPIED is a hole); ``t_obs`` when each column was last fully observed (s); ``front`` when
+    the front out of unknown space reaches it, as of the last tick (s; inf: never); ``moving_mark`` when a moving
+    obstacle last covered the column (s; -inf: never) and ``track_cover`` the id of the last track whose cluster
+    covered it (0: none); ``state``, ``top``: the column summary (``columns``); ``free_until`` when what is known
+    free may be invaded (s), as of the last ``tick``."""
+
+    def __init__(self, spec: MapSpec) -> None:
+        self.spec = spec
+        n = spec.n
+        self.n, self.res = n, float(spec.resolution)
+        self.bounds = spec.bounds
+        self.k_robot = spec.robot_slice
+        self.samples, self.sample_slice = sample_heights(self.bounds)
+        self.top_sample = int(np.flatnonzero(self.sample_slice == self.k_robot).max())
+        #: slice k's samples are samples[first_sample[k]:first_sample[k + 1]] (slice 0, the floor, has none)
+        self.first_sample = np.searchsorted(self.sample_slice, np.arange(spec.slices + 2)).astype(np.int64)
+        lut = np.searchsorted(self.bounds[2:], spec.min_height + 10.0 * np.arange(
+            int((spec.max_height - spec.min_height) / 10.0) + 1) + 1e-6, side="right") + 1
+        self.slice_lut = np.minimum(lut, spec.slices).astype(np.int64)
+        self.vox = np.zeros((n, n, spec.slices + 1), np.uint8)
+        self.t_obs = np.full((n, n), -np.inf)
+        self.front = np.full((n, n), np.inf)
+        self.moving_mark = np.full((n, n), -np.inf)
+        self.track_cover = np.zeros((n, n), np.int32)
+        #: band columns invaded while a mover was about, and since when: unknown until the ring is seen again
+        self.provisional = np.zeros((n, n), bool)
+        self.provisional_since = np.full((n, n), np.inf)
+        self.band = np.zeros((n, n), bool)
+        self.cover = np.zeros((n, n), np.int32)  #: each cell's track at the last update (0: none)
+        self.low_free = np.zeros((n, n), bool)  #: floor and slices up to the robot's free (columns)
+        self._band_key: tuple | None = None
+        self._band_cache: tuple[np.ndarray, np.ndarray, np.ndarray] = (self.band, self.band, self.band)
+        self.moving_ids: set[int] = set()
+        self.mover_near_s = -math.inf
+        self.state = np.full((n, n), UNKNOWN_COL, np.uint8)
+        self.top = np.zeros((n, n), np.uint16)
+        self.free_until = np.zeros((n, n))
+        self.seen_now = np.zeros((n, n), np.int32)  # the slices decided since the last tick (bits)
+        self.x0 = self.z0 = 0.0
+        self.centred = False
+        self.cameras: dict[str, CameraMapView] = {}
+        self.moving = MovingObstacles(resolution=self.res)
+        self.footprint_cells = np.zeros((n, n), bool)
+
+    # ------------------------------------------------------------------ geometry
+    @property
+    def origin(self) -> tuple[float, float]:
+        """(x, z) mm of cell (0, 0)'s corner."""
+        return self.x0, self.z0
+
+    def _geo(self, *, cam_y: float = 0.0) -> np.ndarray:
+        s, fp = self.spec, self.spec.footprint
+        m = s.body_margin
+        return np.array([self.x0, self.z0, self.res, s.margin, s.max_range ** 2, s.min_height, s.max_height,
+                         s.min_height_neg, fp.width / 2 + m, fp.depth / 2 + m, s.robot_height + m, cam_y,
+                         self.k_robot], np.float64)
+
+    def recentre(self, pose: Pose) -> None:
+        """Keep the robot within a metre of the map's centre: the map rolls by whole cells (what leaves it is
+        forgotten, what enters is unknown)."""
+        x, z = pose[0], pose[1]
+        half = self.n * self.res / 2
+        if not self.centred:
+            self.x0 = math.floor((x - half) / self.res) * self.res
+            self.z0 = math.floor((z - half) / self.res) * self.res
+            self.centred = True
+            return
+        cx, cz = self.x0 + half, self.z0 + half
+        if abs(x - cx) < 1000.0 and abs(z - cz) < 1000.0:
+            return
+        dx = int(round((x - cx) / self.res))
+        dz = int(round((z - cz) / self.res))
+        self.x0 += dx * self.res
+        self.z0 += dz * self.res
+        for name, fill in (("vox", kn.UNKNOWN), ("t_obs", -np.inf), ("front", np.inf), ("moving_mark", -np.inf),
+                           ("track_cover", 0), ("provisional", False), ("provisional_since", np.inf),
+                           ("band", False), ("low_free", False),
+                           ("state", UNKNOWN_COL), ("top", 0), ("free_until", 0.0), ("seen_now", 0)):
+            setattr(self, name, _shift(getattr(self, name), dz, dx, fill))
+        for cam in self.cameras.values():
+            cam.observed = _shift(cam.observed, dz, dx, False)
+
+    def cell_of(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(jz, ix) int arrays of odometry-frame points (x, z) mm (outside the map: out of 0..n-1)."""
+        return (np.floor((np.asarray(z) - self.z0) / self.res).astype(np.int64),
+                np.floor((np.asarray(x) - self.x0) / self.res).astype(np.int64))
+
+    # ------------------------------------------------------------------ inputs
+    def add_camera(self, node_id: str, *, camera: PinholeCamera, robot_from_camera: np.ndarray,
+                   min_depth: float = 250.0, max_depth: float = 5000.0) -> None:
+        """Register (or re-register, after a calibration) a camera; the pixels between marks follow from its focal
+        length so that a mark lands in every cell at MaxRange."""
+        spacing = self.spec.max_range / max(camera.fx, 1e-6)  # mm between pixels at MaxRange
+        stride = max(1, int(self.res / 2 / spacing))
+        self.cameras[node_id] = CameraMapView(camera=camera, robot_from_camera=np.asarray(robot_from_camera, float),
+                                              min_depth=float(min_depth), max_depth=float(max_depth),
+                                              stride=stride,
+                                              polygon=view_polygon(camera, robot_from_camera,
+                                                                   depth=self.spec.max_range * 2.5),
+                                              observed=np.zeros((self.n, self.n), bool))
+
+    def camera_frame(self, node_id: str, depth: np.ndarray, *, depth_factor: float, pose: Pose, t_s: float) -> int:
+        """Decide what camera ``node_id``'s frame (uint16 (H, W), ``depth_factor`` mm per unit, taken with the robot
+        at ``pose``, at ``t_s``) sees, clear before mark (``localmap_kernel.camera_frame``). Returns the voxels it
+        freed."""
+        cam = self.cameras[node_id]
+        self.recentre(pose)
+        odom_from_cam = base_pose_matrix(*pose) @ cam.robot_from_camera
+        cam_from_odom = np.linalg.inv(odom_from_cam)
+        origin = odom_from_cam[:3, 3]
+        col, row = cam.rays(float(depth_factor))
+        spans = self._spans(cam, pose, origin)
+        decided = np.zeros((self.n, self.n), np.int32)
+        c = cam.camera
+        intr = np.array([c.fx, c.fy, c.cx, c.cy, cam.min_depth, cam.max_depth], np.float64)
+        depth = np.ascontiguousarray(depth, np.uint16)
+        pose_t = np.array([pose[0], pose[1], math.cos(pose[2]), math.sin(pose[2])], np.float32)
+        freed = kn.camera_frame(self.vox, decided, depth, float(depth_factor), intr,
+                                np.ascontiguousarray(cam_from_odom[:3]), *col, *row, cam.origin32, pose_t,
+                                self._geo(cam_y=float(origin[1])), spans,
+                                self.samples, self.first_sample, self.bounds, self.slice_lut, cam.stride,
+                                self.top_sample)
+        full = (1 << (self.k_robot + 1)) - 1
+        cam.observed = (decided & full) == full
+        cam.time_s = t_s
+        self.seen_now |= decided
+        self.moving_mark[cam.observed & ((decided & kn.MARKED) == 0)] = -np.inf  # seen, nothing in it: no mark left
+        return freed
+
+    def _spans(self, cam: CameraMapView, pose: Pose, origin: np.ndarray) -> np.ndarray:
+        """(n, 2) int32 per row the columns [a, b) within max range of the camera and inside its frustum's
+        ground-plane polygon (at the robot's pose), a cell and a half to spare."""
+        n, res = self.n, self.res
+        slack = 1.5 * res
+        r = self.spec.max_range + slack
+        zc = self.z0 + (np.arange(n) + 0.5) * res
+        dz = zc - origin[2]
+        half = np.sqrt(np.maximum(r * r - dz * dz, 0.0))
+        lo, hi = origin[0] - half, origin[0] + half
+        ok = np.abs(dz) <= r
+        poly = cam.polygon
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        px = c * poly[:, 0] + s * poly[:, 1] + pose[0]
+        pz = -s * poly[:, 0] + c * poly[:, 1] + pose[1]
+        plo, phi_ = np.full(n, np.inf), np.full(n, -np.inf)
+        for i in range(len(px)):  # each edge of the convex polygon: where it crosses each row's band
+            x1, z1, x2, z2 = px[i], pz[i], px[i - 1], pz[i - 1]
+            za, zb = min(z1, z2) - slack, max(z1, z2) + slack
+            rows = (zc >= za) & (zc <= zb)
+            if not rows.any():
+                continue
+            if abs(z2 - z1) < 1e-9:
+                xs_lo, xs_hi = np.full(rows.sum(), min(x1, x2)), np.full(rows.sum(), max(x1, x2))
+            else:
+                t = np.clip((zc[rows] - z1) / (z2 - z1), 0.0, 1.0)
+                xs = x1 + t * (x2 - x1)
+                xs_lo = xs_hi = xs
+            plo[rows] = np.minimum(plo[rows], xs_lo)
+            phi_[rows] = np.maximum(phi_[rows], xs_hi)
+        lo, hi = np.maximum(lo, plo - slack), np.minimum(hi, phi_ + slack)
+        ok &= np.isfinite(plo)
+        a_ = np.clip(np.floor((lo - self.x0) / res), 0, n)
+        b_ = np.clip(np.ceil((hi - self.x0) / res), 0, n)
+        a_ = np.where(ok, a_, 0).astype(np.int32)
+        b_ = np.where(ok, np.maximum(b_, a_), 0).astype(np.int32)
+        return np.ascontiguousarray(np.stack([a_, b_], axis=1), np.int32)
+
+    def laser_scan(self, *, origin: tuple[float, float, float], heading: float, angle: np.ndarray, near: np.ndarray,
+                   dist: np.ndarray, hit: np.ndarray, pose: Pose) -> None:
+        """A 2D laser's readings (its origin (x, y, z) mm in the base frame, its heading rad in the base frame;
+        angle rad, near and dist mm, hit bool, (N,) each) decide only the slice at its height, from each reading's
+        near limit to its end (``localmap_kernel.laser_scan``); a laser at floor height or above the band decides
+        nothing."""
+        self.recentre(pose)
+        y = origin[1]
+        if not (self.spec.min_height <= y <= self.spec.max_height):
+            return
+        k = int(self.slice_lut[min(int((y - self.spec.min_height) / 10.0), len(self.slice_lut) - 1)])
+        p = base_pose_matrix(*pose) @ np.array([origin[0], y, origin[2], 1.0])
+        decided = np.zeros((self.n, self.n), np.int32)
+        kn.laser_scan(self.vox, decided, float(p[0]), float(p[2]),
+                      np.asarray(angle, np.float64) + heading + pose[2], np.asarray(near, np.float64),
+                      np.asarray(dist, np.float64), np.asarray(hit, np.bool_), self._geo(), k)
+        self.seen_now |= decided
+
+    def points(self, pts_base: np.ndarray, *, pose: Pose) -> None:
+        """Points (P, 3) mm in the base frame (a point sensor's) mark their voxels; none is cleared."""
+        self.recentre(pose)
+        pts = np.asarray(pts_base, np.float64).reshape(-1, 3)
+        if not len(pts):
+            return
+        fp, m = self.spec.footprint, self.spec.body_margin
+        body = (np.abs(pts[:, 0]) <= fp.width / 2 + m) & (np.abs(pts[:, 2]) <= fp.depth / 2 + m)
+        pts = pts[~body]
+        odom = pts @ base_pose_matrix(*pose)[:3, :3].T + base_pose_matrix(*pose)[:3, 3]
+        decided = np.zeros((self.n, self.n), np.int32)
+        kn.mark_points(self.vox, decided, np.ascontiguousarray(odom[:, 0]), np.ascontiguousarray(odom[:, 1]),
+                       np.ascontiguousarray(odom[:, 2]), self._geo(), self.slice_lut)
+        self.seen_now |= decided
+
+    def assume_free(self, pose: Pose, radius: float, *, t_s: float, grace_s: float = 0.0) -> int:
+        """The start-up assumption: the disc of ``radius`` mm around ``pose`` free (floor and every slice up to the
+        robot's height) until seen otherwise, taken as observed until ``grace_s`` after ``t_s`` (every camera's
+        first frame comes in that long); returns the columns assumed."""
+        self.recentre(pose)
+        jz, ix = np.mgrid[0:self.n, 0:self.n]
+        xc, zc = self.x0 + (ix + 0.5) * self.res, self.z0 + (jz + 0.5) * self.res
+        disc = np.hypot(xc - pose[0], zc - pose[1]) <= radius
+        self.vox[disc, : self.k_robot + 1] = kn.FREE
+        self.t_obs[disc] = t_s + grace_s  # nothing comes in before the cameras had a chance to see around
+        return int(disc.sum())
+
+    # ------------------------------------------------------------------ the tick
+    def observed_now(self, *, now_s: float, max_age_s: float) -> np.ndarray:
+        """(n, n) bool: the columns some camera's latest frame (within ``max_age_s``) saw fully, and the footprint."""
+        out = self.footprint_cells.copy()
+        for cam in self.cameras.values():
+            if now_s - cam.time_s <= max_age_s:
+                out |= cam.observed
+        return out
+
+    def tick(self, *, now_s: float, pose: Pose, max_age_s: float) -> None:
+        """Bring the map to ``now_s`` with the robot at ``pose``: its footprint free by construction (and observed),
+        the obstacles seen moving tracked, their marks where no camera sees expired after memory_s, the fronts out
+        of unknown space and out of the moving obstacles relaxed, what they reached no longer free, the columns
+        summarised and ``free_until`` set."""
+        spec = self.spec
+        self.recentre(pose)
+        fp = np.zeros((self.n, self.n), bool)
+        kn.rasterise_box(fp, np.ascontiguousarray(base_pose_matrix(*pose)[:3]), spec.footprint.width / 2,
+                         spec.footprint.depth / 2, self._geo())
+        self.footprint_cells = fp
+        was_free = self.state == FREE_COL  # as of the last tick
+        self.vox[fp, : self.k_robot + 1] = kn.FREE
+        observed = self.observed_now(now_s=now_s, max_age_s=max_age_s)
+        self.t_obs[observed] = np.maximum(self.t_obs[observed], now_s)
+        self.front[observed] = np.inf
+        self._columns()
+        # obstacles seen moving: occupied columns decided since the last tick, clustered and tracked; every column a
+        # track's cluster ever covered is its, and all of them are marked when it is seen to move
+        seen_occupied = ((self.seen_now & kn.MARKED) != 0) & (self.state == OCCUPIED_COL)  # marked by a point now
+        if self.seen_now.any():  # new frames since the last tick: the clusters follow them
+            self.cover, self.moving_ids = self.moving.update(seen_occupied, now_s=now_s, origin=self.origin,
+                                                             was_free=was_free)
+        cover, moving_ids = self.cover, self.moving_ids
+        covered = cover > 0
+        self.track_cover[covered] = cover[covered]
+        movers = self.moving.mover_ids()  # seen to move at some tick, moving now or stopped: they may go on any time
+        clusters = np.isin(cover, list(movers)) if movers else np.zeros_like(covered)
+        if moving_ids:
+            self.moving_mark[np.isin(self.track_cover, list(moving_ids))] = now_s
+        self.seen_now[:] = 0
+        # a moving obstacle seen gone (its column seen free up to the robot's height): its marks above go too
+        mover_marked = self.moving_mark > -np.inf
+        changed = False
+        if mover_marked.any():
+            gone = observed & self.low_free & mover_marked & ~clusters
+            if gone.any():
+                upper = self.vox[:, :, self.k_robot + 1:]
+                upper[gone & np.any(upper == kn.OCCUPIED, axis=2)] = kn.UNKNOWN
+                self.moving_mark[gone] = -np.inf
+                self.track_cover[gone] = 0
+                changed = True
+            stale = ~observed & ~self.band & (self.moving_mark > -np.inf) & (now_s - self.moving_mark > spec.memory_s)
+            if stale.any():  # a moving obstacle's marks where no camera sees: unknown, not free
+                self.vox[stale, 1:] = kn.UNKNOWN
+                self.moving_mark[stale] = -np.inf
+                self.track_cover[stale] = 0
+                changed = True
+        speed = max(spec.max_obstacle_speed, 1e-6) * OCTILE_FACTOR
+        if self._settle_band(pose=pose, observed=observed, now_s=now_s) or changed:
+            self._columns()
+        self.state[self.provisional] = UNKNOWN_COL  # what may be there now: a source like the rest of the unknown
+        unknown = (self.state == UNKNOWN_COL) & ~observed
+        # unobserved free columns let a front through, and the marks of obstacles seen to move (they are where a
+        # mover may be, not walls); observed ones (seen now), other obstacles (a wall is not walked through) and the
+        # unknown (a source) do not
+        passable = ~observed & ((self.state == FREE_COL) | (self.state == HOLE_COL) |
+                                ((self.state == OCCUPIED_COL) & (self.moving_mark > -np.inf)))
+        kn.front_times(self.front, passable, unknown, self.t_obs, self.res, speed)
+        invaded = passable & (self.state == FREE_COL) & (self.front <= now_s)
+        if invaded.any():  # reached: what may be there now is unknown (a source from now on)
+            band = invaded & self.band & (now_s == self.mover_near_s)  # a mover about (as _settle_band found)
+            self.provisional |= band  # beside the body, with a mover about: unknown until the ring is seen again
+            self.provisional_since[band & ~np.isfinite(self.provisional_since)] = now_s
+            self.vox[invaded & ~band, 1: self.k_robot + 1] = kn.UNKNOWN
+            self._columns()
+            self.state[self.provisional] = UNKNOWN_COL
+        moving_front = np.full((self.n, self.n), np.inf)
+        if clusters.any():  # the obstacles seen to move, from where they are now, through what no camera sees
+            kn.front_times(moving_front, passable & ~clusters, clusters, np.full((self.n, self.n), now_s), self.res,
+                           speed)
+        until = np.minimum(self.front, moving_front)
+        until[observed] = np.inf
+        self.free_until = np.where(self.state == FREE_COL, until, now_s)
+
+    def _columns(self) -> None:
+        """The column summary (``state``, ``top``, ``low_free``) from the voxels."""
+        kn.columns(self.vox, self.k_robot, self.bounds[1:], self.state, self.top, self.low_free)
+
+    def _band_masks(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(band, ring, near) (n, n) bool around the robot at ``pose``: the columns within BAND_MM beyond the
+        footprint's edge (where its body hides the floor), the layer RING_MM beyond them, and those within
+        MOVER_NEAR_MM (computed again only when the robot moved or the map rolled)."""
+        key = (pose, self.x0, self.z0)
+        if self._band_key == key:
+            return self._band_cache
+        self._band_key = key
+        n, res = self.n, self.res
+        jz, ix = np.mgrid[0:n, 0:n]
+        x, z, a = pose
+        dx, dz = self.x0 + (ix + 0.5) * res - x, self.z0 + (jz + 0.5) * res - z
+        c, s = math.cos(a), math.sin(a)
+        bx, bz = c * dx - s * dz, s * dx + c * dz
+        fp = self.spec.footprint
+        out = np.maximum(np.abs(bx) - fp.width / 2, np.abs(bz) - fp.depth / 2)
+        self._band_cache = ((out > 0) & (out <= BAND_MM), (out > BAND_MM) & (out <= BAND_MM + RING_MM),
+                            out <= MOVER_NEAR_MM)
+        return self._band_cache
+
+    def _mover_near(self, *, near_zone: np.ndarray, observed: np.ndarray) -> bool:
+        """Is an obstacle seen to move (moving now, or stopped since) seen at the last update within ``near_zone``
+        (its clusters are made of the columns its points marked then: marks left behind are not it)?"""
+        ids = self.moving.mover_ids()
+        if not ids:
+            return False
+        return bool((np.isin(self.cover, list(ids)) & near_zone).any())
+
+    def _settle_band(self, *, pose: Pose, observed: np.ndarray, now_s: float) -> bool:
+        """The band beside the body keeps the state it had while the ring around it is observed: columns of it
+        invaded while a moving obstacle was about are restored once the ring is all observed again with no mover
+        near (it is seen gone); when no mover has been near for MemoryTime and the ring is still not all observed
+        (a blind sector), they are unknown for good."""
+        self.band, ring, zone = self._band_masks(pose)
+        near = self._mover_near(near_zone=zone, observed=observed)
+        if near:
+            self.mover_near_s = now_s
+        marked = ~observed & self.band & (self.moving_mark > -np.inf)  # a mover's marks where the body hides them
+        if not (self.provisional.any() or marked.any()):
+            return False
+        k = self.k_robot
+        if bool(observed[ring].all()) and not near:  # seen gone: the band as it was before it came
+            low = self.vox[:, :, 1: k + 1]
+            low[marked & np.any(low == kn.OCCUPIED, axis=2)] = kn.FREE
+            high = self.vox[:, :, k + 1:]
+            high[marked & np.any(high == kn.OCCUPIED, axis=2)] = kn.UNKNOWN
+            self.moving_mark[marked] = -np.inf
+            self.track_cover[marked] = 0
+            self.provisional[:] = False
+            self.provisional_since[:] = np.inf
+            return True
+        if now_s - self.mover_near_s > self.spec.memory_s:  # no mover about for long, the ring still not seen
+            lapsed = self.provisional | marked
+            self.vox[lapsed, 1:] = kn.UNKNOWN
+            self.moving_mark[lapsed] = -np.inf
+            self.provisional = np.zeros_like(lapsed)
+            self.provisional_since[:] = np.inf
+            return True
+        return False
+
+    # ------------------------------------------------------------------ outputs
+    def free_for_ms(self, stamp_s: float) -> np.ndarray:
+        """(n, n) uint16: for how many ms after ``stamp_s`` each column stays free at least (0: not free)."""
+        ms = np.clip((self.free_until - stamp_s) * 1000.0, 0, FREE_FOR_MAX_MS)
+        return np.where(np.isfinite(ms), ms, FREE_FOR_MAX_MS).astype(np.uint16)
+
+    def beams(self, angle: np.ndarray, *, pose: Pose, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Along each beam (base-frame angle rad), from ``start`` mm (the footprint's edge) out to MaxRange: where the
+        columns known free from it end, the first occupied column (or hole; inf: none), and the start of the free
+        run that ends at it (``localmap_kernel.beam_walk``); (N,) mm each."""
+        n = len(angle)
+        free_end, first, run = np.empty(n), np.empty(n), np.empty(n)
+        kn.beam_walk(self.state, self.footprint_cells, float(pose[0]), float(pose[1]),
+                     np.asarray(angle, np.float64) + pose[2],
+                     np.asarray(start, np.float64), float(self.spec.max_range), self._geo(), free_end, first, run)
+        return free_end, first, run
+
+
+def _shift(a: np.ndarray, dz: int, dx: int, fill: object) -> np.ndarray:
+    """``a`` (rows along Z, columns along X) moved so that cell (jz, ix) becomes (jz - dz, ix - dx); new cells
+    ``fill``."""
+    out = np.full_like(a, fill)
+    n0, n1 = a.shape[0], a.shape[1]
+    sz0, sz1 = max(dz, 0), n0 + min(dz, 0)
+    sx0, sx1 = max(dx, 0), n1 + min(dx, 0)
+    if sz0 < sz1 and sx0 < sx1:
+        out[sz0 - dz: sz1 - dz, sx0 - dx: sx1 - dx] = a[sz0:sz1, sx0:sx1]
+    return out
