@@ -86,30 +86,32 @@ def stop_processes(procs, *, timeout: float = 10.0) -> None:
             proc.wait()
 
 
-def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: int = 160, height: int = 120,
+def sim_robot(folder: Path, *, world: str = "arena5x5", seed: int = 0, width: int = 160, height: int | None = None,
               rate_hz: float = 10.0, wander: bool = True, noise: bool = False, use_codec: bool = False,
-              laser: dict | None = None, simulator: dict | None = None) -> Lockstep:
+              laser: dict | None = None, simulator: dict | None = None, innermodel: Path | None = None) -> Lockstep:
     """The simulated robot of deploy/wander.yaml (deploy/sim/robot.yaml's, the wander driving) in lockstep, with a
-    test's settings: its cameras at
-    width x height and rate_hz (noise and colour images off unless ``noise``), laserrgbd without motion
-    compensation or memory unless ``laser`` says otherwise; without ``wander`` nothing drives the base."""
+    test's settings: its cameras ``width`` px wide (``height`` None: their own aspect ratio) at rate_hz (noise and
+    colour images off unless ``noise``), laserrgbd without motion compensation unless ``laser`` says otherwise;
+    without ``wander`` nothing drives the base; ``innermodel``: another robot (e.g. deploy/gualzru/sim_robot.xml)."""
     period = max(1, int(round(1000 / rate_hz)))
     components = {"simulator": {"Seed": seed, "PicturePath": "", **(simulator or {})},
                   "camera-*": {"Period": period, "Noise": noise, "PublishImage": False},
-                  "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period),
-                                **(laser or {})}}
-    return Lockstep.from_deployment(WANDER, folder=folder, settings={"World": world}, camera_size=(width, height),
+                  "laserrgbd": {"MotionCompensation": False, "MaxFrameAge": max(400, 3 * period), **(laser or {})}}
+    settings = {"World": world, **({"InnerModelPath": str(innermodel)} if innermodel else {})}
+    return Lockstep.from_deployment(WANDER, folder=folder, settings=settings, camera_size=(width, height),
                                     components=components, exclude=() if wander else ("wander",),
                                     use_codec=use_codec)
 
 
-def sim_robot_xml(path: Path, *, width: int = 160, height: int = 120) -> Path:
-    """deploy/innermodel/sim_robot.xml (the simulated robot's three cameras) with its cameras at width x
-    height (focal scaled), written to ``path``."""
+def sim_robot_xml(path: Path, *, width: int = 160, height: int | None = None) -> Path:
+    """deploy/innermodel/sim_robot.xml (the simulated robot's three cameras) with its cameras ``width`` px wide
+    (``height`` None: their aspect ratio; focal scaled), written to ``path``."""
     from innermodel import InnerModel
 
     im = InnerModel.load(REPO / "deploy" / "innermodel" / "sim_robot.xml")
     for node in im.nodes_of_type("rgbd"):
-        im.update_sensor(node.id, width=width, height=height, focal=float(node.focal) * width / float(node.width))
+        scale = width / float(node.width)
+        im.update_sensor(node.id, width=width, height=height or int(round(float(node.height) * scale)),
+                         focal=float(node.focal) * scale)
     im.save(path)
     return path

@@ -1,8 +1,9 @@
-"""The cameras' blind zone, in lockstep: the simulated robot (its cameras 900 mm up, tilted 0.15 rad down,
-seeing the floor only from ~1.5 m out) drives straight at 300 mm/s towards a 450 mm box and towards a
-150 mm step. At no moment may a beam claim free space where the obstacle stands; with the laser memory on,
-the obstacle stays reported (hit or remembered, at its distance) from the first sighting until the robot
-has stopped before it."""
+"""The cameras' blind zone, in lockstep: a simulated robot drives straight at 300 mm/s towards a 450 mm box and
+towards a 150 mm step, and stops before it. Two robots: the shipped one (deploy/innermodel/sim_robot.xml: it sees
+the floor from ~110 mm beyond its edge) and the paper's Gualzru layout (deploy/gualzru/sim_robot.xml: cameras 900 mm
+up on the rim, tilted 0.15 rad, seeing the floor only from ~1.5 m out). At no moment may a beam claim free space
+where the obstacle stands, and the obstacle stays reported (hit, or remembered by the local map, at its distance)
+from the first sighting until the robot has stopped before it -- in Gualzru's blind zone, remembered."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from helpers import sim_robot
+from helpers import REPO, sim_robot
 from rclaser.components.runtime import DifferentialRobotPrx
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
@@ -39,11 +40,14 @@ def face_range(angle: np.ndarray, robot_z: float) -> np.ndarray:
     return np.where(np.abs(r * np.sin(angle)) <= HALF_WIDTH - 20.0, r, np.inf)  # clear of the corners
 
 
-def drive_at(height: float, tmp_path, *, memory: bool) -> dict:
+ROBOTS = {"shipped": REPO / "deploy" / "innermodel" / "sim_robot.xml",
+          "gualzru": REPO / "deploy" / "gualzru" / "sim_robot.xml"}
+
+
+def drive_at(height: float, tmp_path, *, robot: str) -> dict:
     path = tmp_path / "w.yaml"
     path.write_text(yaml.safe_dump(world(height)))
-    laser = {"MemoryTime": 3000 if memory else 0}
-    ls = sim_robot(tmp_path, world=str(path), wander=False, laser=laser)
+    ls = sim_robot(tmp_path, world=str(path), wander=False, innermodel=ROBOTS[robot])
     scans: list[m.TLaserData] = []
     truth_t: list[int] = []
     truth_z: list[float] = []
@@ -78,9 +82,9 @@ def z_at(run: dict, stamp_ns: int) -> float:
 
 
 @pytest.mark.parametrize("height", [450.0, 150.0], ids=["box-450", "step-150"])
-@pytest.mark.parametrize("memory", [True, False], ids=["memory", "no-memory"])
-def test_no_beam_claims_free_space_where_the_obstacle_stands(tmp_path, height, memory):
-    run = drive_at(height, tmp_path, memory=memory)
+@pytest.mark.parametrize("robot", list(ROBOTS))
+def test_no_beam_claims_free_space_where_the_obstacle_stands(tmp_path, height, robot):
+    run = drive_at(height, tmp_path, robot=robot)
     scans = run["scans"]
     assert len(scans) > 100
     blind_seen = seen = 0
@@ -106,10 +110,10 @@ def test_no_beam_claims_free_space_where_the_obstacle_stands(tmp_path, height, m
         seen += bool(reported)
         blind_seen += bool(reported and near[ahead] > 1200.0 or state[ahead] == m.BeamState.REMEMBERED)
         closest = min(closest, FACE_Z - z)
-        if memory and first_seen is not None and k <= run["stopped_at"]:
+        if first_seen is not None and k <= run["stopped_at"]:
             assert reported, (f"scan {k}: the obstacle {r[ahead]:.0f} mm ahead is not reported "
                               f"(state {int(state[ahead])}, dist {dist[ahead]:.0f}, near {near[ahead]:.0f})")
     assert first_seen is not None and first_seen < len(scans) // 2, "the obstacle was never seen from afar"
     assert closest < 250.0 + STOP_GAP + 150.0  # the robot did close in, into the blind zone (< ~1.5 m)
-    if memory:  # it was reported while under every ray: remembered
+    if robot == "gualzru":  # it was reported while under every ray: remembered
         assert blind_seen > 10

@@ -32,7 +32,7 @@ LASER_CONF = ("InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 360\
 
 def test_live_frames_save_and_laserrgbd_reloads(tmp_path):
     port = free_port()
-    sim_robot_xml(tmp_path / "robot.xml", width=160, height=120)
+    sim_robot_xml(tmp_path / "robot.xml", width=160)
     ep = f"tcp/127.0.0.1:{port}"
     procs: list[subprocess.Popen] = []
 
@@ -55,7 +55,7 @@ def test_live_frames_save_and_laserrgbd_reloads(tmp_path):
         live = LiveCameras(bus, session, lock=threading.RLock(), on_frame=got.append)
         assert wait_for(lambda: "rgbd_front" in session.frames, timeout=30), live.dropped
         frame = session.frames["rgbd_front"]
-        assert frame.depth.shape == (120, 160) and frame.camera.width == 160 and not live.dropped
+        assert frame.depth.shape == (160, 160) and frame.camera.width == 160 and not live.dropped
         assert live.nodes == {"camera-rgbd_front": "rgbd_front"}
         log = tmp_path / "laserrgbd.log"
         assert wait_for(lambda: "running" in log.read_text(), timeout=30)

@@ -20,9 +20,11 @@ from helpers import REPO, free_port, wait_for
 from innermodel import InnerModel
 from rclaser.components.laserrgbd.params import load_settings
 from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.lib.scene3d import FLOOR_COLOUR
 from rclaser.components.lib.world import load_world
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.tools.calibrate import frames as fr
+from rclaser.tools.calibrate.blind import BLIND_RGBA
 from rclaser.tools.calibrate.session import CalibrationSession
 from rclaser.tools.scene_shot import CHROMIUM, CHROMIUM_ARGS, colour_mask
 
@@ -88,6 +90,10 @@ def test_the_panel_renders_and_a_slider_moves_the_cloud(panel):
                 time.sleep(1.0)
             assert float(img.std()) > 30, "the scene is blank"
             assert all(v >= 300 for v in counts.values()), counts  # each front camera's obstacles are drawn
+            # the blind areas: red on the floor (blended with it)
+            alpha = BLIND_RGBA[3] / 255.0
+            blind = alpha * np.array(BLIND_RGBA[:3]) + (1 - alpha) * np.array(FLOOR_COLOUR)
+            assert colour_mask(img, tuple(blind), tol=40).sum() >= 300
             # the second slider of the first camera's folder is ty (mm): five steps of 1 mm to the right
             ty = sliders.nth(1)
             end = time.monotonic() + 40
@@ -104,3 +110,24 @@ def test_the_panel_renders_and_a_slider_moves_the_cloud(panel):
             browser.close()
     moved = p.clouds[cam].points.mean(axis=0) - centre0
     assert np.allclose(moved, [0.0, session.pose(cam).ty - ty0, 0.0], atol=1.0)  # straight up, as far as ty
+
+
+def test_the_blind_areas_follow_the_cameras_poses_and_the_local_map_is_drawn(panel):
+    """No browser: the panel's blind floor (within 2 m) is recomputed as a camera turns (and is back when it turns
+    back), and a live local map is placed."""
+    from rclaser.interfaces import messages as m
+
+    _url, p, session, _folder = panel
+    before = p.floor.blind_fraction
+    assert 0.2 < before < 1.0
+    cam = session.cameras[0]
+    ry = float(np.degrees(session.pose(cam).ry))
+    p._field_edited(cam, "ry", ry + 180.0)  # as the slider does
+    assert abs(p.floor.blind_fraction - before) > 0.02, (before, p.floor.blind_fraction)
+    p._field_edited(cam, "ry", ry)
+    assert p.floor.blind_fraction == pytest.approx(before, abs=1e-9)
+    assert "blind floor within 2 m" in p.blind_md.content
+    n = 40
+    p.floor.show_local_map(m.TLocalMap(resolution=50.0, width=n, height=n, originX=-1000.0, originZ=-1000.0,
+                                       state=np.zeros(n * n, np.uint8), top=np.zeros(n * n, np.uint16),
+                                       freeFor=np.full(n * n, 65535, np.uint16)))

@@ -212,10 +212,12 @@ def test_a_killed_cameras_beams_are_remembered_or_invaded_never_free_beyond_what
     np.testing.assert_allclose(s.dist[hits], np.asarray(both.dist)[hits], atol=60)  # a cell
     time.sleep(3.0)  # 6 m at 2 m/s: whatever the camera saw free is invaded by now
     for t, s in bus.scans:
-        if t > killed:  # never a hit (nothing sees it), never free further than it was seen
-            assert not np.any(s.state[front_only] == m.BeamState.HIT)
+        if t > killed:  # never free further than it was seen, never a hit further than it was (the right camera
+            # may mark a cell these beams cross: a hit there, nearer)
             free = front_only & (s.state == m.BeamState.FREE)
             assert np.all(s.dist[free] <= np.asarray(before.dist)[free] + 1.0)
+            hit = front_only & (s.state == m.BeamState.HIT)
+            assert np.all(s.dist[hit] <= np.asarray(before.dist)[hit] + 60.0)
     s = bus.latest()
     assert not np.any(s.state[front_only] == m.BeamState.FREE), np.flatnonzero(s.state[front_only] == 1)
     assert np.all(s.state[hits] == m.BeamState.REMEMBERED)  # static: kept, however long it is unseen

@@ -4,7 +4,9 @@ scan's geometry (heights, ranges, LaserSize, FOV) is edited with ``setParameterL
 
 A camera of this test process (frames rendered analytically, tests/synthetic_scenes.py, published on the
 camera's key at 20 Hz) feeds laserrgbd; each scan is held against the independent float64 reference
-(tests/fusion_reference.py) of the pose and the geometry laserrgbd should be using.
+(tests/fusion_reference.py) of the pose and the geometry laserrgbd should be using -- exactly, so without the local
+map (``LocalMap = false``: its 50 mm cells put an obstacle on a beam that passes within a cell of it), but for the
+test of the map itself.
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ class Rig:
     ``fake-front`` (configured as RGBDProxy1) sends the scene's frame, rendered from the camera's TRUE
     pose (the XML's at start), at 20 Hz."""
 
-    def __init__(self, tmp, extra: str = "", *, xml: str = XML) -> None:
+    def __init__(self, tmp, extra: str = "", *, xml: str = XML, local_map: bool = False) -> None:
         self.tmp, self.port = tmp, free_port()
         self.xml = tmp / "robot.xml"
         self.xml.write_text(xml)
@@ -56,6 +58,7 @@ class Rig:
         self.conf_text = ("Name = vlaser\nInnerModelPath = robot.xml\nLaserBaseID = robot\n"
                           + "".join(f"{KEYS[k]} = {v}\n" for k, v in SPEC.items())
                           + "RGBDNumber = 1\nRGBDProxy1 = fake-front\nRGBDID1 = rgbd_front\nMaxFrameAge = 500\n"
+                          + f"LocalMap = {str(local_map).lower()}\n"
                           + extra + f"Zenoh.Listen = tcp/127.0.0.1:{self.port}\nZenoh.Scouting = false\n")
         self.conf.write_text(self.conf_text)
         self.proc = start_component("rclaser.components.laserrgbd", self.conf, log=tmp / "vlaser.log")
@@ -246,25 +249,38 @@ def test_set_parameter_list_edits_the_scan_geometry_and_refuses_impossible_value
     assert rig.proc.poll() is None
 
 
-def test_memory_and_free_space_follow_a_new_geometry(tmp_path):
-    rig = Rig(tmp_path, extra="MemoryTime = 5000\nFreeSpaceTime = 5000\n")
+def test_the_local_map_follows_a_new_geometry(tmp_path):
+    """Fewer beams: the map is kept (the beams are drawn from it); a new height band (what is an obstacle changed)
+    or a corrected camera pose: it starts afresh, and the log says why."""
+    rig = Rig(tmp_path, local_map=True)
     try:
-        ref = rig.reference()
-        assert wait_for(lambda: matches(latest(rig), ref), timeout=30), rig.log()
-        time.sleep(0.3)  # the memory and the grid learn
-        assert rig.behavior.getState().gauge_values()["memory/points"] > 0
-        rig.behavior.setParameterList({"LaserSize": "72"})  # kept: the points are re-binned into 72 beams
+        hits = np.asarray(rig.reference().state) == m.BeamState.HIT  # (the map may add hits a cell off a beam)
+        assert wait_for(lambda: latest(rig) is not None and np.all(latest(rig).state[hits] == m.BeamState.HIT),
+                        timeout=30), rig.log()
+
+        def known() -> float:
+            g = rig.behavior.getState().gauge_values()
+            return g["map/free_columns"] + g["map/occupied_columns"]
+
+        assert wait_for(lambda: known() > 100, timeout=5)
+        im = InnerModel.load(rig.xml)  # a calibration moved the camera: the map learnt with its old pose goes
+        im.update_transform("front_pose", tx=30.0)
+        im.save(rig.xml)
+        rig.behavior.reloadConfig()
+        assert "sensor pose(s) the reloaded InnerModel corrects" in rig.log(), rig.log()
+        rig.T_true = InnerModel.load(rig.xml).transformation_matrix("robot", "rgbd_front")  # the frames' pose too
+        assert wait_for(lambda: known() > 100, timeout=5)
+        rig.behavior.setParameterList({"LaserSize": "72"})
         hits = np.asarray(rig.reference(laser_size=72).state) == m.BeamState.HIT
         s = rig.laser.getLaserData()
-        assert len(s.dist) == 72 and len(s.freeNear) == 72 and np.all(s.state[hits] == m.BeamState.HIT)
-        assert rig.behavior.getState().gauge_values()["memory/points"] > 0
-        assert "laser memory cleared" not in rig.log()
+        assert len(s.dist) == 72 and np.all(s.state[hits] == m.BeamState.HIT)
+        assert known() > 100 and rig.log().count("local map cleared") == 1  # the calibration's only
         rig.behavior.setParameterList({"MinHeight": "300"})  # what is an obstacle changed: reset, and said so
-        assert "laser memory cleared" in rig.log() and "cells of floor seen free forgotten" in rig.log(), rig.log()
+        assert "local map cleared" in rig.log() and "its height band" in rig.log(), rig.log()
         hits = np.asarray(rig.reference(laser_size=72, min_height=300.0).state) == m.BeamState.HIT
         s = rig.laser.getLaserData()
         assert len(s.dist) == 72 and np.all(s.state[hits] == m.BeamState.HIT)
-        assert np.sum(s.state == m.BeamState.HIT) == hits.sum() and not np.any(s.state == m.BeamState.REMEMBERED)
+        assert not np.any(s.state == m.BeamState.REMEMBERED)  # nothing of the old band is remembered
     finally:
         rig.close()
 

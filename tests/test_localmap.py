@@ -9,8 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from localmap_rig import MapRig, open_world
 
-from localmap_rig import SIM_ROBOT, MapRig, open_world
 from rclaser.components.laserrgbd import localmap_kernel as kn
 from rclaser.components.laserrgbd.localmap import FREE_COL, OCCUPIED_COL, UNKNOWN_COL, LocalMap, MapSpec
 
@@ -251,16 +251,15 @@ def test_a_step_whose_face_is_just_short_of_a_columns_centre_never_frees_it():
     first column behind the face ends on the face 25 mm short of it (within the margin) -- that ray alone must not
     free the column, at the experiments' 160 px or at 320."""
     step = {"type": "box", "x": 0, "z": 3200, "width": 800, "depth": 400, "height": 150}
+    def check(r: MapRig, freed: list[float]) -> None:
+        jz, ix = r.map.cell_of(np.arange(-375.0, 376.0, 50.0), np.full(16, 3025.0))
+        if (r.map.state[jz, ix] == FREE_COL).any():
+            freed.append(r.t)
+
     for width in (160, 320):
         rig = MapRig(open_world(size=10000.0, shapes=[step]), width=width)
         freed: list[float] = []
-
-        def check(r: MapRig) -> None:
-            jz, ix = r.map.cell_of(np.arange(-375.0, 376.0, 50.0), np.full(16, 3025.0))
-            if (r.map.state[jz, ix] == FREE_COL).any():
-                freed.append(r.t)
-
-        rig.run(3.0, pose=lambda t: (0.0, 300.0 * t, 0.0), every=check)
+        rig.run(3.0, pose=lambda t: (0.0, 300.0 * t, 0.0), every=lambda r, f=freed: check(r, f))
         assert not freed, f"{width} px: the step's first columns free at {freed[:5]} s"
 
 
@@ -275,6 +274,21 @@ def test_a_laser_decides_only_the_slice_at_its_height():
     assert len(decided) and set(decided[:, 2].tolist()) == {k}  # one slice, the laser's
     jz, ix = lm.cell_of(np.array([0.0]), np.array([2200.0]))
     assert lm.vox[jz[0], ix[0], k] == kn.OCCUPIED and lm.vox[jz[0] - 10, ix[0], k] == kn.FREE
+
+
+def test_another_laserrgbds_scan_decides_whole_columns_and_is_observed():
+    """Hierarchical fusion: a sub-fuser's scan comes in as a laser whose node is the base (floor level); its FREE
+    promises the floor seen and no obstacle in the band, so it frees whole columns (and they count as observed,
+    not invaded while it is fresh); a HIT occupies the column."""
+    lm = LocalMap(MapSpec(robot_height=220.0))
+    lm.recentre((0.0, 0.0, 0.0))
+    angle = np.linspace(-0.5, 0.5, 21)
+    lm.laser_scan(origin=(0.0, 0.0, 0.0), heading=0.0, angle=angle, near=np.full(21, 300.0),
+                  dist=np.full(21, 2000.0), hit=np.ones(21, bool), pose=(0.0, 0.0, 0.0), node_id="sub", t_s=0.0)
+    lm.tick(now_s=0.1, pose=(0.0, 0.0, 0.0), max_age_s=0.4)
+    jz, ix = lm.cell_of(np.array([25.0, 25.0]), np.array([1025.0, 2025.0]))
+    assert lm.state[jz[0], ix[0]] == FREE_COL and lm.state[jz[1], ix[1]] == OCCUPIED_COL
+    assert lm.free_for_ms(0.1)[jz[0], ix[0]] == 65535  # observed now: not invaded
 
 
 def test_the_robots_own_body_neither_marks_nor_blocks():

@@ -208,14 +208,17 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
         assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=30,
                         step=1), diag()
 
-        # the link is cut: laptop1's scan goes stale on laptop2 and its beams become unknown, not kept
+        # the link is cut: laptop1's scan goes stale on laptop2; its obstacles are no longer seen, but remembered
+        # by laptop2's local map (what it saw free is invaded from the unknown: nothing stays free)
         kept = {h: pids(h) for h in sups}
-        unknown_before = fused(status())["gauges"]["scan/beams_unknown"]
+        before_cut = fused(status())["gauges"]
         sh("ip", "-n", ns_a, "link", "set", veth_a, "down")
         time.sleep(2.5)
         cut = fused(status())
-        assert cut["gauges"]["laser/robot/fresh"] == 0.0, cut
-        assert cut["gauges"]["scan/beams_unknown"] > unknown_before + 60, (unknown_before, cut["gauges"])
+        g = cut["gauges"]
+        assert g["laser/robot/fresh"] == 0.0, cut
+        assert g["scan/beams_hit"] < before_cut["scan/beams_hit"] - 20, (before_cut, g)
+        assert g["scan/beams_remembered"] > before_cut["scan/beams_remembered"] + 20, (before_cut, g)
         sh("ip", "-n", ns_a, "link", "set", veth_a, "up")
         assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=20,
                         step=0.5), diag()

@@ -141,18 +141,21 @@ def test_a_short_lockstep_run_of_the_camera_robot_moves_towards_its_goals(tmp_pa
     assert math.isfinite(out["wall_seconds"])
 
 
-def test_a_low_box_hidden_in_the_blind_zone_is_not_driven_into(tmp_path):
-    """A 450 mm box between the robot and its goal: seen from afar, under every camera ray once closer than
-    ~0.7 m. The navigator, on laserrgbd's memory and free-space grid, goes around it or stops: never into it."""
-    from helpers import sim_robot
+@pytest.mark.parametrize("robot", ["shipped", "gualzru"])
+def test_a_low_box_hidden_in_the_blind_zone_is_not_driven_into(tmp_path, robot):
+    """A 450 mm box between the robot and its goal, seen from afar: the navigator, on laserrgbd's scan (the local
+    map's), goes around it or stops: never into it -- on the shipped robot, and on the paper's Gualzru layout, whose
+    cameras have the box under every ray once closer than ~0.7 m (remembered by the map there)."""
+    from helpers import REPO, sim_robot
     from rclaser.components.navigator.worker import NavigatorWorker
+
+    innermodel = REPO / "deploy" / ({"shipped": "innermodel", "gualzru": "gualzru"}[robot]) / "sim_robot.xml"
 
     world = {"name": "low-box", "arena": {"width": 8000, "depth": 8000}, "robot": {"x": 0, "z": 0, "alpha": 0},
              "shapes": [{"type": "box", "x": 0, "z": 2200, "width": 600, "depth": 300, "height": 450}]}
     path = tmp_path / "box.yaml"
     path.write_text(yaml.safe_dump(world))
-    ls = sim_robot(tmp_path, world=str(path), wander=False,
-                   laser={"MemoryTime": 3000, "FreeSpaceTime": 60000, "StartFreeRadius": 2500})
+    ls = sim_robot(tmp_path, world=str(path), wander=False, innermodel=innermodel)
     ls.add(NavigatorWorker, {"LaserProxy": "laserrgbd", "DifferentialRobotProxy": "simulator", "MaxAdvance": 400,
                              "CorrectedPose": False})
     ls.start()
@@ -163,8 +166,9 @@ def test_a_low_box_hidden_in_the_blind_zone_is_not_driven_into(tmp_path):
     ls.run(40.0)
     traj = np.array(sim.trajectory)
     assert sim.counters.collisions == 0
-    assert np.hypot(*(traj[-1, :2] - traj[0, :2])) > 500  # it did set off
-    # never within reach of the box's near face (z 2050) straight ahead of it
-    in_front = np.abs(traj[:, 0]) < 300 + 250
-    assert (traj[in_front, 1] < 2050 - 250 + 1).all()
+    if robot == "shipped":  # it did set off (Gualzru may stand: see deploy/README.md)
+        assert np.hypot(*(traj[-1, :2] - traj[0, :2])) > 500
+    # never within reach of the box (x -300..300, z 2050..2350): its footprint (250 mm each side) never touches it
+    touching = (np.abs(traj[:, 0]) < 300 + 250) & (traj[:, 1] > 2050 - 250) & (traj[:, 1] < 2350 + 250)
+    assert not touching.any(), traj[touching][:5]
     ls.close()

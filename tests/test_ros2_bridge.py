@@ -19,7 +19,7 @@ from rclaser.components.ros2_bridge import convert as cv
 from rclaser.components.ros2_bridge import rmw
 from rclaser.components.runtime import CommonBehaviorPrx, DifferentialRobotPrx, LaserPrx
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.messages import BeamState
+from rclaser.interfaces.messages import BeamState, localmap
 from rclaser.tools.bus import remote
 
 #: what a real ROS 2 Jazzy reports (the issue's values)
@@ -27,6 +27,8 @@ JAZZY_HASHES = {
     "sensor_msgs/msg/LaserScan": "RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828",
     "nav_msgs/msg/Odometry": "RIHS01_3cc97dc7fb7502f8714462c526d369e35b603cfc34d946e3f2eda2766dfec6e0",
     "geometry_msgs/msg/Twist": "RIHS01_9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a",
+    # (as `ros2 topic info -v` reports it for RViz's map subscription, and other rmw_zenoh implementations pin it)
+    "nav_msgs/msg/OccupancyGrid": "RIHS01_8d348150c12913a31ee0ec170fbf25089e4745d17035792a1ba94d6f0bc0cfc7",
 }
 
 
@@ -103,6 +105,61 @@ def test_odometry_twist_and_static_transforms_in_rep103():
         pytest.approx((0.2, 0.0, 0.3))
     r = t.transform.rotation
     assert 2 * math.atan2(r.z, r.w) == pytest.approx(-math.pi / 2)  # right of forward: yaw -90 deg
+
+
+def local_map_of(cells: dict[tuple[float, float], int], *, width: int = 5, height: int = 7, res: float = 100.0,
+                 origin: tuple[float, float] = (-250.0, -300.0), stamp_ns: int = 1_700_000_001_250_000_000
+                 ) -> m.TLocalMap:
+    """A TLocalMap (width cells along X, height along Z, mm) all free but the cells holding the points
+    (x, z) mm of ``cells``, which get the state given."""
+    lm = m.TLocalMap(header=m.THeader(stampNs=stamp_ns, nodeId="robot"), originX=origin[0], originZ=origin[1],
+                     resolution=res, width=width, height=height, state=np.zeros(width * height, np.uint8),
+                     top=np.zeros(width * height, np.uint16), freeFor=np.zeros(width * height, np.uint16))
+    for (x, z), value in cells.items():
+        jz, ix, inside = lm.cell_of(np.array([x]), np.array([z]))
+        assert inside[0]
+        lm.state[jz[0] * width + ix[0]] = value
+    lm.validate()
+    return lm
+
+
+def ros_cell(grid, x_m: float, y_m: float) -> int:
+    """The OccupancyGrid's value at the ROS point (x, y) m, by its info (origin unrotated, row-major, rows along y)."""
+    info = grid.info
+    c = math.floor((x_m - info.origin.position.x) / info.resolution)
+    r = math.floor((y_m - info.origin.position.y) / info.resolution)
+    assert 0 <= c < info.width and 0 <= r < info.height, (x_m, y_m)
+    return int(grid.data[r * info.width + c])
+
+
+def test_the_local_map_as_an_occupancy_grid_in_rep103_where_its_cells_are():
+    occupied, hole, unknown = (170.0, 260.0), (-130.0, 60.0), (60.0, -240.0)   # (x right, z forward) mm
+    lm = local_map_of({occupied: localmap.OCCUPIED, hole: localmap.HOLE, unknown: localmap.UNKNOWN})
+    grid = cv.from_cdr(cv.cdr(cv.occupancy_grid(lm, frame_id="odom"), cv.OCCUPANCY_GRID), cv.OCCUPANCY_GRID)
+    assert grid.header.frame_id == "odom"
+    assert (grid.header.stamp.sec, grid.header.stamp.nanosec) == (1_700_000_001, 250_000_000)
+    assert (grid.info.map_load_time.sec, grid.info.map_load_time.nanosec) == (1_700_000_001, 250_000_000)
+    # cells along ROS x are the map's along Z (height), rows along ROS y its cells along X (width)
+    assert (grid.info.width, grid.info.height) == (7, 5) and len(grid.data) == 35 and grid.data.dtype == np.int8
+    assert grid.info.resolution == pytest.approx(0.1)
+    o = grid.info.origin
+    assert (o.position.x, o.position.y, o.position.z) == pytest.approx((-0.3, -0.25, 0.0))   # (Z, -(X + w res))
+    assert (o.orientation.x, o.orientation.y, o.orientation.z, o.orientation.w) == (0.0, 0.0, 0.0, 1.0)
+    # each point lands where the odometry puts it: (x, z) mm -> (z, -x) m, as nav_msgs/Odometry's pose
+    for (x, z), want in ((occupied, 100), (hole, 100), (unknown, -1), ((-40.0, -40.0), 0)):
+        odom, _ = cv.odometry(m.TBaseState(x=x, z=z), odom_frame="odom", base_frame="base_link")
+        p = odom.pose.pose.position
+        assert (p.x, p.y) == pytest.approx((z / 1000, -x / 1000))
+        assert ros_cell(grid, p.x, p.y) == want, (x, z)
+    assert sorted(grid.data.tolist()) == [-1] + [0] * 32 + [100, 100]
+    # every cell: the map's cell (jz, ix) centre, in ROS, reads the map's state
+    values = {localmap.FREE: 0, localmap.OCCUPIED: 100, localmap.HOLE: 100, localmap.UNKNOWN: -1}
+    for jz in range(lm.height):
+        for ix in range(lm.width):
+            x, z = lm.originX + (ix + 0.5) * lm.resolution, lm.originZ + (jz + 0.5) * lm.resolution
+            assert ros_cell(grid, z / 1000, -x / 1000) == values[int(lm.grid()[jz, ix])]
+    empty = cv.occupancy_grid(m.TLocalMap(), frame_id="odom")
+    assert (empty.info.width, empty.info.height, len(empty.data)) == (0, 0, 0)
 
 
 def _vec(x, y, z):
@@ -186,7 +243,8 @@ def bridge(tmp_path):
                                    endpoint=ep))
     # (the robot's namespace, /sim in ROS, given directly: these components have no Zenoh namespace)
     procs.append(start_on_loopback(tmp_path, "ros2-bridge", "rclaser.components.ros2_bridge",
-                                   f"LaserProxy = laser\nInnerModelPath = {xml}\nRosNamespace = /sim\n", endpoint=ep))
+                                   f"LaserProxy = laser\nLocalMapProxy = laserrgbd\nInnerModelPath = {xml}\n"
+                                   "RosNamespace = /sim\n", endpoint=ep))
     session = client_session(port)
     yield port, session, tmp_path
     session.close()
@@ -207,6 +265,7 @@ def test_ros2_sees_the_robot_through_an_rmw_zenoh_implementation_and_drives_it(b
     assert topics["/sim/scan"] == ["sensor_msgs/msg/LaserScan"] and topics["/sim/odom"] == ["nav_msgs/msg/Odometry"]
     assert topics["/sim/cmd_vel"] == ["geometry_msgs/msg/Twist"] and topics["/tf"] == ["tf2_msgs/msg/TFMessage"]
     assert topics["/sim/scan_near"] == ["sensor_msgs/msg/LaserScan"]
+    assert topics["/sim/local_map"] == ["nav_msgs/msg/OccupancyGrid"]
     assert doc["scans"] and doc["odom"], doc
     conf = remote(session, LaserPrx, "laser").getLaserConfData()
     s = doc["scans"][-1]
@@ -252,3 +311,35 @@ def test_samples_decode_with_rosbags_jazzy_types_with_the_capture_stamp(bridge):
     assert odom.header.frame_id == "odom" and odom.child_frame_id == "base_link"
     for sub in subs:
         sub.undeclare()
+
+
+def test_laserrgbds_local_map_arrives_as_an_occupancy_grid(bridge):
+    """A TLocalMap on laserrgbd's pushLocalMap (the test plays laserrgbd: a 160 x 160 map, ~128 kB, the default's
+    size) reaches ROS as an OccupancyGrid on /sim/local_map in odom, decoded with rosbags' Jazzy types."""
+    from rclaser.interfaces import codec, keys
+
+    port, session, folder = bridge
+    log = folder / "ros2-bridge.log"
+    assert wait_for(lambda: "ROS 2 node rclaser_bridge" in log.read_text(), timeout=20), log.read_text()
+    got: list[tuple[bytes, bytes]] = []
+    key = f"0/sim/local_map/nav_msgs::msg::dds_::OccupancyGrid_/{JAZZY_HASHES[cv.OCCUPANCY_GRID]}"
+    sub = session.declare_subscriber(key, lambda s: got.append((s.payload.to_bytes(), s.attachment.to_bytes())))
+    occupied = (1234.0, 2345.0)                                            # (x right, z forward) mm
+    lm = local_map_of({occupied: localmap.OCCUPIED, (-920.0, 130.0): localmap.HOLE, (-30.0, -2970.0): localmap.UNKNOWN},
+                      width=160, height=160, res=50.0, origin=(-4000.0, -4000.0), stamp_ns=time.time_ns())
+    payload, att = codec.encode(lm, sender="laserrgbd")
+    assert 100_000 < len(payload) < 140_000
+    pub = session.declare_publisher(keys.member_key("laserrgbd", "LocalMap", "pushLocalMap"))
+    # (the bridge subscribes once started: publish until a map comes back)
+    assert wait_for(lambda: pub.put(payload, attachment=att) or got, timeout=10, step=0.2), log.read_text()[-2000:]
+    data, attachment = got[-1]
+    assert len(attachment) == 33 and data[:4] == b"\x00\x01\x00\x00"
+    grid = cv.from_cdr(data, cv.OCCUPANCY_GRID)
+    assert grid.header.frame_id == "odom"
+    assert grid.header.stamp.sec * 1_000_000_000 + grid.header.stamp.nanosec == lm.header.stampNs
+    assert (grid.info.width, grid.info.height, len(grid.data)) == (160, 160, 160 * 160)
+    assert ros_cell(grid, occupied[1] / 1000, -occupied[0] / 1000) == 100
+    assert ros_cell(grid, 0.13, 0.92) == 100 and ros_cell(grid, -2.97, 0.03) == -1
+    assert sorted(set(grid.data.tolist())) == [-1, 0, 100] and int((grid.data == 100).sum()) == 2
+    pub.undeclare()
+    sub.undeclare()

@@ -61,7 +61,7 @@ class SimBus:
     def __init__(self, tmp_path) -> None:
         self.tmp, self.port = tmp_path, free_port()
         (tmp_path / "world.yaml").write_text(yaml.safe_dump(WORLD))
-        sim_robot_xml(tmp_path / "robot.xml", width=160, height=120)
+        sim_robot_xml(tmp_path / "robot.xml", width=160)
         self.procs: dict[str, subprocess.Popen] = {}
         self.session = None
 
@@ -130,16 +130,17 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
     bus.session.declare_subscriber(keys.member_key("laserrgbd", "Laser", "pushLaserData"),
                                    lambda s: scans.append(codec.decode(s.payload.to_bytes(), s.attachment.to_bytes(),
                                                                        m.TLaserData)))
-    bus.camera("rgbd_front")
+    bus.camera("rgbd_front")  # 160 px over 120 deg: 1.3 deg a pixel, so 2 deg beams (180)
     bus.start("laserrgbd", "rclaser.components.laserrgbd",
-              "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 360\nMinRange = 300\nMaxRange = 4000\n"
+              "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 180\nMinRange = 300\nMaxRange = 4000\n"
               "MinHeight = 100\nMaxHeight = 1800\nMinHeightNeg = -100\nRGBDProxies = camera-*\nMaxFrameAge = 400\n")
     assert wait_for(lambda: len(frames) >= 2, timeout=30), bus.log("camera-rgbd_front")
     depth = frames[-1].array()
-    assert depth.shape == (120, 160) and frames[-1].header.nodeId == "rgbd_front"
-    # the front camera (at z = 150, 900 mm high, tilted 0.15 down): its centre ray meets the box face
-    # z = 1900 at 635 mm high, 1750 / cos(0.15) mm along it (the z-depth of the centre pixel)
-    assert depth[60, 80] * frames[-1].depthFactor == pytest.approx(1750 / math.cos(0.15), abs=1.0)
+    assert depth.shape == (160, 160) and frames[-1].header.nodeId == "rgbd_front"
+    # the front camera (at z = 50, 900 mm high, tilted 0.45 down): its centre ray meets the box face z = 1900
+    # 6 mm above the floor, 1850 / cos(0.45) mm along it (the z-depth of the centre pixel)
+    assert 900 - 1850 * math.tan(0.45) > 0
+    assert depth[80, 80] * frames[-1].depthFactor == pytest.approx(1850 / math.cos(0.45), abs=1.0)
 
     def box_ahead() -> bool:
         if not scans:
@@ -149,17 +150,19 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
         return s.state[i] == m.BeamState.HIT and abs(float(s.dist[i]) - 1900.0) < 15.0
 
     assert wait_for(box_ahead, timeout=30), bus.log("laserrgbd")
-    # the simulator dies: the camera stops publishing stale frames, the beams go unknown (never free)
+    # the simulator dies: the camera stops publishing stale frames, the box is the local map's (remembered, where it
+    # was), never free
     bus.procs["simulator"].send_signal(signal.SIGKILL)
     killed = time.monotonic()
 
-    def ahead_unknown() -> bool:
+    def ahead_remembered() -> bool:
         s = scans[-1]
         i = int(np.argmin(np.abs(np.asarray(s.angle))))
-        return s.state[i] == m.BeamState.UNKNOWN
+        assert s.state[i] != m.BeamState.FREE
+        return s.state[i] == m.BeamState.REMEMBERED and abs(float(s.dist[i]) - 1900.0) < 60.0
 
     n_frames = len(frames)
-    assert wait_for(ahead_unknown, timeout=10), bus.log("laserrgbd")
+    assert wait_for(ahead_remembered, timeout=10), bus.log("laserrgbd")
     assert time.monotonic() - killed < 3.0
     time.sleep(0.6)
     assert len(frames) <= n_frames + 6  # at most the frames of the 500 ms MaxTruthAge
@@ -191,7 +194,7 @@ def test_a_simulated_camera_killed_and_restarted_behaves_like_a_real_driver(bus)
                                        s.payload.to_bytes(), s.attachment.to_bytes(), m.TLaserData))))
     bus.camera("rgbd_front")
     bus.start("laserrgbd", "rclaser.components.laserrgbd",
-              "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 360\nMinRange = 300\nMaxRange = 4000\n"
+              "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 180\nMinRange = 300\nMaxRange = 4000\n"
               "RGBDProxies = camera-*\nMaxFrameAge = 400\nPeriod = 50\n")
 
     def ahead(state: int) -> bool:
@@ -203,9 +206,9 @@ def test_a_simulated_camera_killed_and_restarted_behaves_like_a_real_driver(bus)
     assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=30), bus.log("laserrgbd")
     bus.procs["camera-rgbd_front"].send_signal(signal.SIGKILL)
     killed = time.monotonic()
-    assert wait_for(lambda: ahead(m.BeamState.UNKNOWN), timeout=5)
+    assert wait_for(lambda: ahead(m.BeamState.REMEMBERED), timeout=5)  # the box, the local map's now
     first = next(t for t, s in scans if t > killed and s.state[int(np.argmin(np.abs(np.asarray(s.angle))))]
-                 == m.BeamState.UNKNOWN)
+                 == m.BeamState.REMEMBERED)
     assert first - killed < 0.4 + 0.3  # MaxFrameAge, the 50 ms period, slack
     assert all(s.state[int(np.argmin(np.abs(np.asarray(s.angle))))] != m.BeamState.FREE for t, s in scans if t > killed)
     bus.camera("rgbd_front")  # restarted: fused again without restarting laserrgbd

@@ -143,24 +143,38 @@ def test_the_fused_scan_shows_the_worlds_obstacles_where_they_are(tmp_path):
     scan = ls.runtime("laserrgbd").worker.laser.scan
     angles, dist, state = np.asarray(scan.angle), np.asarray(scan.dist), np.asarray(scan.state)
     ahead = np.argmin(np.abs(angles))
-    assert state[ahead] == m.BeamState.HIT and dist[ahead] == pytest.approx(1900.0, abs=15.0)
-    # the pole at 240 degrees (-120), 2 m away: its near side at 1900 mm, seen by the left camera
-    pole = np.argmin(np.abs(angles - math.atan2(-1732, -1000)))
-    assert state[pole] == m.BeamState.HIT and dist[pole] == pytest.approx(1900.0, abs=20.0)
-    # the gap between the front and right cameras (about 60 degrees) is no camera's: free only as far as
-    # the start-up assumption (StartFreeRadius 2500 mm in deploy/conf/sim-laserrgbd.conf), never beyond
-    gap = np.argmin(np.abs(angles - math.radians(60)))
-    radius = ls.runtime("laserrgbd").cfg["StartFreeRadius"]
-    assert radius > 0 and state[gap] == m.BeamState.FREE and scan.near[gap] == 300.0
-    assert dist[gap] <= radius + 50.0  # the disc, to its edge cell
+
+    def reported(angle: float, r: float) -> None:
+        """The beams within 1.5 deg of ``angle`` hit something at ``r`` mm (a cell), none sees through it (the
+        cameras at 160 px: 1.3 deg a pixel, so a 1 deg beam may have no pixel of its own, and the local map's
+        cells, 50 mm, fill it in)."""
+        near_beams = np.abs(np.remainder(angles - angle + math.pi, 2 * math.pi) - math.pi) <= math.radians(1.5)
+        hits = near_beams & (state == m.BeamState.HIT)
+        assert np.any(hits & (np.abs(dist - r) <= 30.0)), (state[near_beams], dist[near_beams])
+        assert not np.any(near_beams & (state != m.BeamState.UNKNOWN) & (dist > r + 30.0))
+
+    reported(0.0, 1900.0)
+    reported(math.atan2(-1732, -1000), 1900.0)  # the pole at 240 degrees (-120), 2 m away: its near side at 1900
+    # the robot sees all around: no beam unknown, every one known free from the robot out (the band beside the
+    # body, that no camera sees, by the start-up assumption, StartFreeRadius in deploy/conf/sim-laserrgbd.conf)
+    assert not np.any(state == m.BeamState.UNKNOWN), np.flatnonzero(state == m.BeamState.UNKNOWN)
+    assert np.all(np.asarray(scan.near) == 0.0), np.flatnonzero(np.asarray(scan.near) > 0)
     ls.close()
-    # without the assumption (and the free-space grid) it is unknown, never free
-    ls = sim_robot(tmp_path / "raw", world=str(path), wander=False, laser={"FreeSpaceTime": 0, "StartFreeRadius": 0})
+    # without the assumption the band is unknown: each beam known free only from where its floor is seen, at most
+    # 150 mm beyond the footprint's edge (250 mm ahead; rc-coverage deploy/innermodel/sim_robot.xml)
+    ls = sim_robot(tmp_path / "raw", world=str(path), wander=False, laser={"StartFreeRadius": 0})
     ls.start()
     ls.run(1.0)
     scan = ls.runtime("laserrgbd").worker.laser.scan
-    assert scan.state[gap] == m.BeamState.UNKNOWN and scan.near[gap] == scan.dist[gap] == 4000.0
-    assert scan.state[ahead] == m.BeamState.HIT and scan.near[ahead] > 1200  # the floor seen from ~1.5 m only
+    angles, dist, state, near = (np.asarray(v) for v in (scan.angle, scan.dist, scan.state, scan.near))
+    reported(0.0, 1900.0)
+    edge = np.minimum(250.0 / np.maximum(np.abs(np.cos(angles)), 1e-9), 250.0 / np.maximum(np.abs(np.sin(angles)),
+                                                                                           1e-9))
+    seen = state != m.BeamState.UNKNOWN
+    assert np.all(near[seen] > edge[seen]), np.flatnonzero(seen & (near <= edge))  # never free from the robot
+    ahead = np.abs(angles) <= math.radians(30)  # the floor from at most 150 mm beyond the edge (its 1.5 cells)
+    assert np.all(near[ahead & seen] <= edge[ahead & seen] + 150.0 + 75.0), near[ahead & seen]
+    assert seen.mean() > 0.9  # a beam with no pixel of its own is unknown where the map knows no run from the robot
     ls.close()
 
 

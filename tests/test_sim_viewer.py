@@ -56,11 +56,33 @@ def four_state_scan() -> m.TLaserData:
     return m.TLaserData.laser(**columns) if hasattr(m.TLaserData, "laser") else m.TLaserData(**columns)
 
 
+#: the test's local map: the raw odometry frame is the world's shifted by ODOMETRY_SHIFT (mm) -- the robot at ROBOT
+#: in the world is at ROBOT + shift in it; a 4 x 4 m map at 50 mm, free within 1 m of the robot, and an occupied
+#: 1 x 0.5 m block whose centre is 1.5 m to the robot's right (world (1500, -1500))
+ODOMETRY_SHIFT = (300.0, 200.0)
+BLOCK = (1500.0, -1500.0)
+
+
+def sample_local_map() -> m.TLocalMap:
+    n, res = 80, 50.0
+    rx, rz = ROBOT[0] + ODOMETRY_SHIFT[0], ROBOT[1] + ODOMETRY_SHIFT[1]
+    x0, z0 = rx - n * res / 2, rz - n * res / 2
+    xc, zc = np.meshgrid(x0 + (np.arange(n) + 0.5) * res, z0 + (np.arange(n) + 0.5) * res)
+    state = np.full((n, n), m.localmap.UNKNOWN, np.uint8)
+    state[np.hypot(xc - rx, zc - rz) <= 1000.0] = m.localmap.FREE
+    bx, bz = BLOCK[0] + ODOMETRY_SHIFT[0], BLOCK[1] + ODOMETRY_SHIFT[1]
+    state[(np.abs(xc - bx) <= 500.0) & (np.abs(zc - bz) <= 250.0)] = m.localmap.OCCUPIED
+    return m.TLocalMap(header=m.THeader(nodeId="robot"), robotX=rx, robotZ=rz, robotAlpha=ROBOT[2], originX=x0,
+                       originZ=z0, resolution=res, width=n, height=n, state=state.reshape(-1),
+                       top=np.where(state == m.localmap.OCCUPIED, 800, 0).astype(np.uint16).reshape(-1),
+                       freeFor=np.full(n * n, 65535, np.uint16))
+
+
 def legible(stats: dict[str, float]) -> bool:
     """The thresholds a legible scene passes (about 70 luminance std, a quarter of it dark floor, some 4000
     pixels of each beam state) and the old pale scene failed (std 10, no dark floor, colours washed towards
     white: fewer than 150 pixels of any scan colour, the page's own widgets included)."""
-    return (drawn(stats)
+    return (drawn(stats) and stats["map_occupied"] >= 1000
             and all(stats[f"scan_{s.name.lower()}"] >= 1000 for s in m.BeamState)
             and stats["camera_rgbd_front"] >= 1000 and stats["people"] >= 1500 and stats["robot_nose"] >= 500)
 
@@ -70,7 +92,7 @@ def viewer(tmp_path):
     """(url, tmp folder): simulator (arena5x5), camera rgbd_front and sim-viewer on loopback, the test's scan
     published on laserrgbd's stream five times a second."""
     port, web = free_port(), free_port()
-    sim_robot_xml(tmp_path / "robot.xml", width=160, height=120)
+    sim_robot_xml(tmp_path / "robot.xml", width=160)
     ep = f"tcp/127.0.0.1:{port}"
     procs: list[subprocess.Popen] = []
 
@@ -88,12 +110,16 @@ def viewer(tmp_path):
         start("sim-viewer", "rclaser.components.sim_viewer",
               f"World = arena5x5\nInnerModelPath = robot.xml\nPort = {web}\n")
         publisher = session.declare_publisher(keys.member_key("laserrgbd", "Laser", "pushLaserData"))
+        map_publisher = session.declare_publisher(keys.member_key("laserrgbd", "LocalMap", "pushLocalMap"))
         scan = four_state_scan()
+        local_map = sample_local_map()
 
         def publish() -> None:
             payload, attachment = codec.encode(scan)
+            map_payload, map_attachment = codec.encode(local_map)
             while not stop.wait(0.2):
                 publisher.put(payload, attachment=attachment)
+                map_publisher.put(map_payload, attachment=map_attachment)
 
         threading.Thread(target=publish, daemon=True).start()
         log = tmp_path / "sim-viewer.log"
@@ -135,6 +161,18 @@ def test_the_scene_is_legible_in_headless_chromium(viewer):
                  "pits", "floor"):
         assert name in legend, f"the legend does not name {name!r}: {legend!r}"
     assert legible(stats), f"{shot}: {stats}"
+    # the map's block is where the map says: to the robot's right (+X, right of its nose on screen), not mirrored
+    from rclaser.components.lib.mapview import OCCUPIED_RGBA
+    from rclaser.tools.scene_shot import colour_mask
+
+    rgb = bgr[..., ::-1]
+    alpha = OCCUPIED_RGBA[3] / 255.0
+    block = colour_mask(rgb, tuple(alpha * np.array(OCCUPIED_RGBA[:3]) + (1 - alpha) * np.array(
+        scene3d.FLOOR_COLOUR)))
+    nose = rgb.sum(axis=2) < 3 * 45
+    nose[:, int(rgb.shape[1] * 0.7):] = False  # the scene, left of the GUI panel
+    assert block.any() and nose.any()
+    assert np.argwhere(block)[:, 1].mean() > np.argwhere(nose)[:, 1].mean() + 50, shot
 
 
 # ----------------------------------------------------------------------------- the scene's geometry, no browser
@@ -192,3 +230,21 @@ def test_the_legend_names_every_colour_of_the_scene():
     for name in ("camera rgbd_front", "camera rgbd_left", "robot", "people", "obstacles", "walls", "pits"):
         assert name in text
     assert scene3d.hex_colour(scene3d.CAMERA_COLOURS[1]) in text and scene3d.hex_colour(scene3d.PERSON_COLOUR) in text
+
+
+def test_the_local_map_is_placed_in_the_world_by_the_robots_two_poses():
+    """mapview: the map's odometry frame put in the world by the robot's odometry pose (the map's) and its world
+    pose (the truth); the RGBA image has the map's rows along Z, its block where the message put it."""
+    from rclaser.components.lib import mapview
+
+    msg = sample_local_map()
+    world_from_odom = mapview.world_from_odometry(msg, ROBOT)
+    # the odometry frame is the world's shifted by ODOMETRY_SHIFT: the block's odometry point lands on BLOCK
+    block_odom = np.array([BLOCK[0] + ODOMETRY_SHIFT[0], 0.0, BLOCK[1] + ODOMETRY_SHIFT[1], 1.0])
+    assert np.allclose((world_from_odom @ block_odom)[[0, 2]], BLOCK, atol=1e-6)
+    rgba = mapview.local_map_rgba(msg)
+    jz = int((BLOCK[1] + ODOMETRY_SHIFT[1] - msg.originZ) // msg.resolution)
+    ix = int((BLOCK[0] + ODOMETRY_SHIFT[0] - msg.originX) // msg.resolution)
+    assert tuple(rgba[jz, ix]) == mapview.OCCUPIED_RGBA and rgba[0, 0, 3] == 0  # unknown: transparent
+    centre = mapview.map_centre(msg)
+    assert np.allclose((world_from_odom[:3, :3] @ centre + world_from_odom[:3, 3])[[0, 2]], ROBOT[:2])

@@ -1,6 +1,6 @@
 """rc-bench: the project's speed figures, printed as one JSON object.
 
-    rc-bench [all|codec|latency|fuse|live|navigator|calibrate|depth-codecs|record]
+    rc-bench [all|codec|latency|fuse|localmap|live|navigator|calibrate|depth-codecs|record]
 
 ``all`` (the default) is codec + latency + fuse; the others run on their own. What each measures, and
 its target: tools/README.md, "rc-bench".
@@ -127,8 +127,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rc-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("what", nargs="?", default="all",
-                        choices=["all", "codec", "latency", "fuse", "live", "navigator", "calibrate", "depth-codecs",
-                                 "record"])
+                        choices=["all", "codec", "latency", "fuse", "localmap", "live", "navigator", "calibrate",
+                                 "depth-codecs", "record"])
     parser.add_argument("--repeat", type=int, default=10, help="fuse: fusions per side and round (21 rounds)")
     parser.add_argument("--decimation", type=int, default=1,
                         help="fuse / live: DecimationLevel (the C loop runs only at 1)")
@@ -138,6 +138,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
     parser.add_argument("--port", type=int, default=17461, help="latency: loopback TCP port")
     parser.add_argument("--trials", type=int, default=5, help="calibrate: perturbed trials of the automatic steps")
+    parser.add_argument("--against", metavar="CHECKOUT", help="live: alternate with another checkout's laserrgbd "
+                        "(its .venv), e.g. the commit before a change; prints both and their CPU ratio")
+    parser.add_argument("--rounds", type=int, default=2, help="live --against: rounds of (this, other)")
     args = parser.parse_args(argv)
     out: dict = {}
     if args.what in ("all", "codec"):
@@ -149,7 +152,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         from .bench_fuse import bench_fuse
 
         out["fuse"] = bench_fuse(repeat=args.repeat, decimation=args.decimation)
-    if args.what == "live":
+    if args.what == "localmap":
+        from .bench_localmap import bench_localmap
+
+        out["localmap"] = bench_localmap(repeat=max(1, min(args.repeat, 10)))
+    if args.what == "live" and args.against:
+        from pathlib import Path
+
+        from .bench_live import bench_live_against
+
+        out["live"] = bench_live_against(Path(args.against).resolve(), rounds=args.rounds,
+                                         seconds=args.seconds or 20.0, decimation=args.decimation, rate=args.rate)
+    elif args.what == "live":
         from .bench_live import bench_live
 
         out["live"] = bench_live(seconds=args.seconds or 30.0, decimation=args.decimation, rate=args.rate)

@@ -52,8 +52,9 @@ def _proc_rss_mb(pid: int) -> float:
 
 
 def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0, width: int = 640,
-               height: int = 480, port: int = 17471, warmup_s: float = 5.0) -> dict:
-    """Run laserrgbd + three camerargbd-replay processes; return the figures."""
+               height: int = 480, port: int = 17471, warmup_s: float = 5.0, python: str = sys.executable) -> dict:
+    """Run laserrgbd (with ``python``: another checkout's interpreter runs that checkout's laserrgbd) + three
+    camerargbd-replay processes; return the figures."""
     from rclaser.components.laserrgbd.params import PARAMS  # noqa: F401 - fail early if not installed
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,13 +71,14 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
         procs: list[subprocess.Popen] = []
         logs = []
 
-        def start(module: str, name: str, text: str, listen: bool = False) -> subprocess.Popen:
+        def start(module: str, name: str, text: str, listen: bool = False,
+                  interpreter: str = sys.executable) -> subprocess.Popen:
             conf = root / f"{name}.conf"
             z = f"Zenoh.Listen = {endpoint}\nZenoh.Scouting = false\n" if listen else zen
             conf.write_text(f"Name = {name}\n{text}{z}")
             log = open(root / f"{name}.log", "wb")  # noqa: SIM115 - closed below
             logs.append(log)
-            proc = subprocess.Popen([sys.executable, "-m", module, str(conf), "--log-level", "WARNING"],
+            proc = subprocess.Popen([interpreter, "-m", module, str(conf), "--log-level", "WARNING"],
                                     stdout=log, stderr=subprocess.STDOUT)
             procs.append(proc)
             return proc
@@ -84,7 +86,7 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
         lrgbd = start("rclaser.components.laserrgbd", "vlaser",
                       f"InnerModelPath = {root / 'robot.xml'}\nLaserBaseID = robot\nLaserSize = 360\n"
                       f"MinRange = 300\nMaxRange = 4000\nDecimationLevel = {decimation}\nRGBDProxies = auto\n"
-                      "MaxFrameAge = 200\n", listen=True)
+                      "MaxFrameAge = 200\n", listen=True, interpreter=python)
         time.sleep(1.0)
         for k, cam in enumerate(CAMS):
             depth = render_room(im.transformation_matrix("robot", cam), width=width, height=height, seed=k + 1)
@@ -131,6 +133,37 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
             "rss_mb_per_min_second_half": None if slope is None else round(slope, 3),
             "dropped": {k: v[0] for k, v in counters.items() if k.startswith("dropped/")},
             "targets": {"cpu_percent": 35 if decimation <= 1 else 15, "latency_ms_p99": 10}}
+
+
+def bench_live_against(other: Path, *, rounds: int = 2, seconds: float = 20.0, decimation: int = 1,
+                       rate: float = 30.0) -> dict:
+    """This checkout's laserrgbd and ``other``'s (a checkout of another commit with its own ``.venv``: e.g. the
+    commit before a change, ``git worktree add ../old COMMIT`` and ``bash -c 'source deploy/env.sh'`` in it), one
+    after the other for ``rounds`` rounds (the machine is noisy: each round compares neighbours in time); each side's
+    runs, the medians and the ratio of their CPU shares (this / other)."""
+    python = other / ".venv" / "bin" / "python"
+    if not python.is_file():
+        raise SystemExit(f"rc-bench live --against {other}: no {python} (make it: cd {other} && bash -c "
+                         "'source deploy/env.sh')")
+    runs: dict[str, list[dict]] = {"this": [], "other": []}
+    for _ in range(rounds):
+        for side, interpreter in (("this", sys.executable), ("other", str(python))):
+            runs[side].append(bench_live(seconds=seconds, decimation=decimation, rate=rate, python=interpreter))
+
+    def median(side: str, key: str) -> float:
+        return float(np.median([r[key] for r in runs[side]]))
+
+    cpu = {side: median(side, "cpu_percent_of_one_core") for side in runs}
+    ratios = [a["cpu_percent_of_one_core"] / max(b["cpu_percent_of_one_core"], 1e-9)
+              for a, b in zip(runs["this"], runs["other"], strict=True)]
+    return {"other": str(other), "rounds": rounds, "seconds_each": seconds,
+            "cpu_percent_this": cpu["this"], "cpu_percent_other": cpu["other"],
+            "cpu_ratio": round(float(np.median(ratios)), 3), "cpu_ratio_rounds": [round(r, 3) for r in ratios],
+            "latency_ms_p99_this": median("this", "latency_ms_p99"),
+            "latency_ms_p99_other": median("other", "latency_ms_p99"),
+            "frames_fused_per_s_this": median("this", "frames_fused_per_s"),
+            "frames_fused_per_s_other": median("other", "frames_fused_per_s"),
+            "target_cpu_ratio": 1.5, "runs": runs}
 
 
 def _frames(behavior: CommonBehaviorPrx) -> int:

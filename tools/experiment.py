@@ -140,7 +140,7 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
             "failures": {k: sum(1 for r in results if r.reason == k)
                          for k in sorted({r.reason for r in results if not r.reached})},
             "sim_seconds": round(sim.time_s, 1), "wall_seconds": round(wall, 1),
-            "settings": {"cameras": 0 if sensor == "laser" else 3, "camera_size": "160x120", "camera_hz": 10,
+            "settings": {"cameras": 0 if sensor == "laser" else 3, "camera_size": "160x160", "camera_hz": 10,
                          "goal_tolerance_mm": 300, "timeout_s": 60, "odometry_noise": 0.01,
                          "localised_every_s": 1.0, "nav_conf": nav_conf or "deploy/conf/sim-navigator.conf"},
         }

@@ -34,15 +34,17 @@ def scan_ranges(scan: m.TLaserData) -> tuple[float, float, np.ndarray]:
     """(start angle, end angle rad, ranges m in ascending REP-103 angle) of a scan. A beam at RoboComp angle a
     is at -a; beam states as the ROS 2 bridge (REP-117) writes them: a hit or remembered beam is its range;
     a free beam observed out to the scan's range (its longest beam) is +inf; a free beam observed only
-    nearer, and an unknown beam, are NaN -- never drawn as an obstacle, never as free."""
+    nearer, and an unknown beam, are NaN -- never drawn as an obstacle, never as free. What each beam promises
+    is ``TLaserData.obstacle_range``'s and ``known_free``'s."""
     angle = np.asarray(scan.angle, np.float64)
     dist = np.asarray(scan.dist, np.float64) / 1000.0
-    state = np.asarray(scan.state)
     top = float(dist.max()) if len(dist) else 0.0
+    obstacle = scan.obstacle_range() / 1000.0  # m, inf where the beam holds no obstacle (hit, remembered)
+    _, hi = scan.known_free()                  # mm, -inf where nothing is known free
     out = np.full(len(dist), np.nan)
-    hit = (state == m.BeamState.HIT) | (state == m.BeamState.REMEMBERED)
-    out[hit] = dist[hit]
-    free_to_max = (state == m.BeamState.FREE) & (dist >= top - 1e-3)
+    has = np.isfinite(obstacle)
+    out[has] = obstacle[has]
+    free_to_max = ~has & (hi / 1000.0 >= top - 1e-3)  # no obstacle, known free out to the scan's range: free
     out[free_to_max] = np.inf
     order = np.argsort(-angle)  # REP-103 angle -a, ascending
     ros = -angle[order]

@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from rclaser.components.lib import scene3d
+from rclaser.components.lib.mapview import OCCUPIED_RGBA
 from rclaser.interfaces import messages as m
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -62,6 +63,11 @@ def judge(img: np.ndarray, *, cameras: Sequence[str] = SIM_CAMERAS) -> dict[str,
         stats[f"scan_{state.name.lower()}"] = float(colour_mask(img, rgb).sum())
     for k, node in enumerate(cameras):
         stats[f"camera_{node}"] = float(colour_mask(img, scene3d.CAMERA_COLOURS[k % len(scene3d.CAMERA_COLOURS)]).sum())
+    # the local map's occupied columns (over the dark floor: mapview's alpha blends them with it)
+    occupied = np.asarray(OCCUPIED_RGBA[:3], np.float32)
+    alpha = OCCUPIED_RGBA[3] / 255.0
+    stats["map_occupied"] = float(colour_mask(img, tuple(alpha * occupied + (1 - alpha) * np.asarray(
+        scene3d.FLOOR_COLOUR, np.float32))).sum())
     r, g, b = (img[..., k].astype(np.int32) for k in range(3))
     stats["people"] = float(((r > 180) & (g > 60) & (g < 175) & (b < 70) & (r - g > 60)).sum())
     stats["robot_nose"] = float((lum < 45).sum())

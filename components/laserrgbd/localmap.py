@@ -34,8 +34,19 @@ FREE_COL, OCCUPIED_COL, HOLE_COL, UNKNOWN_COL = 0, 100, 101, 255
 FREE_FOR_MAX_MS = 65535
 #: the band beside the body (its floor hidden by the body), mm beyond the footprint's edge, and the ring around it
 BAND_MM, RING_MM = 250.0, 150.0
-#: a mover this near the footprint (mm, its edge to the footprint's bounding circle) is "about"
-MOVER_NEAR_MM = 1500.0
+#: a mover this near the footprint's edge (mm: the band and the ring around it) is "about": it may step into the band
+#: unseen; one farther out must cross the ring, which is observed, to get there
+MOVER_NEAR_MM = BAND_MM + RING_MM
+#: the band is cut in azimuth sectors this wide (deg, seen from the robot's centre): a ring column no sensor observes
+#: now exposes its sector of the band, and SHADOW_SECTORS on either side (about 150 mm at the ring), from the body out
+SECTOR_DEG, SHADOW_SECTORS = 3.0, 4
+#: a band column within this (mm) of a mover may be where the mover steps next
+SHADOW_MM = 150.0
+#: a camera's marks are at most this many cells apart at MaxRange (its pixels' stride)
+MARK_SPACING = 0.75
+#: clusters are tracked only this many cells inside MaxRange: at its edge the patch of a wall the cameras see slides
+#: along with the robot
+TRACK_EDGE_CELLS = 4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -95,7 +106,8 @@ class CameraMapView:
     """A camera as the map uses it: intrinsics, robot_from_camera (4x4, mm), its depth range (min_depth, max_depth mm:
     a ray with no return says nothing beyond it), the pixels between marks,
     the ground-plane polygon its frustum covers (base frame, ``view_polygon``), and its latest frame's decisions
-    (``observed``: the columns it saw fully; ``time_s``)."""
+    (``observed``: the columns it saw fully; ``seen``: those whose obstacle or hole it sees now; ``bits``: the
+    slices it decided, per column (int32); ``time_s``)."""
 
     camera: PinholeCamera
     robot_from_camera: np.ndarray
@@ -104,6 +116,8 @@ class CameraMapView:
     stride: int
     polygon: np.ndarray
     observed: np.ndarray
+    seen: np.ndarray
+    bits: np.ndarray
     time_s: float = -math.inf
     _rays: dict = field(default_factory=dict)
 
@@ -124,6 +138,17 @@ class CameraMapView:
             got = self._rays[depth_factor] = (tuple(np.ascontiguousarray(c) for c in col),
                                               tuple(np.ascontiguousarray(r) for r in row))
         return got
+
+
+@dataclass
+class SensorView:
+    """What a laser's latest message decided: ``observed`` (n, n) the columns it decided fully, ``seen`` those it
+    marked, ``bits`` the slices it decided (int32), at ``time_s``."""
+
+    observed: np.ndarray
+    seen: np.ndarray
+    bits: np.ndarray
+    time_s: float = -math.inf
 
 
 def sample_heights(bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -184,10 +209,11 @@ class LocalMap:
         self.provisional = np.zeros((n, n), bool)
         self.provisional_since = np.full((n, n), np.inf)
         self.band = np.zeros((n, n), bool)
+        self.band_shadowed = np.zeros((n, n), bool)  #: band columns beside a ring column not observed now
         self.cover = np.zeros((n, n), np.int32)  #: each cell's track at the last update (0: none)
         self.low_free = np.zeros((n, n), bool)  #: floor and slices up to the robot's free (columns)
         self._band_key: tuple | None = None
-        self._band_cache: tuple[np.ndarray, np.ndarray, np.ndarray] = (self.band, self.band, self.band)
+        self._band_cache: tuple[np.ndarray, ...] = (self.band,) * 4 + (np.zeros((n, n), np.int64),)
         self.moving_ids: set[int] = set()
         self.mover_near_s = -math.inf
         self.state = np.full((n, n), UNKNOWN_COL, np.uint8)
@@ -197,8 +223,12 @@ class LocalMap:
         self.x0 = self.z0 = 0.0
         self.centred = False
         self.cameras: dict[str, CameraMapView] = {}
+        self.lasers: dict[str, SensorView] = {}
         self.moving = MovingObstacles(resolution=self.res)
         self.footprint_cells = np.zeros((n, n), bool)
+        self._all = np.ones((n, n), bool)
+        self.dirty = np.zeros((n, n), bool)  #: columns whose voxels changed outside a sensor's decisions
+        self.in_view = np.zeros((n, n), bool)  #: columns some fresh sensor marked, as of the last tick
 
     # ------------------------------------------------------------------ geometry
     @property
@@ -232,11 +262,15 @@ class LocalMap:
         self.z0 += dz * self.res
         for name, fill in (("vox", kn.UNKNOWN), ("t_obs", -np.inf), ("front", np.inf), ("moving_mark", -np.inf),
                            ("track_cover", 0), ("provisional", False), ("provisional_since", np.inf),
-                           ("band", False), ("low_free", False),
+                           ("band", False), ("band_shadowed", False), ("low_free", False), ("dirty", False),
+                           ("footprint_cells", False),
                            ("state", UNKNOWN_COL), ("top", 0), ("free_until", 0.0), ("seen_now", 0)):
             setattr(self, name, _shift(getattr(self, name), dz, dx, fill))
-        for cam in self.cameras.values():
-            cam.observed = _shift(cam.observed, dz, dx, False)
+        for view in self.views():
+            view.observed = _shift(view.observed, dz, dx, False)
+            view.bits = _shift(view.bits, dz, dx, 0)
+            view.seen = _shift(view.seen, dz, dx, False)
+        self.in_view = _shift(self.in_view, dz, dx, False)
 
     def cell_of(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(jz, ix) int arrays of odometry-frame points (x, z) mm (outside the map: out of 0..n-1)."""
@@ -247,15 +281,18 @@ class LocalMap:
     def add_camera(self, node_id: str, *, camera: PinholeCamera, robot_from_camera: np.ndarray,
                    min_depth: float = 250.0, max_depth: float = 5000.0) -> None:
         """Register (or re-register, after a calibration) a camera; the pixels between marks follow from its focal
-        length so that a mark lands in every cell at MaxRange."""
+        length so that marks are at most MARK_SPACING cells apart at MaxRange (every cell of a surface facing the
+        camera gets one)."""
         spacing = self.spec.max_range / max(camera.fx, 1e-6)  # mm between pixels at MaxRange
-        stride = max(1, int(self.res / 2 / spacing))
+        stride = max(1, int(MARK_SPACING * self.res / spacing))
         self.cameras[node_id] = CameraMapView(camera=camera, robot_from_camera=np.asarray(robot_from_camera, float),
                                               min_depth=float(min_depth), max_depth=float(max_depth),
                                               stride=stride,
                                               polygon=view_polygon(camera, robot_from_camera,
                                                                    depth=self.spec.max_range * 2.5),
-                                              observed=np.zeros((self.n, self.n), bool))
+                                              observed=np.zeros((self.n, self.n), bool),
+                                              bits=np.zeros((self.n, self.n), np.int32),
+                                              seen=np.zeros((self.n, self.n), bool))
 
     def camera_frame(self, node_id: str, depth: np.ndarray, *, depth_factor: float, pose: Pose, t_s: float) -> int:
         """Decide what camera ``node_id``'s frame (uint16 (H, W), ``depth_factor`` mm per unit, taken with the robot
@@ -278,68 +315,52 @@ class LocalMap:
                                 self._geo(cam_y=float(origin[1])), spans,
                                 self.samples, self.first_sample, self.bounds, self.slice_lut, cam.stride,
                                 self.top_sample)
-        full = (1 << (self.k_robot + 1)) - 1
-        cam.observed = (decided & full) == full
+        # what it saw fully, what it marked; seen fully with nothing in it: no moving obstacle's mark is left there
+        kn.frame_views(self.vox, decided, (1 << (self.k_robot + 1)) - 1, cam.observed, cam.seen, self.seen_now,
+                       self.moving_mark)
+        cam.bits = decided
         cam.time_s = t_s
-        self.seen_now |= decided
-        self.moving_mark[cam.observed & ((decided & kn.MARKED) == 0)] = -np.inf  # seen, nothing in it: no mark left
         return freed
 
     def _spans(self, cam: CameraMapView, pose: Pose, origin: np.ndarray) -> np.ndarray:
         """(n, 2) int32 per row the columns [a, b) within max range of the camera and inside its frustum's
-        ground-plane polygon (at the robot's pose), a cell and a half to spare."""
-        n, res = self.n, self.res
-        slack = 1.5 * res
-        r = self.spec.max_range + slack
-        zc = self.z0 + (np.arange(n) + 0.5) * res
-        dz = zc - origin[2]
-        half = np.sqrt(np.maximum(r * r - dz * dz, 0.0))
-        lo, hi = origin[0] - half, origin[0] + half
-        ok = np.abs(dz) <= r
+        ground-plane polygon (at the robot's pose), a cell and a half to spare (``localmap_kernel.view_spans``)."""
         poly = cam.polygon
         c, s = math.cos(pose[2]), math.sin(pose[2])
-        px = c * poly[:, 0] + s * poly[:, 1] + pose[0]
-        pz = -s * poly[:, 0] + c * poly[:, 1] + pose[1]
-        plo, phi_ = np.full(n, np.inf), np.full(n, -np.inf)
-        for i in range(len(px)):  # each edge of the convex polygon: where it crosses each row's band
-            x1, z1, x2, z2 = px[i], pz[i], px[i - 1], pz[i - 1]
-            za, zb = min(z1, z2) - slack, max(z1, z2) + slack
-            rows = (zc >= za) & (zc <= zb)
-            if not rows.any():
-                continue
-            if abs(z2 - z1) < 1e-9:
-                xs_lo, xs_hi = np.full(rows.sum(), min(x1, x2)), np.full(rows.sum(), max(x1, x2))
-            else:
-                t = np.clip((zc[rows] - z1) / (z2 - z1), 0.0, 1.0)
-                xs = x1 + t * (x2 - x1)
-                xs_lo = xs_hi = xs
-            plo[rows] = np.minimum(plo[rows], xs_lo)
-            phi_[rows] = np.maximum(phi_[rows], xs_hi)
-        lo, hi = np.maximum(lo, plo - slack), np.minimum(hi, phi_ + slack)
-        ok &= np.isfinite(plo)
-        a_ = np.clip(np.floor((lo - self.x0) / res), 0, n)
-        b_ = np.clip(np.ceil((hi - self.x0) / res), 0, n)
-        a_ = np.where(ok, a_, 0).astype(np.int32)
-        b_ = np.where(ok, np.maximum(b_, a_), 0).astype(np.int32)
-        return np.ascontiguousarray(np.stack([a_, b_], axis=1), np.int32)
+        px = np.ascontiguousarray(c * poly[:, 0] + s * poly[:, 1] + pose[0])
+        pz = np.ascontiguousarray(-s * poly[:, 0] + c * poly[:, 1] + pose[1])
+        out = np.zeros((self.n, 2), np.int32)
+        kn.view_spans(px, pz, float(origin[0]), float(origin[2]), self.spec.max_range, 1.5 * self.res, self.x0,
+                      self.z0, self.res, out)
+        return out
 
     def laser_scan(self, *, origin: tuple[float, float, float], heading: float, angle: np.ndarray, near: np.ndarray,
-                   dist: np.ndarray, hit: np.ndarray, pose: Pose) -> None:
-        """A 2D laser's readings (its origin (x, y, z) mm in the base frame, its heading rad in the base frame;
-        angle rad, near and dist mm, hit bool, (N,) each) decide only the slice at its height, from each reading's
-        near limit to its end (``localmap_kernel.laser_scan``); a laser at floor height or above the band decides
-        nothing."""
+                   dist: np.ndarray, hit: np.ndarray, pose: Pose, node_id: str = "laser",
+                   t_s: float = -math.inf) -> None:
+        """A laser's readings (its origin (x, y, z) mm in the base frame, its heading rad in the base frame;
+        angle rad, near and dist mm, hit bool, (N,) each), from each reading's near limit to its end
+        (``localmap_kernel.laser_scan``): a 2D laser in the height band decides only the slice at its height; one
+        at floor level is another laserrgbd's scan (hierarchical fusion, its node the base's), whose FREE promises
+        the floor seen and no obstacle in the band: it decides whole columns (a hit occupies the lowest slice);
+        a laser above the band decides nothing. What it decided is ``lasers[node_id]``'s view at ``t_s``."""
         self.recentre(pose)
         y = origin[1]
-        if not (self.spec.min_height <= y <= self.spec.max_height):
+        if y > self.spec.max_height:
             return
-        k = int(self.slice_lut[min(int((y - self.spec.min_height) / 10.0), len(self.slice_lut) - 1)])
+        if y < self.spec.min_height:  # a fused scan: whole columns
+            k_lo, k_hi, k_mark = 0, self.k_robot, 1
+        else:
+            k_lo = k_hi = k_mark = int(self.slice_lut[min(int((y - self.spec.min_height) / 10.0),
+                                                          len(self.slice_lut) - 1)])
         p = base_pose_matrix(*pose) @ np.array([origin[0], y, origin[2], 1.0])
         decided = np.zeros((self.n, self.n), np.int32)
         kn.laser_scan(self.vox, decided, float(p[0]), float(p[2]),
                       np.asarray(angle, np.float64) + heading + pose[2], np.asarray(near, np.float64),
-                      np.asarray(dist, np.float64), np.asarray(hit, np.bool_), self._geo(), k)
+                      np.asarray(dist, np.float64), np.asarray(hit, np.bool_), self._geo(), k_lo, k_hi, k_mark)
         self.seen_now |= decided
+        full = (1 << (self.k_robot + 1)) - 1
+        self.lasers[node_id] = SensorView(observed=(decided & full) == full, seen=(decided & kn.MARKED) != 0,
+                                          bits=decided, time_s=t_s)
 
     def points(self, pts_base: np.ndarray, *, pose: Pose) -> None:
         """Points (P, 3) mm in the base frame (a point sensor's) mark their voxels; none is cleared."""
@@ -365,17 +386,24 @@ class LocalMap:
         xc, zc = self.x0 + (ix + 0.5) * self.res, self.z0 + (jz + 0.5) * self.res
         disc = np.hypot(xc - pose[0], zc - pose[1]) <= radius
         self.vox[disc, : self.k_robot + 1] = kn.FREE
+        self.dirty |= disc
         self.t_obs[disc] = t_s + grace_s  # nothing comes in before the cameras had a chance to see around
         return int(disc.sum())
 
     # ------------------------------------------------------------------ the tick
+    def views(self) -> list[CameraMapView | SensorView]:
+        """What each sensor's latest message decided: the cameras', then the lasers'."""
+        return [*self.cameras.values(), *self.lasers.values()]
+
     def observed_now(self, *, now_s: float, max_age_s: float) -> np.ndarray:
-        """(n, n) bool: the columns some camera's latest frame (within ``max_age_s``) saw fully, and the footprint."""
-        out = self.footprint_cells.copy()
-        for cam in self.cameras.values():
-            if now_s - cam.time_s <= max_age_s:
-                out |= cam.observed
-        return out
+        """(n, n) bool: the columns the sensors' latest messages (within ``max_age_s``) saw fully between them (one
+        camera the floor, the one beside it the slices above, at the seam of their views), and the footprint."""
+        bits = np.zeros((self.n, self.n), np.int32)
+        for view in self.views():
+            if now_s - view.time_s <= max_age_s:
+                bits |= view.bits
+        full = (1 << (self.k_robot + 1)) - 1
+        return self.footprint_cells | ((bits & full) == full)
 
     def tick(self, *, now_s: float, pose: Pose, max_age_s: float) -> None:
         """Bring the map to ``now_s`` with the robot at ``pose``: its footprint free by construction (and observed),
@@ -387,16 +415,23 @@ class LocalMap:
         fp = np.zeros((self.n, self.n), bool)
         kn.rasterise_box(fp, np.ascontiguousarray(base_pose_matrix(*pose)[:3]), spec.footprint.width / 2,
                          spec.footprint.depth / 2, self._geo())
+        dirty = self.dirty | fp | self.footprint_cells | (self.seen_now != 0)  # what changed since the last tick
         self.footprint_cells = fp
+        self.dirty = np.zeros_like(fp)
         was_free = self.state == FREE_COL  # as of the last tick
         self.vox[fp, : self.k_robot + 1] = kn.FREE
         observed = self.observed_now(now_s=now_s, max_age_s=max_age_s)
+        self.in_view = np.zeros_like(observed)
+        for view in self.views():
+            if now_s - view.time_s <= max_age_s:
+                self.in_view |= view.seen
         self.t_obs[observed] = np.maximum(self.t_obs[observed], now_s)
         self.front[observed] = np.inf
-        self._columns()
+        self._columns(dirty)
         # obstacles seen moving: occupied columns decided since the last tick, clustered and tracked; every column a
         # track's cluster ever covered is its, and all of them are marked when it is seen to move
-        seen_occupied = ((self.seen_now & kn.MARKED) != 0) & (self.state == OCCUPIED_COL)  # marked by a point now
+        # marked by a point now, inside MaxRange (what is seen at its edge moves with the robot: a wall's patch)
+        seen_occupied = ((self.seen_now & kn.MARKED) != 0) & (self.state == OCCUPIED_COL) & self._band_masks(pose)[3]
         if self.seen_now.any():  # new frames since the last tick: the clusters follow them
             self.cover, self.moving_ids = self.moving.update(seen_occupied, now_s=now_s, origin=self.origin,
                                                              was_free=was_free)
@@ -429,20 +464,23 @@ class LocalMap:
         if self._settle_band(pose=pose, observed=observed, now_s=now_s) or changed:
             self._columns()
         self.state[self.provisional] = UNKNOWN_COL  # what may be there now: a source like the rest of the unknown
-        unknown = (self.state == UNKNOWN_COL) & ~observed
+        # the band beside the body is never observed (the body hides its floor): only where a ring column beside it
+        # is not observed now can anything get into it unseen (``_settle_band``); elsewhere it keeps its state
+        sealed = self.band & ~self.band_shadowed
+        unknown = (self.state == UNKNOWN_COL) & ~observed & ~sealed
         # unobserved free columns let a front through, and the marks of obstacles seen to move (they are where a
-        # mover may be, not walls); observed ones (seen now), other obstacles (a wall is not walked through) and the
-        # unknown (a source) do not
-        passable = ~observed & ((self.state == FREE_COL) | (self.state == HOLE_COL) |
-                                ((self.state == OCCUPIED_COL) & (self.moving_mark > -np.inf)))
+        # mover may be, not walls); observed ones (seen now), other obstacles (a wall is not walked through), the
+        # unknown (a source) and the sealed band do not
+        passable = ~observed & ~sealed & ((self.state == FREE_COL) | (self.state == HOLE_COL) |
+                                          ((self.state == OCCUPIED_COL) & (self.moving_mark > -np.inf)))
         kn.front_times(self.front, passable, unknown, self.t_obs, self.res, speed)
         invaded = passable & (self.state == FREE_COL) & (self.front <= now_s)
         if invaded.any():  # reached: what may be there now is unknown (a source from now on)
-            band = invaded & self.band & (now_s == self.mover_near_s)  # a mover about (as _settle_band found)
-            self.provisional |= band  # beside the body, with a mover about: unknown until the ring is seen again
+            band = invaded & self.band  # (only where the ring beside it is not observed: the band is sealed elsewhere)
+            self.provisional |= band  # unknown until the ring beside it is seen again with no mover about
             self.provisional_since[band & ~np.isfinite(self.provisional_since)] = now_s
             self.vox[invaded & ~band, 1: self.k_robot + 1] = kn.UNKNOWN
-            self._columns()
+            self._columns(invaded)
             self.state[self.provisional] = UNKNOWN_COL
         moving_front = np.full((self.n, self.n), np.inf)
         if clusters.any():  # the obstacles seen to move, from where they are now, through what no camera sees
@@ -452,14 +490,18 @@ class LocalMap:
         until[observed] = np.inf
         self.free_until = np.where(self.state == FREE_COL, until, now_s)
 
-    def _columns(self) -> None:
-        """The column summary (``state``, ``top``, ``low_free``) from the voxels."""
-        kn.columns(self.vox, self.k_robot, self.bounds[1:], self.state, self.top, self.low_free)
+    def _columns(self, mask: np.ndarray | None = None) -> None:
+        """The column summary (``state``, ``top``, ``low_free``) from the voxels, of the columns of ``mask`` (n, n)
+        bool (None: every one)."""
+        kn.columns(self.vox, self.k_robot, self.bounds[1:], self.state, self.top, self.low_free,
+                   self._all if mask is None else mask)
 
-    def _band_masks(self, pose: Pose) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(band, ring, near) (n, n) bool around the robot at ``pose``: the columns within BAND_MM beyond the
-        footprint's edge (where its body hides the floor), the layer RING_MM beyond them, and those within
-        MOVER_NEAR_MM (computed again only when the robot moved or the map rolled)."""
+    def _band_masks(self, pose: Pose) -> tuple[np.ndarray, ...]:
+        """(band, ring, near, tracked, sector) (n, n) around the robot at ``pose``: bool the columns within BAND_MM
+        beyond the footprint's edge (where its body hides the floor), the layer RING_MM beyond them, those within
+        MOVER_NEAR_MM, and those more than TRACK_EDGE_CELLS inside MaxRange; int each column's azimuth sector
+        (SECTOR_DEG wide, from -pi, in the base frame). Computed again only when the robot moved or the map
+        rolled."""
         key = (pose, self.x0, self.z0)
         if self._band_key == key:
             return self._band_cache
@@ -472,49 +514,63 @@ class LocalMap:
         bx, bz = c * dx - s * dz, s * dx + c * dz
         fp = self.spec.footprint
         out = np.maximum(np.abs(bx) - fp.width / 2, np.abs(bz) - fp.depth / 2)
+        inside = np.hypot(dx, dz) <= self.spec.max_range - TRACK_EDGE_CELLS * res
+        sector = np.floor((np.arctan2(bx, bz) + math.pi) / math.radians(SECTOR_DEG)).astype(np.int64)
         self._band_cache = ((out > 0) & (out <= BAND_MM), (out > BAND_MM) & (out <= BAND_MM + RING_MM),
-                            out <= MOVER_NEAR_MM)
+                            out <= MOVER_NEAR_MM, inside, np.minimum(sector, int(round(360 / SECTOR_DEG)) - 1))
         return self._band_cache
 
-    def _mover_near(self, *, near_zone: np.ndarray, observed: np.ndarray) -> bool:
-        """Is an obstacle seen to move (moving now, or stopped since) seen at the last update within ``near_zone``
-        (its clusters are made of the columns its points marked then: marks left behind are not it)?"""
-        ids = self.moving.mover_ids()
-        if not ids:
-            return False
-        return bool((np.isin(self.cover, list(ids)) & near_zone).any())
-
     def _settle_band(self, *, pose: Pose, observed: np.ndarray, now_s: float) -> bool:
-        """The band beside the body keeps the state it had while the ring around it is observed: columns of it
-        invaded while a moving obstacle was about are restored once the ring is all observed again with no mover
-        near (it is seen gone); when no mover has been near for MemoryTime and the ring is still not all observed
-        (a blind sector), they are unknown for good."""
-        self.band, ring, zone = self._band_masks(pose)
-        near = self._mover_near(near_zone=zone, observed=observed)
-        if near:
+        """The band beside the body keeps the state it had while the ring around it is observed, locally: a column
+        of it invaded (through a ring column not observed) or holding a mover's marks is restored (its floor and
+        slices up to the robot's free, unknown above) once the ring columns in its azimuth sectors (SECTOR_DEG, and
+        SHADOW_SECTORS either side) are observed and no mover is within SHADOW_MM (it is seen gone); when no mover
+        has been about for MemoryTime and the ring beside it is still not observed (a blind sector), it is unknown
+        for good. Returns whether a voxel changed."""
+        self.band, ring, zone, _, sector = self._band_masks(pose)
+        ids = self.moving.mover_ids()
+        movers = (np.isin(self.cover, list(ids)) & zone) if ids else np.zeros_like(zone)
+        if movers.any():
             self.mover_near_s = now_s
         marked = ~observed & self.band & (self.moving_mark > -np.inf)  # a mover's marks where the body hides them
-        if not (self.provisional.any() or marked.any()):
+        pending = self.provisional | marked
+        # beside a ring column not seen now (neither observed free nor an obstacle a camera marks now): the band's
+        # columns in its azimuth sector and the SHADOW_SECTORS on either side, from the body out through the band
+        n_sectors = int(round(360 / SECTOR_DEG))
+        open_ring = np.bincount(sector[ring & ~observed & ~self.in_view], minlength=n_sectors)[:n_sectors] > 0
+        spread = np.zeros(n_sectors, bool)
+        for k in range(-SHADOW_SECTORS, SHADOW_SECTORS + 1):
+            spread |= np.roll(open_ring, k)
+        shadowed = spread[sector]
+        self.band_shadowed = shadowed & self.band
+        reach = 2 * int(math.ceil(SHADOW_MM / self.res)) + 1
+        kernel = np.ones((reach, reach), np.uint8)
+        if not pending.any():
             return False
+        about = cv2.dilate(movers.astype(np.uint8), kernel) > 0  # within reach of a mover
         k = self.k_robot
-        if bool(observed[ring].all()) and not near:  # seen gone: the band as it was before it came
+        changed = False
+        gone = pending & ~shadowed & ~about  # seen gone: the band as it was before the mover came
+        if gone.any():
+            fix = gone & marked
             low = self.vox[:, :, 1: k + 1]
-            low[marked & np.any(low == kn.OCCUPIED, axis=2)] = kn.FREE
+            low[fix & np.any(low == kn.OCCUPIED, axis=2)] = kn.FREE
             high = self.vox[:, :, k + 1:]
-            high[marked & np.any(high == kn.OCCUPIED, axis=2)] = kn.UNKNOWN
-            self.moving_mark[marked] = -np.inf
-            self.track_cover[marked] = 0
-            self.provisional[:] = False
-            self.provisional_since[:] = np.inf
-            return True
-        if now_s - self.mover_near_s > self.spec.memory_s:  # no mover about for long, the ring still not seen
-            lapsed = self.provisional | marked
-            self.vox[lapsed, 1:] = kn.UNKNOWN
-            self.moving_mark[lapsed] = -np.inf
-            self.provisional = np.zeros_like(lapsed)
-            self.provisional_since[:] = np.inf
-            return True
-        return False
+            high[fix & np.any(high == kn.OCCUPIED, axis=2)] = kn.UNKNOWN
+            self.moving_mark[fix] = -np.inf
+            self.track_cover[fix] = 0
+            self.provisional[gone] = False
+            self.provisional_since[gone] = np.inf
+            changed = True
+        if now_s - self.mover_near_s > self.spec.memory_s:  # no mover about for long, the ring there still not seen
+            lapsed = pending & shadowed
+            if lapsed.any():
+                self.vox[lapsed, 1:] = kn.UNKNOWN
+                self.moving_mark[lapsed] = -np.inf
+                self.provisional[lapsed] = False
+                self.provisional_since[lapsed] = np.inf
+                changed = True
+        return changed
 
     # ------------------------------------------------------------------ outputs
     def free_for_ms(self, stamp_s: float) -> np.ndarray:
@@ -522,16 +578,20 @@ class LocalMap:
         ms = np.clip((self.free_until - stamp_s) * 1000.0, 0, FREE_FOR_MAX_MS)
         return np.where(np.isfinite(ms), ms, FREE_FOR_MAX_MS).astype(np.uint16)
 
-    def beams(self, angle: np.ndarray, *, pose: Pose, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def beams(self, angle: np.ndarray, *, pose: Pose, start: np.ndarray, now_s: float) -> tuple[np.ndarray, ...]:
         """Along each beam (base-frame angle rad), from ``start`` mm (the footprint's edge) out to MaxRange: where the
-        columns known free from it end, the first occupied column (or hole; inf: none), and the start of the free
-        run that ends at it (``localmap_kernel.beam_walk``); (N,) mm each."""
+        columns known free from it end, the first occupied column (or hole; inf: none) that no sensor marks now
+        (what one marks now is in the fused beams), the start of the free run that ends at it, the first occupied
+        column a sensor does mark now and the start of the free run that ends at that one
+        (``localmap_kernel.beam_walk``); (N,) mm each. A column free at the last tick but reached by a front since
+        (``free_until`` before ``now_s``) is no longer free."""
         n = len(angle)
-        free_end, first, run = np.empty(n), np.empty(n), np.empty(n)
-        kn.beam_walk(self.state, self.footprint_cells, float(pose[0]), float(pose[1]),
-                     np.asarray(angle, np.float64) + pose[2],
-                     np.asarray(start, np.float64), float(self.spec.max_range), self._geo(), free_end, first, run)
-        return free_end, first, run
+        free_end, first, run, seen, seen_run = (np.empty(n) for _ in range(5))
+        kn.beam_walk(self.state, self.free_until, float(now_s), self.footprint_cells, self.in_view, float(pose[0]),
+                     float(pose[1]),
+                     np.asarray(angle, np.float64) + pose[2], np.asarray(start, np.float64),
+                     float(self.spec.max_range), self._geo(), free_end, first, run, seen, seen_run)
+        return free_end, first, run, seen, seen_run
 
 
 def _shift(a: np.ndarray, dz: int, dx: int, fill: object) -> np.ndarray:

@@ -46,10 +46,11 @@ def camera_frame(vox: np.ndarray, decided: np.ndarray, depth: np.ndarray, factor
        slice (the ray toward it ending in the floor band, near it: floor; below min_height_neg: a hole), and each
        obstacle slice is free when every one of its samples' returns lies beyond it by more than ``margin`` (slices
        above the robot's, K, only when they are occupied: the rest never matters), the pixel's own ray (not the
-       sample's exact one) crossing the column within the slice; with the floor reached and both the lowest sample
-       of slice 1 and the top one of slice K seen through, slices 1..K are free at once. Pixels with no return decide nothing free; but an
-       occupied slice above the robot's whose samples' rays, within the camera's range, each pass beyond it or come
-       back empty (a ray into the sky, where a ceiling would have answered) is forgotten: unknown, not occupied.
+       sample's exact one) crossing the column within the slice (within half a pixel's footprint); with the floor
+       reached and both the lowest sample of slice 1 and the top one of slice K seen through, slices 1..K are free
+       at once. Pixels with no return decide nothing free; but an occupied slice above the robot's whose samples'
+       rays, within the camera's range, each pass beyond it or come back empty (a ray into the sky, where a ceiling
+       would have answered) is forgotten: unknown, not occupied.
     2. Marking: every ``stride``-th pixel's point, outside the body (the footprint's box grown by the margin,
        up to its top) and within max range: an obstacle height marks its slice occupied, a hole the floor slice.
     """
@@ -153,8 +154,11 @@ def camera_frame(vox: np.ndarray, decided: np.ndarray, depth: np.ndarray, factor
                     u = int(math.floor(fx * (q0x + y * qyx) / qz + cx + 0.5))
                     ve = cy - fy * (q0y + y * qyy) / qz
                     v = int(math.floor(ve + 0.5))
-                    y_pixel = y + (ve - v) * qz / fy * qyy  # where the pixel's own ray crosses the column
-                    if u < 0 or u >= w or v < 0 or v >= h or y_pixel < lo or y_pixel > hi:
+                    # where the pixel's own ray crosses the column, within half its footprint (a slice thinner
+                    # than a pixel there is crossed by the pixel's cone, not by its centre ray)
+                    y_pixel = y + (ve - v) * qz / fy * qyy
+                    half_px = 0.5 * qz / fy * abs(qyy)
+                    if u < 0 or u >= w or v < 0 or v >= h or y_pixel < lo - half_px or y_pixel > hi + half_px:
                         through = unblocked = False
                         break
                     raw = depth[v, u]
@@ -205,14 +209,79 @@ def camera_frame(vox: np.ndarray, decided: np.ndarray, depth: np.ndarray, factor
 
 
 @jit_cached
+def frame_views(vox: np.ndarray, decided: np.ndarray, full: int, observed: np.ndarray, seen: np.ndarray,
+                seen_now: np.ndarray, moving_mark: np.ndarray) -> None:
+    """After a camera's frame (``decided`` (n, n) int32 its bits): ``observed`` the columns whose floor and slices
+    up to the robot's (``full``'s bits) it decided, ``seen`` those whose obstacle it sees now -- it marked them, or
+    found their floor a hole (bool (n, n) each, overwritten); ``seen_now`` accumulates the bits; a column observed
+    and not marked loses its moving obstacle's mark (``moving_mark`` -inf)."""
+    n = decided.shape[0]
+    for jz in range(n):
+        for ix in range(n):
+            d = decided[jz, ix]
+            obs = (d & full) == full
+            marked = (d & MARKED) != 0
+            observed[jz, ix] = obs
+            seen[jz, ix] = marked or ((d & 1) != 0 and vox[jz, ix, 0] == OCCUPIED)
+            seen_now[jz, ix] |= d
+            if obs and not marked:
+                moving_mark[jz, ix] = -np.inf
+
+
+@jit_cached
+def view_spans(px: np.ndarray, pz: np.ndarray, ox: float, oz: float, max_range: float, slack: float, x0: float,
+               z0: float, res: float, out: np.ndarray) -> None:
+    """Per row jz of the grid (out (n, 2) int32, rows along Z from z0, cells ``res`` mm from x0), the columns
+    [a, b) within ``max_range`` + ``slack`` of the camera's ground point (ox, oz) mm and inside the convex polygon
+    (px, pz) (V,) mm, ``slack`` to spare; rows outside either: a = b = 0."""
+    n = out.shape[0]
+    r = max_range + slack
+    nv = px.shape[0]
+    for jz in range(n):
+        zc = z0 + (jz + 0.5) * res
+        dz = zc - oz
+        out[jz, 0] = 0
+        out[jz, 1] = 0
+        if abs(dz) > r:
+            continue
+        half = math.sqrt(max(r * r - dz * dz, 0.0))
+        lo, hi = ox - half, ox + half
+        plo, phi = np.inf, -np.inf
+        for i in range(nv):  # each edge of the polygon: where it crosses this row's band
+            x1, z1 = px[i], pz[i]
+            x2, z2 = px[i - 1], pz[i - 1]
+            if zc < min(z1, z2) - slack or zc > max(z1, z2) + slack:
+                continue
+            if abs(z2 - z1) < 1e-9:
+                plo = min(plo, min(x1, x2))
+                phi = max(phi, max(x1, x2))
+            else:
+                t = min(max((zc - z1) / (z2 - z1), 0.0), 1.0)
+                xs = x1 + t * (x2 - x1)
+                plo = min(plo, xs)
+                phi = max(phi, xs)
+        if plo == np.inf:
+            continue
+        lo, hi = max(lo, plo - slack), min(hi, phi + slack)
+        a = int(min(max(math.floor((lo - x0) / res), 0.0), n))
+        b = int(min(max(math.ceil((hi - x0) / res), 0.0), n))
+        out[jz, 0] = a
+        out[jz, 1] = max(b, a)
+
+
+@jit_cached
 def laser_scan(vox: np.ndarray, decided: np.ndarray, ox: float, oz: float, angles: np.ndarray, near: np.ndarray,
-               dist: np.ndarray, hit: np.ndarray, geo: np.ndarray, k: int) -> None:
-    """A 2D laser's readings decide only the slice ``k`` at its height: along each ray (odometry frame, angle rad
-    from +Z towards +X, from (ox, oz) mm) the cells from its near limit to its end are free, the end cell occupied
-    where ``hit``. geo as camera_frame's (x0, z0, res)."""
+               dist: np.ndarray, hit: np.ndarray, geo: np.ndarray, k_lo: int, k_hi: int, k_mark: int) -> None:
+    """A laser's readings decide the slices ``k_lo``..``k_hi``: along each ray (odometry frame, angle rad from +Z
+    towards +X, from (ox, oz) mm) the cells from its near limit to its end are free there, the end cell's slice
+    ``k_mark`` occupied where ``hit`` (a 2D laser: one slice, its own; another laserrgbd's scan: the floor and
+    every slice up to the robot's, a hit in the lowest). geo as camera_frame's (x0, z0, res)."""
     n = vox.shape[0]
     x0, z0, res = geo[0], geo[1], geo[2]
     step = res * 0.5
+    bits = 0
+    for k in range(k_lo, k_hi + 1):
+        bits |= 1 << k
     for i in range(angles.shape[0]):
         sa, ca = math.sin(angles[i]), math.cos(angles[i])
         r = near[i]
@@ -221,15 +290,16 @@ def laser_scan(vox: np.ndarray, decided: np.ndarray, ox: float, oz: float, angle
             ix = int(math.floor((ox + r * sa - x0) / res))
             jz = int(math.floor((oz + r * ca - z0) / res))
             if 0 <= ix < n and 0 <= jz < n:
-                vox[jz, ix, k] = FREE
-                decided[jz, ix] |= 1 << k
+                for k in range(k_lo, k_hi + 1):
+                    vox[jz, ix, k] = FREE
+                decided[jz, ix] |= bits
             r += step
         if hit[i]:
             ix = int(math.floor((ox + end * sa - x0) / res))
             jz = int(math.floor((oz + end * ca - z0) / res))
             if 0 <= ix < n and 0 <= jz < n:
-                vox[jz, ix, k] = OCCUPIED
-                decided[jz, ix] |= (1 << k) | MARKED
+                vox[jz, ix, k_mark] = OCCUPIED
+                decided[jz, ix] |= (1 << k_mark) | MARKED
 
 
 @jit_cached
@@ -255,14 +325,16 @@ def mark_points(vox: np.ndarray, decided: np.ndarray, px: np.ndarray, py: np.nda
 
 @jit_cached
 def columns(vox: np.ndarray, k_robot: int, tops: np.ndarray, state: np.ndarray, top: np.ndarray,
-            low_free: np.ndarray) -> None:
-    """Each column's state (0 free, 100 occupied, 101 hole, 255 unknown), the top (mm) of its highest occupied
-    slice, and whether its floor and slices up to ``k_robot`` are free (``low_free``, whatever lies above): occupied
-    if any obstacle slice is; a hole if its floor is; free if low_free; unknown otherwise. tops (S+1,) the upper
-    bound of each slice, mm."""
+            low_free: np.ndarray, mask: np.ndarray) -> None:
+    """Each column's (those of ``mask`` (n, n) bool) state (0 free, 100 occupied, 101 hole, 255 unknown), the top
+    (mm) of its highest occupied slice, and whether its floor and slices up to ``k_robot`` are free (``low_free``,
+    whatever lies above): occupied if any obstacle slice is; a hole if its floor is; free if low_free; unknown
+    otherwise. tops (S+1,) the upper bound of each slice, mm."""
     n, _, n_slices = vox.shape
     for jz in range(n):
         for ix in range(n):
+            if not mask[jz, ix]:
+                continue
             low = vox[jz, ix, 0] == FREE
             k = 1
             while low and k <= k_robot:
@@ -362,15 +434,19 @@ def rasterise_box(mask: np.ndarray, base_to_odom: np.ndarray, hw: float, hd: flo
 
 
 @jit_cached
-def beam_walk(state: np.ndarray, body: np.ndarray, ox: float, oz: float, angles: np.ndarray, start: np.ndarray,
-              max_range: float, geo: np.ndarray, free_end: np.ndarray, first_obstacle: np.ndarray,
-              run_start: np.ndarray) -> None:
+def beam_walk(state: np.ndarray, free_until: np.ndarray, now: float, body: np.ndarray, in_view: np.ndarray,
+              ox: float, oz: float, angles: np.ndarray,
+              start: np.ndarray, max_range: float, geo: np.ndarray, free_end: np.ndarray, first_obstacle: np.ndarray,
+              run_start: np.ndarray, first_seen: np.ndarray, seen_run: np.ndarray) -> None:
     """Along each beam (odometry angle rad, from (ox, oz) mm) from ``start`` mm out to ``max_range``, every half cell:
     ``free_end`` the last sample of the columns known free from ``start`` (start: none); ``first_obstacle`` the
-    first occupied or hole column (inf: none); ``run_start`` the start of the run of free columns that ends at it
-    (its own range when the column before it is not free; start when the run reaches back to it). The ``body``
+    first occupied or hole column outside ``in_view`` (n, n bool: what a sensor marks now; one inside ends the free
+    run and the walk goes on; the first of those is ``first_seen``) (inf: none); ``run_start`` (``seen_run``) the
+    start of the run of free columns that ends at ``first_obstacle`` (``first_seen``): its own range when the column
+    before it is not free; start when the run reaches back to it. The ``body``
     columns (n, n bool: the footprint's, free by construction though partly beyond its edge) say nothing: they
-    neither extend nor break a free run."""
+    neither extend nor break a free run. A free column whose ``free_until`` (n, n s) is not after ``now`` s (a front
+    reached it since the map's last tick) counts as unknown."""
     n = state.shape[0]
     x0, z0, res = geo[0], geo[1], geo[2]
     step = res * 0.5
@@ -379,6 +455,8 @@ def beam_walk(state: np.ndarray, body: np.ndarray, ox: float, oz: float, angles:
         r = start[i]
         free_end[i] = r
         first_obstacle[i] = np.inf
+        first_seen[i] = np.inf
+        seen_run[i] = r
         run_start[i] = r
         run = r
         contiguous = True
@@ -390,14 +468,17 @@ def beam_walk(state: np.ndarray, body: np.ndarray, ox: float, oz: float, angles:
             s = state[jz, ix]
             if body[jz, ix]:
                 pass
-            elif s == 100 or s == 101:
+            elif (s == 100 or s == 101) and not in_view[jz, ix]:
                 first_obstacle[i] = r
                 run_start[i] = run
                 break
-            elif s == 0:
+            elif s == 0 and free_until[jz, ix] > now:
                 if contiguous:
                     free_end[i] = r
             else:
+                if (s == 100 or s == 101) and first_seen[i] == np.inf:
+                    first_seen[i] = r
+                    seen_run[i] = run
                 contiguous = False
                 run = r + step  # a free run can start only after this column
             r += step

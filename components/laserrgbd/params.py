@@ -75,6 +75,9 @@ PARAMS: tuple[Param, ...] = (
           "right beside it); 0: assume nothing", min=0, max=10000),
     Param("BodyMargin", "float", 30.0, "the robot's body (its InnerModel's collide planes under LaserBaseID) grown by "
           "this, mm: its own points count nothing", min=0, max=500),
+    Param("LocalMap", "bool", True, "keep the local map (false: the scan holds only what the sensors see now, the "
+          "paper's virtual laser without its memory -- e.g. a sub-fuser feeding another laserrgbd; no map is "
+          "published and getLocalMap answers an empty one)"),
     Param("LocalMapSize", "float", 8000.0, "side of the square local map around the robot, mm", min=1000,
           max=40000),
     Param("LocalMapResolution", "float", 50.0, "cell side of the local map, mm", min=10, max=500),

@@ -23,8 +23,9 @@ from .fusion import BeamPartial, ScanSpec, combine
 from .localmap import LocalMap, MapSpec
 from .sources import CameraSource, LaserSource, PointsSource, Source
 
-#: the local map's tick (its fronts, its moving obstacles, its columns) runs at most this often, s
-TICK_EVERY_S = 0.05
+#: the local map's tick (its fronts, its moving obstacles, its columns) runs at most this often, s (between ticks a
+#: scan counts a column a front has reached since as not free: ``LocalMap.beams``)
+TICK_EVERY_S = 0.1
 #: an odometry step beyond what a base can drive (mm, rad, beyond MAX_BASE_SPEED (mm/s, rad/s) times the time between
 #: poses) is a jump: the base restarted and reset its odometry
 ODOMETRY_JUMP_MM, ODOMETRY_JUMP_RAD = 300.0, 0.5
@@ -34,13 +35,15 @@ MAX_BASE_SPEED = (3000.0, 6.0)
 @dataclass(frozen=True, kw_only=True)
 class Rules:
     """The keys the policy follows: MaxFrameAge (s here), PublishRate (scans/s, 0 = every message),
-    MotionCompensation, StartFreeRadius (mm, the start-up assumption; 0: none), LocalMapRate (maps/s, 0: none)."""
+    MotionCompensation, StartFreeRadius (mm, the start-up assumption; 0: none), LocalMapRate (maps/s, 0: none),
+    LocalMap (``mapping``: False, the map learns nothing and the scan is the sources' alone)."""
 
     max_frame_age_s: float = 0.2
     publish_rate: float = 0.0
     motion_compensation: bool = False
     start_free_radius: float = 0.0
     map_rate: float = 5.0
+    mapping: bool = True
 
 
 @dataclass
@@ -142,12 +145,16 @@ class ScanPolicy:
         return (int(stamp_ns) - self.epoch_ns) / 1e9
 
     # ------------------------------------------------------------------ the map learns
-    def observe(self, src: Source) -> None:
+    def observe(self, src: Source, *, arrival_ns: int | None = None) -> None:
         """Teach the local map the source's latest message, once, when it is accepted: a camera's frame (taken at
-        the robot's pose at its capture), a laser's readings (only their slice), a point sensor's points. A
-        failure is this source's problem, never the others'."""
+        the robot's pose at its capture), a laser's readings (only their slice), a point sensor's points. Its view
+        counts as current from its arrival (``arrival_ns``, this host's wall clock; None: its capture), as the
+        source's freshness does: a camera whose clock is off by a second is still seeing now. A failure is this
+        source's problem, never the others'."""
+        if not self.rules.mapping:
+            return
         pose = self.pose_at(src.capture_ns)
-        t = self._t(src.capture_ns)
+        t = self._t(src.capture_ns if arrival_ns is None else arrival_ns)
         try:
             if isinstance(src, CameraSource) and src.last_depth is not None and src.projector is not None:
                 known = self.map.cameras.get(src.node_id)
@@ -163,7 +170,7 @@ class ScanPolicy:
                 seen = (state == m.BeamState.HIT) | (state == m.BeamState.FREE)
                 self.map.laser_scan(origin=src.ray_origin, heading=src.heading, angle=np.asarray(msg.angle)[seen],
                                     near=np.asarray(msg.near)[seen], dist=np.asarray(msg.dist)[seen],
-                                    hit=state[seen] == m.BeamState.HIT, pose=pose)
+                                    hit=state[seen] == m.BeamState.HIT, pose=pose, node_id=src.node_id, t_s=t)
             elif isinstance(src, PointsSource) and src.last_points is not None:
                 self.map.points(src.last_points, pose=pose)
         except Exception as exc:  # this source only
@@ -185,7 +192,7 @@ class ScanPolicy:
     def map_due(self, now_s: float) -> bool:
         """Is a local map due (LocalMapRate)? Marks it sent when it is."""
         rate = self.rules.map_rate
-        if rate <= 0 or now_s - self.map_published_at < 1.0 / rate:
+        if not self.rules.mapping or rate <= 0 or now_s - self.map_published_at < 1.0 / rate:
             return False
         self.map_published_at = now_s
         return True
@@ -239,7 +246,7 @@ class ScanPolicy:
         """Bring the local map to ``now_ns`` (at most every TICK_EVERY_S): the start-up assumption once (the
         StartFreeRadius disc around the robot, logged by the shell from ``assumed``), then ``LocalMap.tick``."""
         t = self._t(now_ns)
-        if t - self.ticked_s < TICK_EVERY_S:
+        if not self.rules.mapping or t - self.ticked_s < TICK_EVERY_S:
             return
         self.ticked_s = t
         pose = self.pose_at(now_ns)
@@ -256,18 +263,25 @@ class ScanPolicy:
         scan_ns = scan_ns or now_ns
         dist, state, near = combine(partials, spec=self.spec)
         self.tick(now_ns)
-        self.merge_with_map(dist, state, near, pose=self.pose_at(scan_ns))
+        if self.rules.mapping:
+            self.merge_with_map(dist, state, near, pose=self.pose_at(scan_ns), now_s=self._t(now_ns))
         self.published_at, self.pending = now_s, False
         return m.TLaserData(header=m.THeader(stampNs=scan_ns, nodeId=self.base_id), angle=self.angles, dist=dist,
                             state=state, near=near)
 
-    def merge_with_map(self, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose) -> None:
-        """The current beams (``combine``'s: hits seen now, floor seen now) and the local map, in place (N,) each:
+    def merge_with_map(self, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose,
+                       now_s: float = math.inf) -> None:
+        """The current beams (``combine``'s: hits seen now, floor seen now) and the local map as of ``now_s`` (its
+        time, s), in place (N,) each:
 
-        - an obstacle of the map nearer than what is seen now (by more than 1.5 cells; or on a beam nothing sees)
-          is REMEMBERED there: the paper's laser memory (a low box in the blind zone, a person gone from view) --
-          unless an unknown gap lies between it and a stretch known free from the robot: then that stretch is the
-          beam (FREE to its end);
+        - an obstacle of the map that no camera sees now, nearer than what is seen now (by more than 1.5 cells; or on
+          a beam nothing sees) is REMEMBERED there: the paper's laser memory (a low box in the blind zone, a person
+          gone from view) -- unless an unknown gap lies between it and a stretch known free from the robot: then
+          that stretch is the beam (FREE to its end);
+        - an obstacle a sensor marks now met on the beam (before any the map remembers) nearer than the beam's own
+          hit (by more than 1.5 cells), or within its free stretch, or on a beam with no return of its own (a
+          camera's pixels are coarser than the beams), is a HIT there, free before it as far as the map knows:
+          the map's 50 mm cells are coarser than a beam near the robot, so this errs on the near side;
         - near is 0 where the map knows the beam free from the robot's footprint out to where the stretch observed
           free now begins (or out to the remembered obstacle), else the start of the known-free stretch before it;
         - an unknown beam the map knows free from the footprint out is FREE to where that knowledge ends.
@@ -275,34 +289,52 @@ class ScanPolicy:
         spec = self.map.spec
         fp: Footprint = spec.footprint
         edge = fp.edge_distance(self.angles.astype(np.float64))
-        free_end, first, run = self.map.beams(self.angles, pose=pose, start=edge)
+        free_end, first, run, seen, seen_run = self.map.beams(self.angles, pose=pose, start=edge, now_s=now_s)
         res = self.map.res
         hit = state == m.BeamState.HIT
         free = state == m.BeamState.FREE
         seen_at = np.where(hit, dist, np.inf)
-        remembered = np.isfinite(first) & (first < seen_at - 1.5 * res)
+        remembered = np.isfinite(first) & (first < seen_at - 1.5 * res) & (first < seen)
+        # an obstacle marked now, nearer than what the beam's own points say
+        seen_hit = np.isfinite(seen) & (seen < first) & (seen < np.where(hit, dist - 1.5 * res,
+                                                                          np.where(free, dist, np.inf)))
+        known_beyond = free_end > edge + res / 2  # the map knows something free beyond the footprint
+
+        def joins(reach: np.ndarray) -> np.ndarray:
+            """Is the beam known free from the robot out to ``reach`` mm: the map's run from the footprint meets it
+            (within its cells' 1.5, the run's end being a sample) -- or, the map knowing nothing beyond the
+            footprint, it lies at the footprint's edge itself?"""
+            return (free_end >= reach - 1.5 * res) & (known_beyond | (reach <= edge + 10.0))
+
         # known free from the robot out: the map's run from the footprint reaches where the current observation's
         # known-free stretch begins (the two join)
-        from_robot = free_end >= np.minimum(near, dist) - 1.5 * res
+        from_robot = joins(np.minimum(near, dist))
         # remembered: the map's obstacle, free before it from the robot or from its run's start
-        rem_near = np.where(free_end >= first - 1.5 * res, 0.0, np.where(run < first, run, first))
-        # hit: free from the robot when the map says so, else the nearer of the floor seen now and the map's run
-        hit_near = np.where(from_robot, 0.0, np.minimum(near, np.where(run < dist, run, np.inf)))
+        rem_near = np.where(joins(first), 0.0, np.where(run < first, run, first))
+        # hit: free from the robot when the map says so, else the nearer of the floor seen now and the start of the
+        # map's free run that ends at the hit (it is the obstacle the map marks now, within a cell and a half)
+        map_run = np.where(np.isfinite(seen) & (np.abs(seen - dist) <= 1.5 * res) & (seen_run < dist), seen_run,
+                           np.inf)
+        hit_near = np.where(from_robot, 0.0, np.minimum(near, map_run))
         # free: from the robot out to the farther of the map's knowledge and the floor seen now
         free_to = np.where(from_robot, np.maximum(dist, free_end), dist)
         # a remembered obstacle beyond an unknown gap, past a run known free from the robot: the run is what the
         # beam reports (FREE to where it ends): the robot's surroundings matter more than what lies behind the gap
-        beyond_gap = remembered & (first - free_end > 1.5 * res) & (free_end > edge + res / 2)
+        beyond_gap = remembered & (first - free_end > 1.5 * res) & known_beyond
         remembered &= ~beyond_gap
-        opened = ~hit & ~free & ~remembered & (free_end > edge + res / 2)
+        seen_hit &= ~remembered
+        opened = ~hit & ~free & ~remembered & ~seen_hit & known_beyond
         state[remembered] = m.BeamState.REMEMBERED
         dist[remembered] = first[remembered]
         near[remembered] = np.minimum(rem_near[remembered], first[remembered])
-        keep_hit = hit & ~remembered
+        keep_hit = hit & ~remembered & ~seen_hit
         near[keep_hit] = hit_near[keep_hit]
-        keep_free = free & ~remembered
+        keep_free = free & ~remembered & ~seen_hit
         near[keep_free] = np.where(from_robot[keep_free], 0.0, near[keep_free])
         dist[keep_free] = np.minimum(free_to[keep_free], spec.max_range)
+        state[seen_hit] = m.BeamState.HIT
+        dist[seen_hit] = seen[seen_hit]
+        near[seen_hit] = np.where(joins(seen)[seen_hit], 0.0, np.minimum(near[seen_hit], seen_run[seen_hit]))
         state[opened] = m.BeamState.FREE
         dist[opened] = np.minimum(free_end[opened], spec.max_range)
         near[opened] = 0.0
@@ -314,6 +346,8 @@ class ScanPolicy:
         self.tick(now_ns)
         t = self._t(now_ns)
         x, z, a = self.pose_at(now_ns)
+        if not self.rules.mapping:
+            lm.recentre((x, z, a))  # an empty map (LocalMap = false), around the robot
         moving = lm.moving.moving()
 
         def column(values: list[float]) -> np.ndarray:

@@ -85,7 +85,7 @@ class LaserRGBD(Worker):
         cfg = self.cfg
         return Rules(max_frame_age_s=cfg["MaxFrameAge"] / 1000, publish_rate=cfg["PublishRate"],
                      motion_compensation=cfg["MotionCompensation"], start_free_radius=cfg["StartFreeRadius"],
-                     map_rate=cfg["LocalMapRate"])
+                     map_rate=cfg["LocalMapRate"], mapping=cfg["LocalMap"])
 
     def on_parameters(self, changed: dict[str, Any]) -> None:
         """Editable parameters changed (their new values already in cfg): MaxFrameAge, PublishRate, LocalMapRate,
@@ -129,8 +129,8 @@ class LaserRGBD(Worker):
         ``settings``: every source's cached contribution is re-binned first (``reload.plan_switch``: a source
         whose last message does not fit any more is dropped and counted, its beams unknown until its next
         message), then all is swapped in together and a scan goes out at once. The local map, learnt under the
-        old height band, range or body, starts afresh when one of them changed (logged); a sensor that moved is
-        re-registered at its next message (the map keeps what it knew: the world did not move)."""
+        old height band, range or body, starts afresh when one of them changed, and when a sensor's pose changed (a
+        calibration: what it learnt stands where the wrong pose put it); logged."""
         plan = plan_switch(cameras=self.cameras, others=self.others, im_now=self.im, spec_now=self.spec,
                            base_id=self.base_id, spec=spec, im=settings.innermodel, decimation=settings.decimation)
         # ---- commit: nothing below fails
@@ -141,6 +141,9 @@ class LaserRGBD(Worker):
             reset += self.policy.reset_map(new_map, "its height band, range, size or the robot's body changed")
         else:
             self.policy.follow_map(new_map)
+            if plan.changes:  # a calibration: what was learnt with the old poses stands in the wrong place
+                reset += self.policy.reset_map(self.policy.map.spec, f"learnt with {len(plan.changes)} sensor "
+                                               "pose(s) the reloaded InnerModel corrects")
         for src, rebinned in plan.rebins:
             src.adopt(rebinned)
         users: dict[str, list[str]] = {}
@@ -327,7 +330,7 @@ class LaserRGBD(Worker):
             return
         src.alive = True
         self.rt.stats.count(f"camera/{src.node_id}/frames")
-        self.policy.observe(src)
+        self.policy.observe(src, arrival_ns=arrival.wall_ns)
         self.output.overlay(src, rate=self.cfg["OverlayRate"])
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
@@ -341,7 +344,7 @@ class LaserRGBD(Worker):
             self.rt.drop(f"{src.kind}/{src.node_id}", f"{type(exc).__name__}: {exc}")
             return
         self.rt.stats.count(f"{src.kind}/{src.node_id}/messages")
-        self.policy.observe(src)
+        self.policy.observe(src, arrival_ns=arrival.wall_ns)
         self._publish(arrival.monotonic_s, trigger_s=arrival.monotonic_s)
 
     def _on_base_state(self, msg: m.TBaseState, arrival: Arrival) -> None:

@@ -98,6 +98,10 @@ def plane_box(im: InnerModel, node_id: str, robot_id: str) -> BodyBox:
                    node=node_id)
 
 
+#: the (InnerModel file, robot) pairs whose assumed body was logged
+_SAID: set[tuple[object, str]] = set()
+
+
 def robot_body(im: InnerModel, robot_id: str) -> RobotBody:
     """The body of the robot node ``robot_id``: the collide planes in its subtree, or DEFAULT_BODY (logged once) if
     it has none; InnerModelError for an unknown node or a collide plane that cannot be a box."""
@@ -113,7 +117,10 @@ def robot_body(im: InnerModel, robot_id: str) -> RobotBody:
         todo.extend(im.children_ids(nid))
     if not boxes:
         body = RobotBody.assumed()
-        log.warning("the InnerModel states no body under %s (no plane with collide=\"1\"): %s", robot_id,
-                    body.describe())
+        said = (im.path, robot_id)
+        if said not in _SAID:  # once per file and robot: a component loads its model more than once
+            _SAID.add(said)
+            log.warning("the InnerModel states no body under %s (no plane with collide=\"1\"): %s", robot_id,
+                        body.describe())
         return body
     return RobotBody.of_boxes(tuple(boxes))

@@ -17,6 +17,7 @@ import numpy as np
 import viser
 
 from rclaser.components.lib.camera import PinholeCamera
+from rclaser.components.lib.mapview import FADING_RGBA, FREE_RGBA, HOLE_RGBA, OCCUPIED_RGBA, local_map_rgba, map_centre
 from rclaser.components.lib.pose import base_pose_matrix
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT, Circle, Polygon, World
 from rclaser.components.lib.world.caster import Scene
@@ -57,6 +58,8 @@ SUBGOAL_COLOUR: RGB = (250, 210, 40)
 DIRECTION_COLOUR: RGB = (0, 200, 230)
 #: Beam ends are drawn this high (mm) so they sit on the floor, above its grid.
 SCAN_HEIGHT = 30.0
+#: The local map is drawn this high (mm): above the floor's grid, under the beam ends.
+MAP_HEIGHT = 12.0
 #: Robot body height (mm) when the caller gives none.
 ROBOT_HEIGHT = 300.0
 
@@ -213,6 +216,23 @@ class PeopleMarkers:
 # --------------------------------------------------------------------------- clouds and scans
 
 
+def add_floor_image(scene: viser.SceneApi, name: str, rgba: np.ndarray, *, centre: np.ndarray, frame: np.ndarray,
+                    cell: float, height: float = MAP_HEIGHT) -> None:
+    """An RGBA grid (rows along our Z, columns along X: (nz, nx, 4) uint8) flat on the floor, ``height`` mm up:
+    its centre at ``centre`` (3,) mm of a frame placed by the 4x4 ``frame`` (e.g. world_from_odometry), each cell
+    ``cell`` mm."""
+    # viser's image plane: its columns along its local +X (our +Z), its rows from its local -Y (our +X: the
+    # image's first row is the grid's last column), as the browser shows it (tests/test_sim_viewer.py)
+    image = np.ascontiguousarray(rgba.transpose(1, 0, 2)[::-1])
+    at = frame[:3, :3] @ np.asarray(centre, np.float64) + frame[:3, 3]
+    at[1] = height
+    yaw = math.atan2(frame[0, 2], frame[0, 0])
+    scene.add_image(name, image, render_width=rgba.shape[0] * cell / 1000.0,
+                    render_height=rgba.shape[1] * cell / 1000.0, format="png", cast_shadow=False,
+                    receive_shadow=False, wxyz=yaw_quat(yaw), position=tuple(float(v) for v in to_viser(at)))
+
+
+
 def camera_cloud(depth: m.TDepth, world_from_camera: np.ndarray, *, stride: int = 1) -> np.ndarray:
     """The valid pixels of a depth frame (every ``stride``-th row and column), mm, in the frame of the 4x4
     ``world_from_camera`` (N, 3) float32."""
@@ -283,6 +303,13 @@ class RobotScene:
         self.scene.add_point_cloud("/scan", points=to_viser(ends), colors=colours, point_size=self.scan_point_size,
                                    point_shading="flat", precision="float32")
 
+    def show_local_map(self, msg: m.TLocalMap, world_from_odom: np.ndarray) -> None:
+        """laserrgbd's local map as an image on the floor (``mapview.local_map_rgba``), placed by the 4x4
+        ``world_from_odom`` (``mapview.world_from_odometry``)."""
+        if msg.width and msg.height:
+            add_floor_image(self.scene, "/local_map", local_map_rgba(msg), centre=map_centre(msg),
+                            frame=world_from_odom, cell=float(msg.resolution))
+
     def add_legend(self, *, title: str = "Legend") -> viser.GuiHtmlHandle:
         """The legend of every colour in the GUI panel (``legend_html``)."""
         with self.server.gui.add_folder(title):
@@ -349,6 +376,10 @@ def legend_entries(cameras: Sequence[str] = ()) -> list[tuple[RGB, str, str]]:
             (ARENA_WALL_COLOUR, "walls", "arena and inner walls"),
             (KIND_COLOURS["pit"], "pits", "drops in the floor"),
             (FLOOR_COLOUR, "floor", "1 m grid; a click on it sends the navigator a goal"),
+            (FREE_RGBA[:3], "map: free", "laserrgbd's local map: known free"),
+            (FADING_RGBA[:3], "map: free, not for long", "free, but reachable from the unknown within 1 s"),
+            (OCCUPIED_RGBA[:3], "map: occupied", "something at some height (clear: unknown)"),
+            (HOLE_RGBA[:3], "map: hole", "the floor drops"),
             (TARGET_COLOUR, "target", "the navigator's goal"),
             (SUBGOAL_COLOUR, "sub-goal", "where R-ORM steers meanwhile"),
             (DIRECTION_COLOUR, "direction", "the direction chosen, 1 m")]

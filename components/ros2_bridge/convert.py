@@ -4,7 +4,8 @@ and back. Pure: no Zenoh here.
 Frames: RoboComp's InnerModel is X right, Y up, Z forward, mm; a heading ``alpha`` (rad) and a scan's beam
 angles turn clockwise seen from above (0 = forward, +Z). ROS (REP-103) is x forward, y left, z up, m, angles
 counter-clockwise. So a point (x, y, z) mm is (z, -x, y) / 1000 m, a heading or beam angle a is -a, and a
-rotation speed rot (rad/s, clockwise) is -rot. Beam states (REP-117): ``scan_ranges``.
+rotation speed rot (rad/s, clockwise) is -rot. Beam states (REP-117): ``scan_ranges``; the local map as an
+OccupancyGrid: ``occupancy_grid``.
 """
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.messages import BeamState
+from rclaser.interfaces.messages import localmap
 
 LASER_SCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
 TWIST = "geometry_msgs/msg/Twist"
 TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+OCCUPANCY_GRID = "nav_msgs/msg/OccupancyGrid"
 
 
 @functools.cache
@@ -82,20 +84,23 @@ def scan_angles(angle: np.ndarray, *, tolerance: float = 1e-4) -> tuple[float, f
 
 
 def scan_ranges(scan: m.TLaserData, *, range_min_mm: float, range_max_mm: float) -> tuple[np.ndarray, np.ndarray]:
-    """(ranges, near) in m, in ROS's beam order (reversed), per REP-117; near: each observed beam's near limit
-    (nearer than it the beam was not observed: a blind zone), NaN for an unknown beam.
+    """(ranges, near) (N,) float32 m, in ROS's beam order (reversed), per REP-117, from what each beam promises
+    (``TLaserData.obstacle_range`` and ``known_free``); near: where each beam's known-free stretch begins
+    (nearer than it the beam was not observed: a blind zone), NaN where nothing is known free (an unknown beam,
+    a remembered one with near >= dist).
 
-    A *hit* or *remembered* beam is its range (``-inf`` if nearer than range_min: an obstacle too close to
-    range); a *free* beam observed free out to range_max is ``+inf``; a free beam observed only to a shorter
-    extent, and an *unknown* beam, are ``NaN`` -- never a false obstacle, never a false free."""
-    dist = scan.dist.astype(np.float64)
-    st = scan.state
-    obstacle = (st == BeamState.HIT) | (st == BeamState.REMEMBERED)
-    out = np.full(len(dist), np.nan)
-    out[obstacle] = dist[obstacle] / 1000.0
-    out[obstacle & (dist < range_min_mm)] = -np.inf
-    out[(st == BeamState.FREE) & (dist >= range_max_mm - 0.5)] = np.inf
-    near = np.where(st == BeamState.UNKNOWN, np.nan, scan.near.astype(np.float64) / 1000.0)
+    A beam with an obstacle (*hit* or *remembered*) is its range (``-inf`` if nearer than range_min: an obstacle
+    too close to range); a beam without one known free out to range_max (*free*) is ``+inf``; a free beam
+    observed only to a shorter extent, an *unknown* beam and a malformed one are ``NaN`` -- never a false
+    obstacle, never a false free."""
+    obstacle = scan.obstacle_range()                 # mm, inf where the beam holds no obstacle
+    lo, hi = scan.known_free()                       # mm, (inf, -inf) where nothing is known free
+    has = np.isfinite(obstacle)
+    out = np.full(len(obstacle), np.nan)
+    out[has] = obstacle[has] / 1000.0
+    out[has & (obstacle < range_min_mm)] = -np.inf
+    out[~has & (hi >= range_max_mm - 0.5)] = np.inf  # no obstacle, known free out to range_max: a free beam
+    near = np.where(np.isfinite(lo), lo / 1000.0, np.nan)
     return out[::-1].astype(np.float32), near[::-1].astype(np.float32)
 
 
@@ -111,6 +116,40 @@ def laser_scans(scan: m.TLaserData, *, frame_id: str, range_min_mm: float,
                   range_max=range_max_mm / 1000.0, intensities=np.zeros(0, np.float32))
     cls = _t(LASER_SCAN)
     return cls(ranges=ranges, **common), cls(ranges=near, **common)
+
+
+#: TLocalMap.state -> OccupancyGrid.data: free 0, occupied and hole 100 (neither can be driven over), unknown
+#: and any state TLocalMap does not define -1
+_GRID_VALUE = np.full(256, -1, np.int8)
+_GRID_VALUE[[localmap.FREE, localmap.OCCUPIED, localmap.HOLE]] = (0, 100, 100)
+
+
+def occupancy_grid(local_map: m.TLocalMap, *, frame_id: str) -> object:
+    """nav_msgs/OccupancyGrid of laserrgbd's local map, in ``frame_id`` (the odometry's frame), stamped with the
+    map's time (``header.stampNs``; ``info.map_load_time`` too).
+
+    Axes (the bridge's odometry's, REP-103): the map lies in the raw odometry frame, X right, Z forward, mm; ROS's
+    odom frame is x forward, y left, m: a point (X, Z) mm is (x, y) = (Z, -X) / 1000 m. TLocalMap's (height,
+    width) grid has rows along Z, cells along X, its cell (jz, ix) covering X in [originX + ix res,
+    originX + (ix + 1) res) and Z in [originZ + jz res, ...). The OccupancyGrid is row-major with rows along ROS
+    y, cells along ROS x, so it is TLocalMap's grid transposed and its rows reversed: ``info.width`` = TLocalMap's
+    height (cells along x), ``info.height`` = its width (rows along y), data[r, c] = state[jz = c,
+    ix = width - 1 - r]; ``info.origin``, the corner of cell (0, 0), is (originZ, -(originX + width res)) / 1000 m,
+    z 0, unrotated; ``info.resolution`` res / 1000 m. (A cell's X edges swap their open ends: X in [a, b) is
+    y in (-b / 1000, -a / 1000].)
+
+    Values: free 0, occupied 100, hole 100 (a floor too low to drive on), unknown -1 (and any other state);
+    ``data`` (info.height * info.width,) int8, row-major."""
+    lm = local_map
+    res = float(lm.resolution)
+    grid = _GRID_VALUE[np.asarray(lm.state, np.uint8)].reshape(lm.height, lm.width)   # (jz, ix)
+    data = np.ascontiguousarray(grid.T[::-1]).reshape(-1)                              # (r = width - 1 - ix, c = jz)
+    corner = _t("geometry_msgs/msg/Point")(x=float(lm.originZ) / 1000.0, y=-(float(lm.originX) + lm.width * res)
+                                           / 1000.0, z=0.0)
+    info = _t("nav_msgs/msg/MapMetaData")(
+        map_load_time=stamp(lm.header.stampNs), resolution=res / 1000.0, width=int(lm.height), height=int(lm.width),
+        origin=_t("geometry_msgs/msg/Pose")(position=corner, orientation=quaternion_yaw(0.0)))
+    return _t(OCCUPANCY_GRID)(header=header(lm.header.stampNs, frame_id), info=info, data=data)
 
 
 def odometry(state: m.TBaseState, *, odom_frame: str, base_frame: str) -> tuple[object, object]:

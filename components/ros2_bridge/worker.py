@@ -1,7 +1,7 @@
 """ros2-bridge: the robot on ROS 2's Zenoh middleware (rmw_zenoh, Jazzy), on the robot's own Zenoh session --
 no bridge process and no ROS installation on this side: ``/scan`` and ``/scan_near`` from the Laser,
-``/odom`` and ``/tf`` from the base, ``/cmd_vel`` to it. Conversions in ``convert.py``, the wire format in
-``rmw.py``; the topics, frames and keys: README.md.
+``/local_map`` from laserrgbd's LocalMap, ``/odom`` and ``/tf`` from the base, ``/cmd_vel`` to it. Conversions
+in ``convert.py``, the wire format in ``rmw.py``; the topics, frames and keys: README.md.
 """
 
 from __future__ import annotations
@@ -24,26 +24,33 @@ from rclaser.components.runtime import (
     run_component,
 )
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import GENERIC_BASE, LASER
+from rclaser.interfaces.idsl import GENERIC_BASE, LASER, LOCAL_MAP
 
 from . import convert as cv
 from . import rmw
 
 #: the largest /cmd_vel payload read (a Twist is 52 bytes)
 MAX_TWIST_BYTES = 4096
+#: the largest local map read, bytes (laserrgbd's default map, 160 x 160 cells, is ~128 kB; this is ~1.6 M cells,
+#: e.g. 1280 x 1280: a 40 m map at 31 mm); larger ones are dropped and counted (size/...)
+MAX_MAP_BYTES = 8 * 1024 * 1024
 #: /tf_static is re-sent this often (a late subscriber gets it within this; see the README), s
 TF_STATIC_EVERY_S = 1.0
 
 
 class Ros2Bridge(Worker):
-    """The virtual laser, odometry and velocity commands as ROS 2 topics on rmw_zenoh's wire format."""
+    """The virtual laser, the local map, odometry and velocity commands as ROS 2 topics on rmw_zenoh's wire
+    format."""
 
     NAME = "ros2-bridge"
-    HELP = ("Publish the Laser as sensor_msgs/LaserScan and the base's odometry as nav_msgs/Odometry and /tf in "
-            "rmw_zenoh's wire format (ROS 2 Jazzy); forward /cmd_vel (geometry_msgs/Twist) to the base.")
+    HELP = ("Publish the Laser as sensor_msgs/LaserScan, laserrgbd's local map as nav_msgs/OccupancyGrid and the "
+            "base's odometry as nav_msgs/Odometry and /tf in rmw_zenoh's wire format (ROS 2 Jazzy); forward "
+            "/cmd_vel (geometry_msgs/Twist) to the base.")
     DEFAULT_PERIOD_MS = 100
     PARAMS = (
         Param("LaserProxy", "proxy", "laserrgbd", "the Laser whose scans are /scan"),
+        Param("LocalMapProxy", "proxy", "", "the LocalMap whose pushLocalMap is /local_map (default: LaserProxy; "
+              "laserrgbd serves both)"),
         Param("DifferentialRobotProxy", "proxy", "simulator", "the base: /odom, /tf, and /cmd_vel's target"),
         Param("DomainId", "int", 0, "the ROS domain id (ROS_DOMAIN_ID)", min=0, max=232),
         Param("RosNamespace", "str", "", "the ROS namespace of the topics (default: '/' + the robot's name, "
@@ -52,6 +59,8 @@ class Ros2Bridge(Worker):
         Param("ScanTopic", "str", "scan", "the LaserScan topic (relative to RosNamespace unless absolute)"),
         Param("NearScanTopic", "str", "scan_near", "the LaserScan of each beam's near limit (empty: none)"),
         Param("OdomTopic", "str", "odom", "the Odometry topic"),
+        Param("LocalMapTopic", "str", "local_map", "the OccupancyGrid of the local map, in OdomFrame (empty: none, "
+              "and the map is not subscribed to: ~128 kB at laserrgbd's LocalMapRate, 5 Hz)"),
         Param("CmdVelTopic", "str", "cmd_vel", "the Twist topic forwarded to the base (empty: none)"),
         Param("TfTopic", "str", "/tf", "the transforms topic"),
         Param("TfStaticTopic", "str", "/tf_static", "the static transforms topic"),
@@ -75,6 +84,8 @@ class Ros2Bridge(Worker):
         for key in ("ScanTopic", "OdomTopic", "TfTopic", "TfStaticTopic", "OdomFrame", "BaseFrame", "NodeName"):
             if not cfg[key] or any(c.isspace() for c in cfg[key]):
                 raise cfg.error(key, "expected a ROS name (no spaces)")
+        if any(c.isspace() for c in cfg["LocalMapTopic"]):
+            raise cfg.error("LocalMapTopic", "expected a ROS name (no spaces) or nothing")
         if cfg["RosNamespace"] and not cfg["RosNamespace"].startswith("/"):
             raise cfg.error("RosNamespace", "expected an absolute namespace, e.g. /robot1")
         if cfg["InnerModelPath"]:
@@ -105,6 +116,8 @@ class Ros2Bridge(Worker):
         if cfg["NearScanTopic"]:
             self._publisher("near", cfg["NearScanTopic"], cv.LASER_SCAN)
         self._publisher("odom", cfg["OdomTopic"], cv.ODOMETRY)
+        if cfg["LocalMapTopic"]:
+            self._publisher("local_map", cfg["LocalMapTopic"], cv.OCCUPANCY_GRID)
         self._publisher("tf", cfg["TfTopic"], cv.TF_MESSAGE, qos=rmw.QoS(depth=100))
         self.base = self.rt.proxy(DifferentialRobotPrx, cfg["DifferentialRobotProxy"])
         self.laser = self.rt.proxy(LaserPrx, cfg["LaserProxy"])
@@ -119,6 +132,9 @@ class Ros2Bridge(Worker):
             foreign.token(token)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
         self.rt.subscribe(cfg["DifferentialRobotProxy"], GENERIC_BASE, "pushBaseState", self._on_base_state)
+        if cfg["LocalMapTopic"]:  # ~128 kB a map: only wanted where it is published
+            self.rt.subscribe(cfg["LocalMapProxy"] or cfg["LaserProxy"], LOCAL_MAP, "pushLocalMap", self._on_local_map,
+                              max_bytes=MAX_MAP_BYTES)
         self.log.info("ROS 2 node %s in namespace %s (domain %d, rmw_zenoh, session %s): %s", cfg["NodeName"],
                       self.ns, self.domain, self.zid, ", ".join(sorted(p for p in self.pubs)))
 
@@ -166,6 +182,10 @@ class Ros2Bridge(Worker):
         odom, tf = cv.odometry(state, odom_frame=self.cfg["OdomFrame"], base_frame=self.cfg["BaseFrame"])
         self._put("odom", odom)
         self._put("tf", cv.tf_message([tf]))
+
+    def _on_local_map(self, local_map: m.TLocalMap, _arrival: Arrival) -> None:
+        # (validated by the decoder: width * height columns, a finite origin, resolution > 0)
+        self._put("local_map", cv.occupancy_grid(local_map, frame_id=self.cfg["OdomFrame"]))
 
     def _on_twist(self, payload: bytes, attachment: bytes | None, key: str) -> None:
         try:

@@ -57,7 +57,7 @@ class Lockstep:
     @classmethod
     def from_deployment(cls, path: str | Path, *, folder: str | Path, settings: Mapping[str, object] | None = None,
                         components: Mapping[str, Mapping[str, object]] | None = None,
-                        camera_size: tuple[int, int] | None = None, exclude: Iterable[str] = (),
+                        camera_size: tuple[int, int | None] | None = None, exclude: Iterable[str] = (),
                         use_codec: bool = False, tick_ms: int = 10) -> Lockstep:
         """The components of a deployment file that run in lockstep (``lockstep: false`` ones are left
         out), ready to ``start()``.
@@ -65,8 +65,8 @@ class Lockstep:
         settings: shared .conf keys for this run (``World``, ``Seed``: given to every component that
         declares them, over the file's). components: per-component keys, by component name or glob
         (``{"camera-*": {"Period": 100}}``), over everything else. camera_size: (width, height) px of
-        every rgbd node, the focal scaled to keep each field of view (a copy of the InnerModel is
-        written to ``folder``). exclude: component names (or globs) left out of this run.
+        every rgbd node (height None: each node's aspect ratio), the focal scaled to keep each field of view (a
+        copy of the InnerModel is written to ``folder``). exclude: component names (or globs) left out of this run.
         ConfigError / DeploymentError name the file and the key.
         """
         dep = load_deployment(path)
@@ -93,10 +93,11 @@ class Lockstep:
             ls.add_conf(worker, conf.merged(extra, override=True))
         return ls
 
-    def _resized_innermodel(self, dep: Deployment, conf: ConfFile, size: tuple[int, int]) -> str:
-        """A copy of the .conf's InnerModel with every rgbd node at ``size`` (focal scaled); its path."""
+    def _resized_innermodel(self, dep: Deployment, conf: ConfFile, size: tuple[int, int | None]) -> str:
+        """A copy of the .conf's InnerModel with every rgbd node at ``size`` (focal scaled; height None: the node's
+        aspect ratio); its path."""
         source = (conf.folder_of("InnerModelPath") / conf.entries["InnerModelPath"].value).resolve()
-        target = self.folder / f"{source.stem}-{size[0]}x{size[1]}.xml"
+        target = self.folder / f"{source.stem}-{size[0]}x{size[1] or 'aspect'}.xml"
         if not target.exists():
             try:
                 im = InnerModel.load(source)
@@ -104,7 +105,8 @@ class Lockstep:
                 raise ConfigError(str(exc), path=str(dep.path), key="InnerModelPath") from None
             for node in im.nodes_of_type("rgbd"):
                 scale = size[0] / float(node.values["width"])
-                im.update_sensor(node.id, width=size[0], height=size[1], focal=float(node.values["focal"]) * scale)
+                height = size[1] or int(round(float(node.values["height"]) * scale))
+                im.update_sensor(node.id, width=size[0], height=height, focal=float(node.values["focal"]) * scale)
             im.save(target)
         return str(target)
 

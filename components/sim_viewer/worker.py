@@ -1,6 +1,6 @@
 """sim-viewer: a live 3D scene of the simulated robot in the browser (viser).
 
-It listens (ground truth, every discovered camera's depth, laserrgbd's scan, the navigator's state) and
+It listens (ground truth, every discovered camera's depth, laserrgbd's scan and local map, the navigator's state) and
 redraws at most once a period; a click on the floor sends the navigator a goal. The drawing is
 ``rclaser.components.lib.scene3d``; what is shown, in which colours, and the keys: README.md.
 """
@@ -12,9 +12,9 @@ from collections.abc import Sequence
 
 import viser
 
+from rclaser.components.lib.mapview import world_from_odometry
 from rclaser.components.lib.scene3d import NavMarkers, RobotScene, floor_point
-from rclaser.components.lib.world import DEFAULT_FOOTPRINT
-from rclaser.components.lib.world.conf import robot_of, world_of
+from rclaser.components.lib.world.conf import footprint_of, robot_of, world_of
 from rclaser.components.runtime import (
     Arrival,
     Config,
@@ -27,7 +27,14 @@ from rclaser.components.runtime import (
 )
 from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, GENERIC_BASE, LASER, NAVIGATION_CONTROL, SIMULATOR
+from rclaser.interfaces.idsl import (
+    CAMERA_RGBD_SIMPLE,
+    GENERIC_BASE,
+    LASER,
+    LOCAL_MAP,
+    NAVIGATION_CONTROL,
+    SIMULATOR,
+)
 
 
 class SimViewer(Worker):
@@ -42,13 +49,12 @@ class SimViewer(Worker):
         Param("RobotID", "str", "", "the differentialrobot node (default: the first one)"),
         Param("SimulatorProxy", "proxy", "simulator", "whose ground truth places the robot and people"),
         Param("LaserProxy", "proxy", "laserrgbd", "whose scan is drawn"),
+        Param("DrawLocalMap", "bool", True, "draw LaserProxy's local map on the floor (its pushLocalMap)"),
         Param("NavigatorProxy", "proxy", "navigator", "whose target, sub-goal and direction are drawn, and to whom a "
               "click on the floor sends a goal (empty: none)"),
         Param("Host", "str", "127.0.0.1", "address the web page is served on"),
         Param("Port", "int", 8080, "port the web page is served on", min=1, max=65535),
         Param("PointStride", "int", 3, "draw every N-th pixel row and column of each camera", min=1),
-        Param("FootprintWidth", "float", DEFAULT_FOOTPRINT[0], "robot body drawn this wide (X), mm", min=1),
-        Param("FootprintDepth", "float", DEFAULT_FOOTPRINT[1], "robot body drawn this long (Z), mm", min=1),
     )
 
     @classmethod
@@ -66,7 +72,7 @@ class SimViewer(Worker):
         self.server = viser.ViserServer(host=cfg["Host"], port=cfg["Port"], verbose=False)
         self.url = f"http://{cfg['Host']}:{cfg['Port']}"
         self.view = RobotScene(self.server, world=world_of(cfg) if cfg["World"] else None, cameras=cameras,
-                               footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]))
+                               footprint=footprint_of(cfg))
         self.view.add_legend()
         self.truth: m.TGroundTruth | None = None
         self.scan: m.TLaserData | None = None
@@ -75,6 +81,9 @@ class SimViewer(Worker):
         self.subscribed: set[str] = set()
         self.rt.subscribe(cfg["SimulatorProxy"], SIMULATOR, "pushGroundTruth", self._on_truth)
         self.rt.subscribe(cfg["LaserProxy"], LASER, "pushLaserData", self._on_scan)
+        self.local_map: m.TLocalMap | None = None
+        if cfg["DrawLocalMap"]:
+            self.rt.subscribe(cfg["LaserProxy"], LOCAL_MAP, "pushLocalMap", self._on_local_map)
         # the base's emergency stop, shown in the panel (its flags in pushBaseState)
         self.base_flags: tuple[str, ...] | None = None
         self.estop_text = self.server.gui.add_markdown("base: waiting for its state")
@@ -103,6 +112,9 @@ class SimViewer(Worker):
 
     def _on_scan(self, msg: m.TLaserData, _arrival: Arrival) -> None:
         self.scan = msg
+
+    def _on_local_map(self, msg: m.TLocalMap, _arrival: Arrival) -> None:
+        self.local_map = msg
 
     def _on_base(self, msg: m.TBaseState, _arrival: Arrival) -> None:
         self.base_flags = tuple(msg.flags)
@@ -139,6 +151,11 @@ class SimViewer(Worker):
         if scan is not None and self.drawn.get("scan") is not scan:
             self.drawn["scan"] = scan
             self.view.show_scan(scan, self.world_from_robot)
+        local_map = self.local_map
+        if local_map is not None and self.drawn.get("map") is not local_map:  # placed by the truth: the world's
+            self.drawn["map"] = local_map
+            self.view.show_local_map(local_map, world_from_odometry(local_map, (truth.robotX, truth.robotZ,
+                                                                                truth.robotAlpha)))
         status = self.nav_status
         if status is not None and self.drawn.get("nav") is not status:
             self.drawn["nav"] = status

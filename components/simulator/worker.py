@@ -19,7 +19,7 @@ import numpy as np
 
 from rclaser.components.lib.base_guard import GUARD_PARAMS, guard_of
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT, WorldError, check_world, load_world
-from rclaser.components.lib.world.conf import WORLD_PARAMS, robot_of, world_of
+from rclaser.components.lib.world.conf import WORLD_PARAMS, footprint_of, robot_of, world_of
 from rclaser.components.lib.world.picture import top_down_png
 from rclaser.components.runtime import Config, Param, Worker, current_caller, run_component
 from rclaser.interfaces import messages as m
@@ -50,8 +50,6 @@ class SimulatorWorker(Worker):
         Param("WatchdogMs", "int", 500, "the base stops when no command came for this long, ms", min=1),
         Param("OdometryNoise", "float", 0.0, "std of the odometry's relative error per step (distance)", min=0),
         Param("OdometryRotNoise", "float", 0.0, "std of the odometry's relative error per step (rotation)", min=0),
-        Param("FootprintWidth", "float", DEFAULT_FOOTPRINT[0], "robot footprint along X, mm", min=1),
-        Param("FootprintDepth", "float", DEFAULT_FOOTPRINT[1], "robot footprint along Z, mm", min=1),
         Param("GoalTolerance", "float", 300.0, "a goal is reached within this distance, mm", min=1),
         Param("GoalTimeout", "float", 120.0, "a goal not reached within this time failed, s", min=1),
         Param("PicturePath", "path", "", "write a top-down PNG of the world, path and goals here at exit"),
@@ -63,7 +61,7 @@ class SimulatorWorker(Worker):
         """The world loads and is valid for this footprint; the InnerModel has the robot."""
         world = world_of(cfg)
         robot_of(cfg)
-        problems = check_world(world, footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]))
+        problems = check_world(world, footprint=footprint_of(cfg))
         if problems:
             raise cfg.error("World", "; ".join(problems))
 
@@ -83,7 +81,7 @@ class SimulatorWorker(Worker):
                             max_rot_acc=cfg["MaxRotAcceleration"], watchdog_s=cfg["WatchdogMs"] / 1000,
                             odom_dist_noise=cfg["OdometryNoise"], odom_rot_noise=cfg["OdometryRotNoise"])
         self.sim = Simulation(self.world, limits=limits, seed=cfg["Seed"],
-                              footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]),
+                              footprint=footprint_of(cfg),
                               goal_tolerance=cfg["GoalTolerance"], goal_timeout_s=cfg["GoalTimeout"])
         self.base_pub = self.rt.publisher(GENERIC_BASE, "pushBaseState")
         self.truth_pub = self.rt.publisher(SIMULATOR, "pushGroundTruth")

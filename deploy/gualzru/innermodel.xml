@@ -5,6 +5,8 @@
 	     the drivers carry the device's own intrinsics, and rc-calibrate fixes the poses. -->
 	<transform id="world">
 		<differentialrobot id="robot" port="10004">
+			<!-- the base's body (what laserrgbd removes from the points and keeps free): 500 x 500 mm, 220 mm tall -->
+			<plane id="body" nx="0" ny="0" nz="1" px="0" py="110" pz="0" size="500,220,500" collide="1" />
 			<transform id="cam_front_pose" tx="0" ty="900" tz="150" ry="0">
 				<transform id="cam_front_tilt" rx="0.15">
 					<rgbd id="rgbd_front" width="640" height="400" focal="466" />

@@ -11,7 +11,7 @@ hosts:
   laptop2: {router: tls/192.168.1.12:7447, links: [laptop1]}
 status_every_s: 30
 settings:
-  InnerModelPath: ../innermodel/sim_robot.xml
+  InnerModelPath: sim_robot.xml
   World: arena5x5
   Zenoh.SharedMemory: false
 components:

@@ -26,7 +26,6 @@ from pathlib import Path
 from innermodel import InnerModelError
 from rclaser.components.laserrgbd.params import load_settings
 from rclaser.components.laserrgbd.worker import LaserRGBD
-from rclaser.components.lib.world import DEFAULT_FOOTPRINT
 from rclaser.components.runtime.component_conf import config_of
 from rclaser.components.runtime.conf import ConfigError
 from rclaser.components.runtime.main import component_conf
@@ -107,8 +106,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--port", type=int, default=8081, help="port of the page (default 8081)")
     parser.add_argument("--laserrgbd", default="laserrgbd", help="live: the running laserrgbd told to reload "
                         "after a save (default laserrgbd)")
-    parser.add_argument("--footprint", type=_footprint, default=DEFAULT_FOOTPRINT, metavar="W,D",
-                        help="the robot's footprint drawn, width (X) and depth (Z) mm (default %(default)s)")
+    parser.add_argument("--footprint", type=_footprint, default=None, metavar="W,D",
+                        help="the robot's footprint drawn, width (X) and depth (Z) mm (default: the InnerModel's "
+                             "body, its collide planes)")
     parser.add_argument("--seconds", type=float, default=0.0, help="serve this long, then exit (0: until Ctrl-C)")
     parser.add_argument("--deployment", metavar="FILE", help="a deployment YAML whose shared settings apply to CONF "
                         "(as laserrgbd gets them: its InnerModelPath, ...)")
@@ -158,7 +158,9 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
     panel = CalibrationPanel(server, session, on_save=on_save, footprint=args.footprint)
     dirty: set[str] = set()
     if bus is not None:
-        live = LiveCameras(bus, session, lock=panel.lock, on_frame=dirty.add, frozen=lambda: panel.frozen)
+        live = LiveCameras(bus, session, lock=panel.lock, on_frame=dirty.add, frozen=lambda: panel.frozen,
+                           local_map_of=args.laserrgbd)
+    drawn_map = None
     url = f"http://{args.host}:{server.get_port()}"
     print(f"rc-calibrate: open {url}", flush=True)
     logging.getLogger("rc-calibrate").info("%s, %d cameras (%s)", "live" if live else "offline",
@@ -173,6 +175,9 @@ def serve(session: CalibrationSession, args: argparse.Namespace) -> int:
                     dirty.discard(cam)
                     panel.redraw_camera(cam)
                 panel.redraw_scan()
+            if live is not None and live.local_map is not drawn_map:
+                drawn_map = live.local_map
+                panel.floor.show_local_map(drawn_map)
     except KeyboardInterrupt:
         pass
     finally:

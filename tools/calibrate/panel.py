@@ -26,9 +26,9 @@ from rclaser.components.lib.scene3d import (
     scan_ends,
     to_viser,
 )
-from rclaser.components.lib.world import DEFAULT_FOOTPRINT
 
 from . import auto
+from .blind import FloorLayers
 from .mounts import NodePose
 from .preview import camera_cloud, camera_partial, fused_scan
 from .session import CalibrationSession
@@ -70,7 +70,7 @@ class CalibrationPanel:
     """
 
     def __init__(self, server: viser.ViserServer, session: CalibrationSession, *,
-                 footprint: tuple[float, float] = DEFAULT_FOOTPRINT,
+                 footprint: tuple[float, float] | None = None,
                  on_save: Callable[[], str] | None = None) -> None:
         self.server, self.s, self.on_save = server, session, on_save
         self.lock = threading.RLock()
@@ -84,7 +84,9 @@ class CalibrationPanel:
         r = session.spec.max_range
         configure_scene(server, (-r, -r, r, r))
         draw_floor(server.scene, (-r - 500, -r - 500, r + 500, r + 500), name="/floor")
-        self._draw_footprint(footprint)
+        self.floor = FloorLayers(server.scene, session)
+        body = self.floor.body.footprint
+        self._draw_footprint(footprint or (body.width, body.depth))
         self._draw_frames()
         self._build_gui()
         self._draw_planes()
@@ -188,15 +190,25 @@ class CalibrationPanel:
             self.scan = scan
 
     def redraw_all(self) -> None:
-        """Every camera, then the scan."""
+        """Every camera, then the scan and the blind areas."""
         for cam in self.s.cameras:
             self.redraw_camera(cam)
         self.redraw_scan()
+        self.redraw_blind()
+
+    def redraw_blind(self) -> None:
+        """The floor no camera sees within 2 m as the cameras are placed now, and its share in the panel."""
+        with self.lock:
+            self.floor.redraw_blind()
+        if self.floor.blind_visible:
+            self.blind_md.content = (f"blind floor within 2 m (red): {100 * self.floor.blind_fraction:.0f} % "
+                                     "(rc-coverage measures the layout)")
 
     def pose_changed(self, camera: str) -> None:
-        """A camera moved: its cloud, its gizmo, its fields and the scan follow."""
+        """A camera moved: its cloud, its gizmo, its fields, the scan and the blind areas follow."""
         self.redraw_camera(camera)
         self.redraw_scan()
+        self.redraw_blind()
         self._sync_fields(camera)
 
     # ------------------------------------------------------------------ GUI
@@ -218,6 +230,10 @@ class CalibrationPanel:
                 self.group_boxes[group] = box
             self.freeze_box = gui.add_checkbox("Freeze frames", False, hint="live: keep the frames shown (and used "
                                                "by the automatic steps) until unticked")
+            self.blind_box = gui.add_checkbox("Blind areas", True, hint="the floor no camera sees within 2 m, red "
+                                              "(the robot's body hides what is behind it)")
+            self.blind_box.on_update(lambda _e: (self.floor.show_blind(self.blind_box.value), self.redraw_blind()))
+            self.blind_md = gui.add_markdown("")
             self.gizmo_box = gui.add_checkbox("Gizmos", False, hint="drag a camera's frame to move it")
             self.gizmo_box.on_update(lambda _e: [setattr(g, "visible", self.gizmo_box.value)
                                                  for g in self.gizmos.values()])
@@ -270,6 +286,8 @@ class CalibrationPanel:
             rows.append(f"<div>{sw} {cam}</div>")
         return ('<div style="font-size:12px">' + "".join(rows) + "<div>swatches: obstacle, hole, floor, out of range"
                 "</div><div>scan: red hit, green free, violet unknown</div>"
+                "<div>floor: red, blind (no camera sees it); live, laserrgbd's local map: teal free, magenta "
+                "occupied</div>"
                 "<div>planes: green MinHeight, red MaxHeight, blue MinHeightNeg</div></div>")
 
     def _set_mode(self, on: bool) -> None:

@@ -1,9 +1,11 @@
 """The ``.conf`` keys naming a world and a robot, shared by the simulator, its simulated sensors and
-the viewer: ``World`` (a YAML path, a shipped name, ``barn:N``), ``InnerModelPath``, ``RobotID``."""
+the viewer: ``World`` (a YAML path, a shipped name, ``barn:N``), ``InnerModelPath``, ``RobotID``; the robot's
+footprint comes from its InnerModel body."""
 
 from __future__ import annotations
 
 from innermodel import InnerModel, InnerModelError
+from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.runtime import Config, Param
 
 from .loader import load_world
@@ -42,3 +44,14 @@ def robot_of(cfg: Config) -> tuple[InnerModel, str]:
         raise cfg.error("RobotID" if cfg["RobotID"] else "InnerModelPath",
                         f"no differentialrobot node {robot_id!r} in {cfg['InnerModelPath']} (has {robots})")
     return im, robot_id
+
+
+def footprint_of(cfg: Config) -> tuple[float, float]:
+    """The robot's footprint (width along X, depth along Z, mm): its InnerModel body's (``robot_body``: the collide
+    planes under its node, the one description of the robot every component reads)."""
+    im, robot_id = robot_of(cfg)
+    try:
+        fp = robot_body(im, robot_id).footprint
+    except InnerModelError as exc:
+        raise cfg.error("InnerModelPath", str(exc)) from None
+    return fp.width, fp.depth
