@@ -1,6 +1,7 @@
 """A local map fed by rendered frames, without the bus: a world, a robot (an InnerModel's cameras and body) at a pose,
 people where a script puts them; every camera renders at its rate (the simulator's caster, the robot's own body
-included) and the frames go to ``localmap.LocalMap`` as laserrgbd would feed them, with a tick per 50 ms.
+included) and the frames go to ``localmap.LocalMap`` as laserrgbd would feed them, with a tick as often as laserrgbd
+ticks (``policy.TICK_EVERY_S``).
 
 Frames and units: the world frame is the odometry frame (mm, rad, s).
 """
@@ -15,6 +16,7 @@ import numpy as np
 
 from innermodel import InnerModel
 from rclaser.components.laserrgbd.localmap import FREE_COL, OCCUPIED_COL, UNKNOWN_COL, LocalMap, MapSpec
+from rclaser.components.laserrgbd.policy import TICK_EVERY_S
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.pose import base_pose_matrix
 from rclaser.components.lib.robot_body import robot_body
@@ -65,6 +67,8 @@ class MapRig:
         self.people = np.zeros((0, 2))
         self.start_free = start_free
         self.started = False
+        self._ring_key: tuple | None = None
+        self._ring = np.zeros((self.map.n, self.map.n), bool)
 
     def render(self, node: str) -> np.ndarray:
         """Camera ``node``'s depth frame now (uint16 mm)."""
@@ -76,16 +80,17 @@ class MapRig:
 
     def run(self, seconds: float, *, pose: Callable[[float], tuple[float, float, float]] | None = None,
             people: Callable[[float], np.ndarray] | None = None,
-            every: Callable[[MapRig], None] | None = None, max_age_s: float = 0.4) -> None:
-        """Advance ``seconds``: every 1/rate s each camera's frame goes into the map, a tick every 50 ms; ``pose(t)``
-        and ``people(t)`` (P, 2) move the robot and the people; ``every(rig)`` after each tick."""
+            every: Callable[[MapRig], None] | None = None, max_age_s: float = 0.4,
+            tick_every: float = TICK_EVERY_S) -> None:
+        """Advance ``seconds``: every 1/rate s each camera's frame goes into the map, a tick every ``tick_every`` s;
+        ``pose(t)`` and ``people(t)`` (P, 2) move the robot and the people; ``every(rig)`` after each tick."""
         if not self.started:
             self.map.recentre(self.pose)
             if self.start_free:
                 self.map.assume_free(self.pose, self.start_free, t_s=self.t, grace_s=max_age_s)
             self.started = True
         end = self.t + seconds
-        frame_every, tick_every = 1.0 / self.rate, 0.05
+        frame_every = 1.0 / self.rate
         next_frame, next_tick = self.t, self.t
         step = 0.01
         while self.t < end - 1e-9:
@@ -113,6 +118,12 @@ class MapRig:
     def ring(self, *, inner: float = 0.0, outer: float = 150.0) -> np.ndarray:
         """(n, n) bool: the columns whose centre lies between ``inner`` and ``outer`` mm beyond the footprint's
         edge (around the robot's pose)."""
+        key = (self.pose, self.map.x0, self.map.z0, inner, outer)
+        if key != self._ring_key:  # a robot standing still asks for the same ring at every tick
+            self._ring_key, self._ring = key, self._ring_mask(inner=inner, outer=outer)
+        return self._ring
+
+    def _ring_mask(self, *, inner: float, outer: float) -> np.ndarray:
         lm = self.map
         jz, ix = np.mgrid[0: lm.n, 0: lm.n]
         x, z, a = self.pose

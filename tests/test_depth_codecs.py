@@ -82,6 +82,7 @@ def test_a_compressed_decimated_remote_stream_fuses_like_the_full_one(tmp_path):
             conf = tmp_path / f"{name}.conf"
             conf.write_text(f"Name = laserrgbd-{name}\nInnerModelPath = robot.xml\nLaserBaseID = robot\n"
                             f"MinRange = 300\nMaxRange = 4000\nRGBDProxies = auto\nDepthStream = {stream}\n"
+                            "LocalMap = false\n"  # the streams fused alike: the map (its cells) is not what is tested
                             f"Zenoh.Connect = {ep}\nZenoh.Scouting = false\n")
             procs.append(start_component("rclaser.components.laserrgbd", conf, log=tmp_path / f"{name}.log"))
         session = client_session(port)

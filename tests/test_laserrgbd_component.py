@@ -20,7 +20,7 @@ from fusion_reference import assert_scans_match, reference_scan
 from helpers import client_session, free_port, start_component, stop_processes, wait_for
 from innermodel import InnerModel
 from rclaser.components.runtime import ProxyUnavailable
-from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx
+from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx, LocalMapPrx
 from rclaser.components.runtime.zenoh_runtime import remote
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
@@ -321,3 +321,44 @@ def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):
     assert wait_for(state_seen, timeout=10)
     # a standing robot (constant pose): compensation changes nothing, the scan is still exact
     assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=10)
+
+
+def test_the_local_map_round_trip_pushed_and_asked(bus, world):
+    """laserrgbd's LocalMap over the bus: pushLocalMap at LocalMapRate (5 a second) and getLocalMap, decoded with
+    the codec: the columns where the scene's box stands occupied (its top 900 mm), the floor seen in front of it
+    free for as long as anyone can tell (the camera sees it now), the robot's odometry pose (none: the origin), the
+    grid's geometry as configured. A wall behind the box answers the rays that pass over it: a column is free only
+    when every slice up to the robot's height is seen through to a return (a ray into the void proves nothing)."""
+    root, frames = world
+    wall = Scene(boxes=[*SCENE.boxes, Box(-3000, 3000, 0, 2500, 3000, 3100)], cylinders=SCENE.cylinders)
+    f = frames["rgbd_front"]
+    depth = render_depth(wall, T_base_cam=f["T_base_cam"], width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2)
+    cv2.imwrite(str(bus.tmp / "front-wall.png"), depth)
+    bus.laserrgbd(extra="RGBDProxies = auto\nLocalMapSize = 6000\nLocalMapResolution = 50\n")
+    bus.listen()
+    maps: list[tuple[float, m.TLocalMap]] = []
+    bus.session.declare_subscriber(keys.member_key("vlaser", "LocalMap", "pushLocalMap"), lambda sample: maps.append(
+        (time.monotonic(), codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TLocalMap))))
+    bus.camera("cam_front", "rgbd_front", frame=str(bus.tmp / "front-wall.png"))
+    assert wait_for(lambda: len(maps) >= 8, timeout=30), bus.log("vlaser")
+    times = [t for t, _ in maps[-6:]]
+    assert 0.1 < float(np.median(np.diff(times))) < 0.4  # about 5 a second
+    asked = remote(bus.session, LocalMapPrx, "vlaser", timeout_s=3).getLocalMap()
+    for lm in (maps[-1][1], asked):
+        lm.validate()
+        assert (lm.width, lm.height, lm.resolution) == (120, 120, 50.0)
+        assert (lm.robotX, lm.robotZ, lm.robotAlpha) == (0.0, 0.0, 0.0) and lm.header.nodeId == "robot"
+        assert lm.originX <= -2900 and lm.originX + 6000 >= 2900  # the robot near the map's centre
+        state = np.asarray(lm.state).reshape(lm.height, lm.width)
+        top = np.asarray(lm.top).reshape(lm.height, lm.width)
+        free_for = np.asarray(lm.freeFor).reshape(lm.height, lm.width)
+
+        def cell(x: float, z: float, lm: m.TLocalMap = lm) -> tuple[int, int]:
+            return int((z - lm.originZ) // lm.resolution), int((x - lm.originX) // lm.resolution)
+
+        face = cell(25.0, 1525.0)  # the box: x -400..400, z 1500..1900, 900 mm tall
+        assert state[face] == m.localmap.OCCUPIED and 800 <= top[face] <= 1000, (state[face], top[face])
+        floor = cell(900.0, 2000.0)  # the floor beside it, in the camera's view (the box hides all before it)
+        assert state[floor] == m.localmap.FREE and free_for[floor] == 65535
+        assert state[cell(25.0, 2200.0)] == m.localmap.UNKNOWN  # the box's shadow
+        assert state[cell(25.0, -2000.0)] == m.localmap.UNKNOWN  # behind the robot: no camera there

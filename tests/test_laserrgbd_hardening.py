@@ -109,6 +109,17 @@ class Rig:
                 return int(line.split()[1]) / 1024
         raise AssertionError("no VmRSS")
 
+    def settled_rss_mb(self, *, within_mb: float = 1.0, every_s: float = 0.5, timeout_s: float = 10.0) -> float:
+        """The resident memory once two reads ``every_s`` apart differ by less than ``within_mb``."""
+        last, end = self.rss_mb(), time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            time.sleep(every_s)
+            now = self.rss_mb()
+            if abs(now - last) < within_mb:
+                return now
+            last = now
+        raise AssertionError(f"laserrgbd's memory did not settle in {timeout_s} s: {last:.1f} MB")
+
     def close(self) -> None:
         stop_processes([self.proc])
         self.session.close()
@@ -232,7 +243,7 @@ def test_oversized_payloads_are_refused_before_decoding(rig):
     rig.join("fake-front", "rgbd_front")
     rig.frame("fake-front", "rgbd_front")
     assert wait_for(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 1, timeout=5)
-    base = rig.rss_mb()
+    base = rig.settled_rss_mb()  # the first frame's lazy set-up (~10 MB in its first 0.4 s) is not buffering
     big = np.ones((1200, 1600), np.uint16)  # 3.8 MB: a valid frame, but not of the node's 320x240
     msg = m.TDepth.from_array(big, header=m.THeader(stampNs=time.time_ns(), nodeId="rgbd_front"))
     payload, attachment = codec.encode(msg)

@@ -13,6 +13,7 @@ from localmap_rig import MapRig, open_world
 
 from rclaser.components.laserrgbd import localmap_kernel as kn
 from rclaser.components.laserrgbd.localmap import FREE_COL, OCCUPIED_COL, UNKNOWN_COL, LocalMap, MapSpec
+from rclaser.components.laserrgbd.policy import TICK_EVERY_S
 
 RING = 210.0  # mm beyond the footprint's edge: what a turn in place sweeps (354 mm from the centre) and 100 mm more
 
@@ -142,7 +143,7 @@ def test_next_to_a_blind_sector_the_ring_is_invaded_at_max_obstacle_speed():
         expected = 0.4 + depth_in[cell] / 2000.0  # the grace (MaxFrameAge) then the front at 2 m/s
         got = lost.get(cell, math.inf)
         late.append(got - expected)
-    assert max(late) <= 0.05 + 1e-6, f"invaded up to {max(late):.3f} s late"
+    assert max(late) <= TICK_EVERY_S + 1e-6, f"invaded up to {max(late):.3f} s late"
     assert min(late) >= -0.06, f"invaded {min(late):.3f} s early (faster than MaxObstacleSpeed)"
 
     walker = MapRig(open_world(), cameras=["rgbd_front"])

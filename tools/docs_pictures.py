@@ -291,7 +291,9 @@ def open_page(page: Any, url: str, *, stop: threading.Event) -> None:
             page.goto(url)
             return
         except PlaywrightError as exc:
-            if "ERR_CONNECTION_REFUSED" not in str(exc) or time.monotonic() > end:
+            # not served yet: refused outright, or Chromium's own error page replacing the navigation
+            refused = "ERR_CONNECTION_REFUSED" in str(exc) or "chrome-error://" in str(exc)
+            if not refused or time.monotonic() > end:
                 raise
         if stop.wait(0.5):
             raise KeyboardInterrupt

@@ -29,7 +29,7 @@ DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "wander.ya
 
 
 def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYMENT, width: int = 160,
-                height: int = 120, rate: float = 10.0, world: str = "arena5x5", seed: int = 0,
+                height: int = 160, rate: float = 10.0, world: str = "arena5x5", seed: int = 0,
                 use_codec: bool = False) -> Lockstep:
     """The deployment's robot in lockstep with the benchmark's settings (see the module docstring)."""
     period = max(1, int(round(1000 / rate)))
@@ -37,11 +37,11 @@ def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYME
         deployment, folder=folder, settings={"World": world}, camera_size=(width, height),
         components={"simulator": {"Seed": seed, "Period": 20, "PicturePath": ""},
                     "camera-*": {"Period": period, "Noise": False, "PublishImage": False},
-                    "laserrgbd": {"MotionCompensation": False, "MemoryTime": 0, "MaxFrameAge": max(400, 3 * period)},
+                    "laserrgbd": {"MotionCompensation": False, "MaxFrameAge": max(400, 3 * period)},
                     "wander": {"Period": 100}}, use_codec=use_codec)
 
 
-def bench_sim(*, width: int = 160, height: int = 120, rate: float = 10.0, seconds: float = 60.0,
+def bench_sim(*, width: int = 160, height: int = 160, rate: float = 10.0, seconds: float = 60.0,
               world: str = "arena5x5", seed: int = 0, warmup: float = 2.0,
               deployment: str | Path = DEFAULT_DEPLOYMENT, use_codec: bool = False) -> dict:
     """Run the lockstep robot for ``seconds`` simulated s after ``warmup`` s; the figures as a dict."""
@@ -81,7 +81,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rc-sim-bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--width", type=int, default=160, help="camera image width, px (default 160)")
-    parser.add_argument("--height", type=int, default=120, help="camera image height, px (default 120)")
+    parser.add_argument("--height", type=int, default=160,
+                        help="camera image height, px (default 160: the shipped cameras are square)")
     parser.add_argument("--rate", type=float, default=10.0, help="camera frame rate, Hz (default 10)")
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds to time (default 60)")
     parser.add_argument("--world", default="arena5x5", help="world: shipped name, YAML file or barn:N")

@@ -19,6 +19,7 @@ from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.pose import Pose, base_pose_matrix
 
+from . import beams_kernel as bk
 from . import localmap_kernel as kn
 from .tracks import MovingObstacles
 
@@ -42,8 +43,11 @@ MOVER_NEAR_MM = BAND_MM + RING_MM
 SECTOR_DEG, SHADOW_SECTORS = 3.0, 4
 #: a band column within this (mm) of a mover may be where the mover steps next
 SHADOW_MM = 150.0
+#: a camera's frames clear at most this often, s: about once per tick (a 30 Hz camera: every third frame, a 10 Hz one
+#: every frame; marks: every frame, so what comes in is marked at once)
+CLEAR_EVERY_S = 0.09
 #: a camera's marks are at most this many cells apart at MaxRange (its pixels' stride)
-MARK_SPACING = 0.75
+MARK_SPACING = 0.9
 #: clusters are tracked only this many cells inside MaxRange: at its edge the patch of a wall the cameras see slides
 #: along with the robot
 TRACK_EDGE_CELLS = 4
@@ -107,7 +111,7 @@ class CameraMapView:
     a ray with no return says nothing beyond it), the pixels between marks,
     the ground-plane polygon its frustum covers (base frame, ``view_polygon``), and its latest frame's decisions
     (``observed``: the columns it saw fully; ``seen``: those whose obstacle or hole it sees now; ``bits``: the
-    slices it decided, per column (int32); ``time_s``)."""
+    slices it decided, per column (int32); ``time_s``: its latest frame that cleared, ``cleared_s``)."""
 
     camera: PinholeCamera
     robot_from_camera: np.ndarray
@@ -119,6 +123,7 @@ class CameraMapView:
     seen: np.ndarray
     bits: np.ndarray
     time_s: float = -math.inf
+    cleared_s: float = -math.inf
     _rays: dict = field(default_factory=dict)
 
     @property
@@ -227,6 +232,7 @@ class LocalMap:
         self.moving = MovingObstacles(resolution=self.res)
         self.footprint_cells = np.zeros((n, n), bool)
         self._all = np.ones((n, n), bool)
+        self._no_spans = np.zeros((n, 2), np.int32)
         self.dirty = np.zeros((n, n), bool)  #: columns whose voxels changed outside a sensor's decisions
         self.in_view = np.zeros((n, n), bool)  #: columns some fresh sensor marked, as of the last tick
 
@@ -294,17 +300,21 @@ class LocalMap:
                                               bits=np.zeros((self.n, self.n), np.int32),
                                               seen=np.zeros((self.n, self.n), bool))
 
-    def camera_frame(self, node_id: str, depth: np.ndarray, *, depth_factor: float, pose: Pose, t_s: float) -> int:
+    def camera_frame(self, node_id: str, depth: np.ndarray, *, depth_factor: float, pose: Pose, t_s: float,
+                     reach: float = math.inf) -> int:
         """Decide what camera ``node_id``'s frame (uint16 (H, W), ``depth_factor`` mm per unit, taken with the robot
-        at ``pose``, at ``t_s``) sees, clear before mark (``localmap_kernel.camera_frame``). Returns the voxels it
-        freed."""
+        at ``pose``, at ``t_s``) sees, clear before mark (``localmap_kernel.camera_frame``); ``reach``: how far from
+        the robot's centre the frame sees the floor or an obstacle at most, mm (its fused beams say; no column
+        beyond it can be seen free, so none is tried). Returns the voxels it freed."""
         cam = self.cameras[node_id]
         self.recentre(pose)
         odom_from_cam = base_pose_matrix(*pose) @ cam.robot_from_camera
         cam_from_odom = np.linalg.inv(odom_from_cam)
         origin = odom_from_cam[:3, 3]
         col, row = cam.rays(float(depth_factor))
-        spans = self._spans(cam, pose, origin)
+        # clearing at most every CLEAR_EVERY_S per camera (its view stays current meanwhile); marking every frame
+        clears = t_s - cam.cleared_s >= CLEAR_EVERY_S or t_s < cam.cleared_s
+        spans = self._spans(cam, pose, origin, reach=reach) if clears else self._no_spans
         decided = np.zeros((self.n, self.n), np.int32)
         c = cam.camera
         intr = np.array([c.fx, c.fy, c.cx, c.cy, cam.min_depth, cam.max_depth], np.float64)
@@ -317,21 +327,25 @@ class LocalMap:
                                 self.top_sample)
         # what it saw fully, what it marked; seen fully with nothing in it: no moving obstacle's mark is left there
         kn.frame_views(self.vox, decided, (1 << (self.k_robot + 1)) - 1, cam.observed, cam.seen, self.seen_now,
-                       self.moving_mark)
-        cam.bits = decided
-        cam.time_s = t_s
+                       self.moving_mark, clears)
+        if clears:
+            cam.bits = decided
+            cam.time_s = cam.cleared_s = t_s
         return freed
 
-    def _spans(self, cam: CameraMapView, pose: Pose, origin: np.ndarray) -> np.ndarray:
-        """(n, 2) int32 per row the columns [a, b) within max range of the camera and inside its frustum's
-        ground-plane polygon (at the robot's pose), a cell and a half to spare (``localmap_kernel.view_spans``)."""
+    def _spans(self, cam: CameraMapView, pose: Pose, origin: np.ndarray, *, reach: float = math.inf) -> np.ndarray:
+        """(n, 2) int32 per row the columns [a, b) within max range (and ``reach`` mm of the robot, plus the camera's
+        offset from it and two cells) of the camera and inside its frustum's ground-plane polygon (at the robot's
+        pose), a cell and a half to spare (``localmap_kernel.view_spans``)."""
         poly = cam.polygon
         c, s = math.cos(pose[2]), math.sin(pose[2])
         px = np.ascontiguousarray(c * poly[:, 0] + s * poly[:, 1] + pose[0])
         pz = np.ascontiguousarray(-s * poly[:, 0] + c * poly[:, 1] + pose[1])
         out = np.zeros((self.n, 2), np.int32)
-        kn.view_spans(px, pz, float(origin[0]), float(origin[2]), self.spec.max_range, 1.5 * self.res, self.x0,
-                      self.z0, self.res, out)
+        offset = float(np.hypot(*cam.robot_from_camera[[0, 2], 3]))
+        radius = min(self.spec.max_range, reach + offset + 2 * self.res)
+        kn.view_spans(px, pz, float(origin[0]), float(origin[2]), radius, 1.5 * self.res, self.x0, self.z0, self.res,
+                      out)
         return out
 
     def laser_scan(self, *, origin: tuple[float, float, float], heading: float, angle: np.ndarray, near: np.ndarray,
@@ -538,9 +552,9 @@ class LocalMap:
         # columns in its azimuth sector and the SHADOW_SECTORS on either side, from the body out through the band
         n_sectors = int(round(360 / SECTOR_DEG))
         open_ring = np.bincount(sector[ring & ~observed & ~self.in_view], minlength=n_sectors)[:n_sectors] > 0
-        spread = np.zeros(n_sectors, bool)
-        for k in range(-SHADOW_SECTORS, SHADOW_SECTORS + 1):
-            spread |= np.roll(open_ring, k)
+        k = SHADOW_SECTORS
+        around = np.concatenate([open_ring[-k:], open_ring, open_ring[:k]])  # circular: the sectors wrap at +-pi
+        spread = np.lib.stride_tricks.sliding_window_view(around, 2 * k + 1).any(axis=1)
         shadowed = spread[sector]
         self.band_shadowed = shadowed & self.band
         reach = 2 * int(math.ceil(SHADOW_MM / self.res)) + 1
@@ -579,19 +593,25 @@ class LocalMap:
         return np.where(np.isfinite(ms), ms, FREE_FOR_MAX_MS).astype(np.uint16)
 
     def beams(self, angle: np.ndarray, *, pose: Pose, start: np.ndarray, now_s: float) -> tuple[np.ndarray, ...]:
-        """Along each beam (base-frame angle rad), from ``start`` mm (the footprint's edge) out to MaxRange: where the
-        columns known free from it end, the first occupied column (or hole; inf: none) that no sensor marks now
-        (what one marks now is in the fused beams), the start of the free run that ends at it, the first occupied
-        column a sensor does mark now and the start of the free run that ends at that one
-        (``localmap_kernel.beam_walk``); (N,) mm each. A column free at the last tick but reached by a front since
-        (``free_until`` before ``now_s``) is no longer free."""
-        n = len(angle)
-        free_end, first, run, seen, seen_run = (np.empty(n) for _ in range(5))
-        kn.beam_walk(self.state, self.free_until, float(now_s), self.footprint_cells, self.in_view, float(pose[0]),
-                     float(pose[1]),
-                     np.asarray(angle, np.float64) + pose[2], np.asarray(start, np.float64),
-                     float(self.spec.max_range), self._geo(), free_end, first, run, seen, seen_run)
-        return free_end, first, run, seen, seen_run
+        """Along each beam (base-frame angle rad), from ``start`` mm (the footprint's edge) out to MaxRange
+        (``beams_kernel.walk``): where the columns known free from it end, the first occupied column (or hole; inf:
+        none) no sensor marks now, the start of the free run that ends at it, the first occupied column a sensor
+        does mark now and the start of the free run that ends at that one; (N,) mm each. A column free at the last
+        tick but reached by a front since (``free_until`` before ``now_s``) is no longer free."""
+        out = np.empty((5, len(angle)))
+        bk.beam_walk(self.state, self.free_until, float(now_s), self.footprint_cells, self.in_view, float(pose[0]),
+                     float(pose[1]), np.asarray(angle, np.float64) + pose[2], np.asarray(start, np.float64),
+                     float(self.spec.max_range), self._geo(), out)
+        return tuple(out)
+
+    def merge_scan(self, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose,
+                   start: np.ndarray, now_s: float) -> None:
+        """A scan's beams (base-frame angle rad; dist, near float32 mm and state uint8 BeamState, (N,) each, from
+        ``combine``) merged with the map in place (``beams_kernel.merge_beams``, which states the rules), the robot
+        at ``pose``, its footprint's edge ``start`` (N,) mm, the map's time ``now_s``."""
+        bk.merge_beams(self.state, self.free_until, float(now_s), self.footprint_cells, self.in_view,
+                       float(pose[0]), float(pose[1]), np.asarray(angle, np.float64) + pose[2],
+                       np.asarray(start, np.float64), float(self.spec.max_range), self._geo(), dist, state, near)
 
 
 def _shift(a: np.ndarray, dz: int, dx: int, fill: object) -> np.ndarray:
@@ -604,3 +624,26 @@ def _shift(a: np.ndarray, dz: int, dx: int, fill: object) -> np.ndarray:
     if sz0 < sz1 and sx0 < sx1:
         out[sz0 - dz: sz1 - dz, sx0 - dx: sx1 - dx] = a[sz0:sz1, sx0:sx1]
     return out
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every map kernel now, on a small map run through a camera frame, a laser
+    scan, a point set, a tick and a scan merge, so that the first real frame is not late (numba compiles lazily)."""
+    spec = MapSpec(size=1000.0)
+    lm = LocalMap(spec)
+    cam = PinholeCamera.from_focal(width=8, height=6, focal=8.0)
+    lm.add_camera("warm-up", camera=cam, robot_from_camera=np.eye(4))
+    depth = np.full((6, 8), 1000, np.uint16)
+    depth.setflags(write=False)  # frames decoded from messages are read-only
+    pose = (0.0, 0.0, 0.0)
+    lm.assume_free(pose, 200.0, t_s=0.0)
+    lm.camera_frame("warm-up", depth, depth_factor=1.0, pose=pose, t_s=0.0)
+    a = np.linspace(-1.0, 1.0, 4)
+    lm.laser_scan(origin=(0.0, 300.0, 0.0), heading=0.0, angle=a, near=np.zeros(4), dist=np.full(4, 400.0),
+                  hit=np.ones(4, bool), pose=pose, t_s=0.0)
+    lm.points(np.array([[0.0, 300.0, 400.0]]), pose=pose)
+    lm.tick(now_s=0.1, pose=pose, max_age_s=0.2)
+    start = np.full(4, 100.0)
+    lm.beams(a, pose=pose, start=start, now_s=0.1)
+    lm.merge_scan(a, np.full(4, 400.0, np.float32), np.zeros(4, np.uint8), np.full(4, 100.0, np.float32),
+                  pose=pose, start=start, now_s=0.1)

@@ -210,12 +210,22 @@ def camera_frame(vox: np.ndarray, decided: np.ndarray, depth: np.ndarray, factor
 
 @jit_cached
 def frame_views(vox: np.ndarray, decided: np.ndarray, full: int, observed: np.ndarray, seen: np.ndarray,
-                seen_now: np.ndarray, moving_mark: np.ndarray) -> None:
+                seen_now: np.ndarray, moving_mark: np.ndarray, cleared: bool) -> None:
     """After a camera's frame (``decided`` (n, n) int32 its bits): ``observed`` the columns whose floor and slices
     up to the robot's (``full``'s bits) it decided, ``seen`` those whose obstacle it sees now -- it marked them, or
     found their floor a hole (bool (n, n) each, overwritten); ``seen_now`` accumulates the bits; a column observed
-    and not marked loses its moving obstacle's mark (``moving_mark`` -inf)."""
+    and not marked loses its moving obstacle's mark (``moving_mark`` -inf). A frame that only marked (not
+    ``cleared``) adds its marks to ``seen`` and leaves ``observed`` as the last clearing frame left it."""
     n = decided.shape[0]
+    if not cleared:
+        for jz in range(n):
+            for ix in range(n):
+                d = decided[jz, ix]
+                if d != 0:
+                    seen_now[jz, ix] |= d
+                    if (d & MARKED) != 0:
+                        seen[jz, ix] = True
+        return
     for jz in range(n):
         for ix in range(n):
             d = decided[jz, ix]
@@ -431,54 +441,3 @@ def rasterise_box(mask: np.ndarray, base_to_odom: np.ndarray, hw: float, hd: flo
             jz = int(math.floor((pz - z0) / res))
             if 0 <= ix < n and 0 <= jz < n:
                 mask[jz, ix] = True
-
-
-@jit_cached
-def beam_walk(state: np.ndarray, free_until: np.ndarray, now: float, body: np.ndarray, in_view: np.ndarray,
-              ox: float, oz: float, angles: np.ndarray,
-              start: np.ndarray, max_range: float, geo: np.ndarray, free_end: np.ndarray, first_obstacle: np.ndarray,
-              run_start: np.ndarray, first_seen: np.ndarray, seen_run: np.ndarray) -> None:
-    """Along each beam (odometry angle rad, from (ox, oz) mm) from ``start`` mm out to ``max_range``, every half cell:
-    ``free_end`` the last sample of the columns known free from ``start`` (start: none); ``first_obstacle`` the
-    first occupied or hole column outside ``in_view`` (n, n bool: what a sensor marks now; one inside ends the free
-    run and the walk goes on; the first of those is ``first_seen``) (inf: none); ``run_start`` (``seen_run``) the
-    start of the run of free columns that ends at ``first_obstacle`` (``first_seen``): its own range when the column
-    before it is not free; start when the run reaches back to it. The ``body``
-    columns (n, n bool: the footprint's, free by construction though partly beyond its edge) say nothing: they
-    neither extend nor break a free run. A free column whose ``free_until`` (n, n s) is not after ``now`` s (a front
-    reached it since the map's last tick) counts as unknown."""
-    n = state.shape[0]
-    x0, z0, res = geo[0], geo[1], geo[2]
-    step = res * 0.5
-    for i in range(angles.shape[0]):
-        sa, ca = math.sin(angles[i]), math.cos(angles[i])
-        r = start[i]
-        free_end[i] = r
-        first_obstacle[i] = np.inf
-        first_seen[i] = np.inf
-        seen_run[i] = r
-        run_start[i] = r
-        run = r
-        contiguous = True
-        while r <= max_range:
-            ix = int(math.floor((ox + r * sa - x0) / res))
-            jz = int(math.floor((oz + r * ca - z0) / res))
-            if ix < 0 or ix >= n or jz < 0 or jz >= n:
-                break
-            s = state[jz, ix]
-            if body[jz, ix]:
-                pass
-            elif (s == 100 or s == 101) and not in_view[jz, ix]:
-                first_obstacle[i] = r
-                run_start[i] = run
-                break
-            elif s == 0 and free_until[jz, ix] > now:
-                if contiguous:
-                    free_end[i] = r
-            else:
-                if (s == 100 or s == 101) and first_seen[i] == np.inf:
-                    first_seen[i] = r
-                    seen_run[i] = run
-                contiguous = False
-                run = r + step  # a free run can start only after this column
-            r += step

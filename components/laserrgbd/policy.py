@@ -13,7 +13,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.odometry import OdometryBuffer
 from rclaser.components.lib.pose import Pose, relative
 from rclaser.interfaces import messages as m
@@ -72,6 +71,8 @@ class ScanPolicy:
         self.published_at = -np.inf
         self.map_published_at = -np.inf
         self.pending = False
+        self._edge_key: tuple | None = None
+        self._edge = np.zeros(0)
         #: what went wrong since the shell last looked: (drop reason, detail); the shell counts and logs them
         self.problems: list[tuple[str, str]] = []
 
@@ -163,7 +164,7 @@ class ScanPolicy:
                     self.map.add_camera(src.node_id, camera=src.projector.camera,
                                         robot_from_camera=src.projector.base_from_camera)
                 self.map.camera_frame(src.node_id, src.last_depth.array(), depth_factor=src.last_depth.depthFactor,
-                                      pose=pose, t_s=t)
+                                      pose=pose, t_s=t, reach=_reach(src.partial))
             elif isinstance(src, LaserSource) and src.last_msg is not None and src.ray_origin is not None:
                 msg = src.last_msg
                 state = np.asarray(msg.state)
@@ -246,7 +247,7 @@ class ScanPolicy:
         """Bring the local map to ``now_ns`` (at most every TICK_EVERY_S): the start-up assumption once (the
         StartFreeRadius disc around the robot, logged by the shell from ``assumed``), then ``LocalMap.tick``."""
         t = self._t(now_ns)
-        if not self.rules.mapping or t - self.ticked_s < TICK_EVERY_S:
+        if not self.rules.mapping or t - self.ticked_s < TICK_EVERY_S - 1e-6:
             return
         self.ticked_s = t
         pose = self.pose_at(now_ns)
@@ -271,73 +272,14 @@ class ScanPolicy:
 
     def merge_with_map(self, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose,
                        now_s: float = math.inf) -> None:
-        """The current beams (``combine``'s: hits seen now, floor seen now) and the local map as of ``now_s`` (its
-        time, s), in place (N,) each:
-
-        - an obstacle of the map that no camera sees now, nearer than what is seen now (by more than 1.5 cells; or on
-          a beam nothing sees) is REMEMBERED there: the paper's laser memory (a low box in the blind zone, a person
-          gone from view) -- unless an unknown gap lies between it and a stretch known free from the robot: then
-          that stretch is the beam (FREE to its end);
-        - an obstacle a sensor marks now met on the beam (before any the map remembers) nearer than the beam's own
-          hit (by more than 1.5 cells), or within its free stretch, or on a beam with no return of its own (a
-          camera's pixels are coarser than the beams), is a HIT there, free before it as far as the map knows:
-          the map's 50 mm cells are coarser than a beam near the robot, so this errs on the near side;
-        - near is 0 where the map knows the beam free from the robot's footprint out to where the stretch observed
-          free now begins (or out to the remembered obstacle), else the start of the known-free stretch before it;
-        - an unknown beam the map knows free from the footprint out is FREE to where that knowledge ends.
-        """
-        spec = self.map.spec
-        fp: Footprint = spec.footprint
-        edge = fp.edge_distance(self.angles.astype(np.float64))
-        free_end, first, run, seen, seen_run = self.map.beams(self.angles, pose=pose, start=edge, now_s=now_s)
-        res = self.map.res
-        hit = state == m.BeamState.HIT
-        free = state == m.BeamState.FREE
-        seen_at = np.where(hit, dist, np.inf)
-        remembered = np.isfinite(first) & (first < seen_at - 1.5 * res) & (first < seen)
-        # an obstacle marked now, nearer than what the beam's own points say
-        seen_hit = np.isfinite(seen) & (seen < first) & (seen < np.where(hit, dist - 1.5 * res,
-                                                                          np.where(free, dist, np.inf)))
-        known_beyond = free_end > edge + res / 2  # the map knows something free beyond the footprint
-
-        def joins(reach: np.ndarray) -> np.ndarray:
-            """Is the beam known free from the robot out to ``reach`` mm: the map's run from the footprint meets it
-            (within its cells' 1.5, the run's end being a sample) -- or, the map knowing nothing beyond the
-            footprint, it lies at the footprint's edge itself?"""
-            return (free_end >= reach - 1.5 * res) & (known_beyond | (reach <= edge + 10.0))
-
-        # known free from the robot out: the map's run from the footprint reaches where the current observation's
-        # known-free stretch begins (the two join)
-        from_robot = joins(np.minimum(near, dist))
-        # remembered: the map's obstacle, free before it from the robot or from its run's start
-        rem_near = np.where(joins(first), 0.0, np.where(run < first, run, first))
-        # hit: free from the robot when the map says so, else the nearer of the floor seen now and the start of the
-        # map's free run that ends at the hit (it is the obstacle the map marks now, within a cell and a half)
-        map_run = np.where(np.isfinite(seen) & (np.abs(seen - dist) <= 1.5 * res) & (seen_run < dist), seen_run,
-                           np.inf)
-        hit_near = np.where(from_robot, 0.0, np.minimum(near, map_run))
-        # free: from the robot out to the farther of the map's knowledge and the floor seen now
-        free_to = np.where(from_robot, np.maximum(dist, free_end), dist)
-        # a remembered obstacle beyond an unknown gap, past a run known free from the robot: the run is what the
-        # beam reports (FREE to where it ends): the robot's surroundings matter more than what lies behind the gap
-        beyond_gap = remembered & (first - free_end > 1.5 * res) & known_beyond
-        remembered &= ~beyond_gap
-        seen_hit &= ~remembered
-        opened = ~hit & ~free & ~remembered & ~seen_hit & known_beyond
-        state[remembered] = m.BeamState.REMEMBERED
-        dist[remembered] = first[remembered]
-        near[remembered] = np.minimum(rem_near[remembered], first[remembered])
-        keep_hit = hit & ~remembered & ~seen_hit
-        near[keep_hit] = hit_near[keep_hit]
-        keep_free = free & ~remembered & ~seen_hit
-        near[keep_free] = np.where(from_robot[keep_free], 0.0, near[keep_free])
-        dist[keep_free] = np.minimum(free_to[keep_free], spec.max_range)
-        state[seen_hit] = m.BeamState.HIT
-        dist[seen_hit] = seen[seen_hit]
-        near[seen_hit] = np.where(joins(seen)[seen_hit], 0.0, np.minimum(near[seen_hit], seen_run[seen_hit]))
-        state[opened] = m.BeamState.FREE
-        dist[opened] = np.minimum(free_end[opened], spec.max_range)
-        near[opened] = 0.0
+        """The current beams (``combine``'s: hits seen now, floor seen now) merged with the local map as of
+        ``now_s`` (its time, s), in place (N,) each: remembered obstacles (the paper's laser memory), the map's
+        hits a sensor marks now, what is known free from the robot out (``beams_kernel.merge_beams`` states each
+        rule)."""
+        key = (id(self.angles), self.map.spec.footprint)
+        if self._edge_key != key:  # the footprint's edge along each beam, per geometry
+            self._edge_key, self._edge = key, self.map.spec.footprint.edge_distance(self.angles.astype(np.float64))
+        self.map.merge_scan(self.angles, dist, state, near, pose=pose, start=self._edge, now_s=now_s)
 
     def local_map(self, *, now_ns: int) -> m.TLocalMap:
         """The local map as a message, stamped ``now_ns`` (this host's wall clock), the robot's raw odometry pose at
@@ -360,3 +302,11 @@ class ScanPolicy:
                            obstacleX=column([o.x for o in moving]), obstacleZ=column([o.z for o in moving]),
                            obstacleVx=column([o.vx for o in moving]), obstacleVz=column([o.vz for o in moving]),
                            obstacleRadius=column([o.radius for o in moving]))
+
+
+def _reach(partial: BeamPartial | None) -> float:
+    """How far from the robot a source's fused beams saw the floor or an obstacle at most, mm (inf: unknown)."""
+    if partial is None:
+        return math.inf
+    seen = np.concatenate([partial.hit[np.isfinite(partial.hit)], partial.far[np.isfinite(partial.far)]])
+    return float(seen.max()) if len(seen) else 0.0

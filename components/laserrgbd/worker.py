@@ -33,7 +33,7 @@ from rclaser.interfaces.idsl import (
     Interface,
 )
 
-from . import kernel
+from . import kernel, localmap
 from .clocks import StreamClock
 from .fusion import ScanSpec
 from .localmap import MapSpec
@@ -180,7 +180,8 @@ class LaserRGBD(Worker):
         """Load the InnerModel, subscribe to every configured input, watch for cameras."""
         self.settings: LaserRGBDSettings = load_settings(self.cfg)
         s = self.settings
-        kernel.warm_up()  # compile or load the fusion kernel now: the first frame must not wait for it
+        kernel.warm_up()  # compile or load the fusion and map kernels now: the first frame must not wait for them
+        localmap.warm_up()
         self.spec, self.base_id = s.spec, s.base_id
         self.im: InnerModel = s.innermodel
         self.rgbd_ids = {n.id for n in self.im.nodes_of_type("rgbd")}

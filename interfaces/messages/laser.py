@@ -28,8 +28,9 @@ class BeamState(enum.IntEnum):
     scan's origin (every reader -- navigator, ROS 2 bridge, Foxglove export, viewer -- takes these promises from
     ``known_free`` and ``obstacle_range`` rather than re-deriving them):
 
-    - HIT: an obstacle seen now (by a sensor's latest reading) at ``dist``; the ray is known free from ``near`` up
-      to it.
+    - HIT: an obstacle seen now (by a sensor's latest reading) at ``dist`` -- the beam's own, or one of the local
+      map's columns a sensor marks now that the ray crosses (its cells are coarser than a beam: nearer, never
+      farther); the ray is known free from ``near`` up to it.
     - FREE: no obstacle seen, and the ray known free from ``near`` out to ``dist``; beyond ``dist`` unknown.
     - UNKNOWN: nothing is known along the ray (no fresh sensor sees it and nothing known free reaches it); ``dist``
       is the maximum range and ``near`` = ``dist``: free nowhere.
