@@ -78,8 +78,9 @@ def test_a_long_step_cannot_jump_over_a_thin_pole():
     assert [e.kind for e in events] == ["obstacle"] and sim.base.pose[1] < 500
 
 
-def test_a_person_walking_into_the_stopped_robot_is_recorded_apart():
-    w = open_world([], people={"count": 1, "region": [-2500, -2500, 2500, 2500], "speed": [800, 800], "seed": 0})
+def test_a_careless_person_walking_into_the_stopped_robot_is_recorded_apart():
+    w = open_world([], people={"count": 1, "region": [-2500, -2500, 2500, 2500], "speed": [800, 800], "seed": 0,
+                               "careless": 1})
     sim = Simulation(w)
     sim.people.pos[0] = (0.0, 1500.0)
     sim.people.target[0] = (0.0, 0.0)  # straight at the robot
@@ -87,7 +88,7 @@ def test_a_person_walking_into_the_stopped_robot_is_recorded_apart():
     events = []
     for _ in range(300):
         events += sim.step(0.01)
-    assert [e.kind for e in events] == ["person-into-stopped-robot"]
+    assert [e.kind for e in events] == ["person-bump"]
     assert sim.counters.person_contacts == 1 and sim.counters.collisions == 0
     assert np.hypot(*sim.people.pos[0]) >= 250 + 250 - 1  # it stopped at the robot, not inside it
 

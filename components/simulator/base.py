@@ -36,6 +36,7 @@ class DifferentialBase:
         self.pose = pose  # ground truth
         self.shaper = CommandShaper(limits)
         self.odometer = Odometer()  # what the wheels report, from the start pose
+        self.last_adv = self.last_rot = 0.0  # the mean speeds of the last step, mm/s and rad/s
         self._rng = np.random.default_rng(seed)
 
     # the shaper's state, as the simulator and its tests read it
@@ -63,6 +64,7 @@ class DifferentialBase:
         """Advance dt s ending at now_s: the watchdog, bounded acceleration, motion, odometry."""
         lim = self.limits
         adv, rot = self.shaper.step(dt, now_s=now_s)  # mean speed over the step
+        self.last_adv, self.last_rot = adv, rot  # what moved it, even when a bumper undoes the step
         self.pose = arc(self.pose, adv, rot, dt)
         noisy_adv = adv * (1 + lim.odom_dist_noise * self._rng.standard_normal()) if lim.odom_dist_noise else adv
         noisy_rot = rot * (1 + lim.odom_rot_noise * self._rng.standard_normal()) if lim.odom_rot_noise else rot

@@ -14,12 +14,33 @@ import numpy as np
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT, World
 
 from .base import BaseLimits, DifferentialBase
-from .people import CONTACT_MARGIN, PeopleWalkers
+from .people import CONTACT_MARGIN, PeopleWalkers, rect_gap
 
 #: The trajectory keeps one pose per this many seconds of simulated time.
 TRAJECTORY_EVERY_S = 0.1
 #: The most a physics sub-step moves the base at its top speed, mm (thinner than any pole).
 MAX_TRAVEL = 20.0
+#: Below both of these the robot is at rest: a person touching it then walked into it (mm/s, rad/s).
+REST_ADV, REST_ROT = 10.0, 0.05
+
+
+def at_rest(adv: float, rot: float) -> bool:
+    """True if a base moving at adv mm/s and rot rad/s counts as standing still."""
+    return abs(adv) < REST_ADV and abs(rot) < REST_ROT
+
+
+def moving_away(pose: tuple[float, float, float], adv: float, rot: float, person: tuple[float, float], *,
+                footprint: tuple[float, float]) -> bool:
+    """True if the footprint's point nearest ``person`` (x, z) mm moves away from them: its velocity (the
+    base's advance along its heading plus its turn about its centre, mm/s) against the direction from the
+    point to the person. Frames: ``lib/world``'s (alpha positive clockwise from above, forward (sin, cos))."""
+    x, z, a = pose
+    _, near, _ = rect_gap(np.array([person], float), x, z, a, *footprint)
+    px, pz = near[0]
+    # d/dalpha of a body point's world position is (z - zc, -(x - xc))
+    vx = adv * math.sin(a) + rot * (pz - z)
+    vz = adv * math.cos(a) - rot * (px - x)
+    return vx * (person[0] - px) + vz * (person[1] - pz) < 0.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -59,8 +80,11 @@ class Simulation:
     Collisions: the footprint may not overlap an obstacle, a wall or a person -- a step that would is
     undone and the base stops (a bumper; its odometry does not count the step either). A contact is an
     event once, when it starts (a bumped obstacle or a touching person; it ends when they are
-    CONTACT_MARGIN apart again): ``obstacle`` and ``person`` (the robot was moving: they count against the
-    navigator) or ``person-into-stopped-robot`` (a person walked into it standing: recorded apart).
+    CONTACT_MARGIN apart again). At fault (``collisions``): every ``obstacle`` contact, and a ``person`` one
+    unless, in the physics sub-step it started in (the speeds that moved the base, read before the bumper
+    halts it), the robot was at rest (``at_rest``) or its footprint's velocity at the point nearest the person
+    pointed away from them (``moving_away``): those are ``person-bump`` (a person walked into it: counted as
+    ``person_contacts``, the run's people bumps).
     Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the robot's
     centre, failed after ``goal_timeout_s`` s.
     """
@@ -111,22 +135,22 @@ class Simulation:
     def _step(self, dt: float) -> list[Collision]:
         self.time_s += dt
         before, odometry_before = self.base.pose, self.base.odometry
-        moving = self.base.is_moving or self.base.target_adv != 0.0 or self.base.target_rot != 0.0
         self.base.step(dt, now_s=self.time_s)
+        speeds = (self.base.last_adv, self.base.last_rot)  # before the bumper halts it
         blocked = self._blocked_by(self.base.pose)
         if blocked:  # the bumper: undo the step (the wheels did not turn either) and stop
             self.base.pose, self.base.odometer.pose = before, odometry_before
             self.base.shaper.halt()
             self.counters.blocked_steps += 1
         self.people.step(dt, now_s=self.time_s, robot=self.base.pose)
-        events = self._contacts(blocked, moving)
+        events = self._contacts(blocked, speeds)
         self._goals()
         if self.time_s - self._last_sample_s >= TRAJECTORY_EVERY_S - 1e-9:
             self.trajectory.append(self.base.pose)
             self._last_sample_s = self.time_s
         return events
 
-    def _contacts(self, blocked: str, moving: bool) -> list[Collision]:
+    def _contacts(self, blocked: str, speeds: tuple[float, float]) -> list[Collision]:
         now: set[str] = set()
         # an obstacle contact starts when the bumper stops a step, and lasts while within CONTACT_MARGIN
         if blocked == "obstacle" or ("obstacle" in self._in_contact and self._near_obstacle):
@@ -134,12 +158,16 @@ class Simulation:
         for i in self.people.touching(self.base.pose):
             now.add(f"person {i}")
         events = []
+        adv, rot = speeds
+        moving = not at_rest(adv, rot)
         for what in sorted(now - self._in_contact):
             if what == "obstacle":
                 kind = "obstacle"
             else:
-                kind = "person" if moving else "person-into-stopped-robot"
-            if kind == "person-into-stopped-robot":
+                person = tuple(self.people.pos[int(what.split()[1])])
+                innocent = not moving or moving_away(self.base.pose, adv, rot, person, footprint=self.footprint)
+                kind = "person-bump" if innocent else "person"
+            if kind == "person-bump":
                 self.counters.person_contacts += 1
             else:
                 self.counters.collisions += 1

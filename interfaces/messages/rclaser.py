@@ -58,9 +58,10 @@ class TGroundTruth:
 @dataclass(kw_only=True)
 class TCollision:
     """A contact event at header.stampNs: kind 'obstacle' (the footprint touched a static obstacle
-    or a wall), 'person' (the moving robot touched a person) or 'person-into-stopped-robot' (a
-    person walked into the robot standing still: not the navigator's fault); the robot's pose
-    (mm, rad) and whether it was moving; what it touched (shape kind or 'person N')."""
+    or a wall: at fault), 'person' (the robot moved into a person: at fault) or 'person-bump' (a
+    person walked into the robot while it stood, or while the footprint's point they touched moved
+    away from them: not the navigator's fault); the robot's pose (mm, rad) and whether it was moving
+    (not at rest: 10 mm/s, 0.05 rad/s); what it touched (shape kind or 'person N')."""
 
     MAX_BYTES = 64 * 1024  #: a subscriber's default cap, bytes
 

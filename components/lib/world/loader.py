@@ -207,14 +207,19 @@ def parse_world(data: Any, *, path: str = "<world>", lines: Mapping[str, int] | 
     people = None
     if d.get("people") is not None:
         p = rd.mapping(d["people"], "people", required=("count",),
-                       optional=("speed", "region", "radius", "height", "pause", "seed"))
-        people = People(count=rd.integer(p["count"], "people.count", maximum=MAX_PEOPLE),
+                       optional=("speed", "region", "radius", "height", "pause", "seed", "personal_distance",
+                                 "careless"))
+        count = rd.integer(p["count"], "people.count", maximum=MAX_PEOPLE)
+        people = People(count=count,
                         speed=rd.interval(p.get("speed", [500.0, 1200.0]), "people.speed"),
                         region=rd.region(p["region"], "people.region") if "region" in p else None,
                         radius=rd.number(p.get("radius", 250.0), "people.radius", positive=True),
                         height=rd.number(p.get("height", 1700.0), "people.height", positive=True),
                         pause=rd.interval(p.get("pause", [0.0, 3.0]), "people.pause"),
-                        seed=rd.integer(p.get("seed", 0), "people.seed"))
+                        seed=rd.integer(p.get("seed", 0), "people.seed"),
+                        personal_distance=rd.number(p.get("personal_distance", 400.0), "people.personal_distance",
+                                                    nonneg=True),
+                        careless=rd.integer(p.get("careless", 0), "people.careless", maximum=count))
     goals: tuple[Point, ...] | GoalRules = ()
     raw_goals = d.get("goals")
     if isinstance(raw_goals, list):

@@ -60,7 +60,9 @@ class Pose:
 
 @dataclass(frozen=True, kw_only=True)
 class People:
-    """Moving people: ``count`` upright cylinders walking in ``region`` (x0, z0, x1, z1)."""
+    """Moving people: ``count`` upright cylinders walking in ``region`` (x0, z0, x1, z1); each keeps
+    ``personal_distance`` mm from the robot's footprint and walks around it, except the first ``careless`` of
+    them, who do not avoid the robot (they still never walk through it)."""
 
     count: int
     speed: tuple[float, float] = (500.0, 1200.0)
@@ -69,6 +71,8 @@ class People:
     height: float = 1700.0
     pause: tuple[float, float] = (0.0, 3.0)
     seed: int = 0
+    personal_distance: float = 400.0
+    careless: int = 0
 
 
 @dataclass(frozen=True, kw_only=True)
