@@ -139,6 +139,19 @@ def test_a_short_lockstep_run_of_the_camera_robot_moves_towards_its_goals(tmp_pa
     assert out["goals"] >= 1 and out["distance_m"] > 0.5
     assert out["success_rate"] is not None and out["min_clearance_mm"] is not None
     assert math.isfinite(out["wall_seconds"])
+    # the settings are what ran: the resolved .conf of each component, the world's people
+    st = out["settings"]
+    assert (st["cameras"], st["camera_size"], st["camera_hz"]) == (3, "160x160", 10.0), st
+    assert (st["goal_tolerance_mm"], st["timeout_s"], st["algorithm"]) == (300.0, 60.0, "rorm"), st
+    assert st["safety_distance_mm"] >= 100.0 and (st["people"], st["careless_people"]) == (2, 0), st
+
+
+def test_the_path_ratio_counts_the_line_to_within_d_g():
+    from rclaser.tools.experiment import path_ratio
+
+    assert path_ratio(2700.0, 3000.0, tolerance_mm=300.0) == 1.0  # straight, stopping d_g short of the goal
+    assert path_ratio(5400.0, 3000.0, tolerance_mm=300.0) == 2.0
+    assert path_ratio(10.0, 200.0, tolerance_mm=300.0) == 10.0  # a goal within d_g at the start: over 1 mm
 
 
 @pytest.mark.parametrize("robot", ["shipped", "gualzru"])

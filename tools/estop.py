@@ -32,6 +32,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--release", action="store_true", help="release it instead")
     parser.add_argument("--reason", default="", help="why (logged by every base)")
     parser.add_argument("--wait", type=float, default=0.5, help="seconds to let discovery settle (0.5)")
+    parser.add_argument("--timeout", type=float, default=3.0,
+                        help="with no base found after --wait, seconds more to look for one (3)")
     add_session_args(parser)
     args = parser.parse_args(argv)
     engaged = not args.release
@@ -49,7 +51,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             session.put(key, payload, attachment=attachment)
             time.sleep(0.05)
         time.sleep(args.wait)
-        bases = sorted({p.component for p in discover(session) if p.interface == EMERGENCY_STOP.name})
+        give_up = time.monotonic() + max(args.timeout, 0.0)
+        while True:  # a loaded machine or a slow link discovers late: look again before saying nobody heard
+            bases = sorted({p.component for p in discover(session) if p.interface == EMERGENCY_STOP.name})
+            if bases or time.monotonic() >= give_up:
+                break
+            time.sleep(0.2)
         for base in bases:
             try:
                 remote(session, EmergencyStopPrx, base, timeout_s=1.0, sender="rc-estop").setEmergencyStop(

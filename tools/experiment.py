@@ -73,6 +73,45 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     return ls
 
 
+def resolved_settings(ls: Lockstep, *, world: str, sensor: str, nav_conf: str | None) -> dict[str, object]:
+    """What ran, read from the run's resolved configuration (each component's ``.conf`` as merged for it) and
+    its world: the cameras (how many, their rendered size and rate), the goals' rules, the odometry's noise and
+    localisation, the navigator's algorithm and SafetyDistance, the people."""
+    from innermodel import InnerModel
+
+    names = [rt.name for rt in ls.runtimes]
+    cams = [ls.runtime(n) for n in names if n.startswith("camera-")] if sensor == "rgbd" else []
+    sizes, rates = set(), set()
+    for rt in cams:
+        node = InnerModel.load(rt.cfg["InnerModelPath"]).node(rt.cfg["CameraID"])
+        sizes.add(f"{int(node.width)}x{int(node.height)}")
+        rates.add(round(1000.0 / rt.cfg["Period"], 2))
+    mission = ls.runtime("mission").cfg if "mission" in names else None
+    sim = ls.runtime("simulator").cfg
+    nav = ls.runtime("navigator").cfg if "navigator" in names else None
+    people = load_world(world).people
+    out: dict[str, object] = {
+        "cameras": len(cams), "camera_size": "/".join(sorted(sizes)) or None,
+        "camera_hz": rates.pop() if len(rates) == 1 else sorted(rates) or None,
+        "odometry_noise": sim["OdometryNoise"], "odometry_rot_noise": sim["OdometryRotNoise"],
+        "people": people.count if people else 0, "careless_people": people.careless if people else 0,
+        "personal_distance_mm": people.personal_distance if people else None,
+    }
+    if mission is not None:
+        out.update(goal_tolerance_mm=mission["GoalTolerance"], timeout_s=mission["Timeout"],
+                   localised_every_s=mission["LocaliseEvery"] / 1000.0)
+    if nav is not None:
+        out.update(algorithm=nav["Algorithm"], safety_distance_mm=nav["SafetyDistance"],
+                   nav_conf=nav_conf or "deploy/conf/sim-navigator.conf")
+    return out
+
+
+def path_ratio(path_mm: float, straight_mm: float, *, tolerance_mm: float) -> float:
+    """A reached goal's path length over the straight line it had to cover: its start to the goal, less the
+    goal's tolerance d_g (a goal is reached that far from it)."""
+    return path_mm / max(straight_mm - tolerance_mm, 1.0)
+
+
 def clearance_mm(scene: Scene, world_pose: tuple[float, float, float], people: np.ndarray,
                  footprint: tuple[float, float]) -> float:
     """The smallest distance (mm) from the footprint's edge to an obstacle or a person, by 72 rays at three
@@ -126,23 +165,23 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
         traj = np.array(sim.trajectory)
         metres = float(np.sum(np.hypot(*np.diff(traj[:, :2], axis=0).T))) / 1000 if len(traj) > 1 else 0.0
         reached = [r for r in results if r.reached]
+        settings = resolved_settings(ls, world=world, sensor=sensor, nav_conf=nav_conf)
+        d_g = float(settings.get("goal_tolerance_mm") or 0.0)
         out_dict = {
             "world": world, "navigator": navigator, "sensor": sensor, "seed": seed,
             "goals": len(results), "reached": len(reached), "failed": len(results) - len(reached),
             "collisions": sim.counters.collisions, "people_bumps": sim.counters.person_contacts,
             "success_rate": round(len(reached) / len(results), 4) if results else None,
             "mean_time_s": round(float(np.mean([r.time_s for r in reached])), 2) if reached else None,
-            "path_length_ratio": round(float(np.mean([r.path_mm / max(r.straight_mm, 1.0) for r in reached])), 3)
-            if reached else None,
+            "path_length_ratio": round(float(np.mean([path_ratio(r.path_mm, r.straight_mm, tolerance_mm=d_g)
+                                                      for r in reached])), 3) if reached else None,
             "nodding_per_m": round(nods / metres, 3) if metres > 0 else None,
             "min_clearance_mm": round(min_clear, 1) if math.isfinite(min_clear) else None,
             "distance_m": round(metres, 2),
             "failures": {k: sum(1 for r in results if r.reason == k)
                          for k in sorted({r.reason for r in results if not r.reached})},
             "sim_seconds": round(sim.time_s, 1), "wall_seconds": round(wall, 1),
-            "settings": {"cameras": 0 if sensor == "laser" else 3, "camera_size": "160x160", "camera_hz": 10,
-                         "goal_tolerance_mm": 300, "timeout_s": 60, "odometry_noise": 0.01,
-                         "localised_every_s": 1.0, "nav_conf": nav_conf or "deploy/conf/sim-navigator.conf"},
+            "settings": settings,
         }
         if out:
             folder = Path(out)
