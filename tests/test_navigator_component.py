@@ -144,6 +144,7 @@ def test_a_short_lockstep_run_of_the_camera_robot_moves_towards_its_goals(tmp_pa
     assert (st["cameras"], st["camera_size"], st["camera_hz"]) == (3, "160x160", 10.0), st
     assert (st["goal_tolerance_mm"], st["timeout_s"], st["algorithm"]) == (300.0, 60.0, "rorm"), st
     assert st["safety_distance_mm"] >= 100.0 and (st["people"], st["careless_people"]) == (2, 0), st
+    assert st["goal_clearance_mm"] == st["safety_distance_mm"]  # goals where the robot fits with it to spare
 
 
 def test_the_path_ratio_counts_the_line_to_within_d_g():

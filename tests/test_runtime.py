@@ -121,6 +121,24 @@ def test_lockstep_builds_the_robot_of_the_deployment_with_a_runs_overrides(tmp_p
     ls.close()
 
 
+def test_lockstep_add_after_runs_a_component_right_after_another(tmp_path):
+    """``add(..., after=NAME)`` places a component in the tick order right after NAME (a laser after the simulator,
+    before the fuser that reads it); an unknown NAME is a KeyError naming the components."""
+    from rclaser.components.laser_sim.worker import LaserSim
+
+    ls = Lockstep.from_deployment(LOCAL, folder=tmp_path, settings={"World": "people"},
+                                  exclude=["navigator", "mission", "camera-*"])
+    laser = {"World": "people", "InnerModelPath": str(REPO / "deploy" / "innermodel" / "robot3cams.xml"),
+             "LaserID": "laser"}
+    ls.add(LaserSim, laser, name="laser-sim", after="simulator")
+    assert list(ls.names()) == ["simulator", "laser-sim", "laserrgbd"]
+    ls.add(LaserSim, laser, name="laser-last")
+    assert list(ls.names())[-1] == "laser-last"
+    with pytest.raises(KeyError, match="no component 'nobody'"):
+        ls.add(LaserSim, laser, name="laser-lost", after="nobody")
+    assert "laser-lost" not in ls.names()
+
+
 def test_a_navigation_core_runs_against_a_fake_robot():
     """The wander core on the KinematicRobot: it drives towards open space and stops at a wall."""
     world = parse_world({"arena": {"width": 10000, "depth": 10000, "walls": False}, "robot": {"x": 0, "z": 0},

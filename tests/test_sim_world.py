@@ -368,6 +368,28 @@ def test_goal_rules_respect_distance_and_fit():
         previous = g
 
 
+@pytest.mark.parametrize(("gap", "clearance", "through"), [(850, 0, True), (850, 100, False), (1050, 100, True)])
+def test_goals_lie_only_where_the_robot_gets_with_its_safety_distance_to_spare(gap, clearance, through):
+    """A wall across the arena with one door ``gap`` mm wide: a 500 x 500 mm robot turning anywhere needs 708 mm,
+    908 mm with 100 mm to spare on each side (the navigator's SafetyDistance); on the sampler's 100 mm grid 808 and
+    1008. So goals beyond an 850 mm door are drawn only with no clearance asked, beyond a 1050 mm one with 100."""
+    from rclaser.components.lib.world import parse_world
+    from rclaser.components.lib.world.goals import GoalSampler
+
+    half = 2500
+    side = (2 * half - gap) / 2  # each wall segment's length
+    walls = [{"type": "box", "x": -half + side / 2, "z": 0, "width": side, "depth": 200, "height": 800},
+             {"type": "box", "x": half - side / 2, "z": 0, "width": side, "depth": 200, "height": 800}]
+    world = parse_world({"arena": {"width": 2 * half, "depth": 2 * half}, "robot": {"x": 0, "z": -1500},
+                         "shapes": walls})
+    sampler = GoalSampler(world, clearance=clearance, seed=2)
+    beyond = sampler.reachable(0.0, -1500.0)[:, sampler.nz // 2 + 3:].any()
+    assert bool(beyond) is through
+    goals = [sampler.draw(0.0, -1500.0, min_distance=1000.0) for _ in range(30)]
+    assert all(world.goal_fits(*g, footprint=(500 + 2 * clearance, 500 + 2 * clearance)) for g in goals if g)
+    assert any(g and g[1] > 200 for g in goals) is through
+
+
 # ----------------------------------------------------------------------------- picture
 
 

@@ -3,7 +3,8 @@
     rc-experiment WORLD [--navigator rorm|vfhstar|wander] [--sensor rgbd|laser]
                   [--goals N | --hours H] [--seed S] [--conf NAV.conf] [--out DIR] [--json]
 
-WORLD: a world file or a shipped name (arena5x5, people, office). Prints a summary, or with ``--json``
+WORLD: a world file or a shipped name (arena5x5, people, office). Goals are drawn where the footprint grown by
+the navigator's SafetyDistance on each side fits and can get to. Prints a summary, or with ``--json``
 one JSON object (goals, reached, failed, collisions, success_rate, ...). What a run holds, when a goal
 is reached or fails, and every figure: tools/README.md, "rc-experiment".
 """
@@ -35,6 +36,7 @@ from rclaser.components.runtime.lockstep import Lockstep
 REPO = Path(__file__).resolve().parents[1]
 DEPLOYMENT = REPO / "deploy" / "sim" / "robot.yaml"
 WANDER = REPO / "deploy" / "wander.yaml"
+NAV_CONF = REPO / "deploy" / "conf" / "sim-navigator.conf"
 LASER_INNERMODEL = REPO / "deploy" / "innermodel" / "robot3cams.xml"
 #: footprint edge distances are sampled this often, simulated s
 CLEARANCE_EVERY_S = 0.5
@@ -53,6 +55,9 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     if navigator in ("rorm", "vfhstar"):
         extra = {k: e.value for k, e in load_conf(nav_conf).entries.items()} if nav_conf else {}
         comps["navigator"] = {**extra, "Algorithm": navigator}
+        # goals where the robot fits with the navigator's own SafetyDistance to spare (--conf's, else the file's)
+        safety = extra.get("SafetyDistance") or load_conf(NAV_CONF).entries["SafetyDistance"].value
+        comps["mission"]["GoalClearance"] = float(safety)
     exclude: list[str] = []
     settings: dict[str, object] = {"World": world}
     deployment = WANDER if navigator == "wander" else DEPLOYMENT
@@ -66,10 +71,8 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     if sensor == "laser":
         from rclaser.components.laser_sim.worker import LaserSim
 
-        laser = ls.add(LaserSim, {"World": world, "InnerModelPath": str(LASER_INNERMODEL), "LaserID": "laser",
-                                  "Period": 100}, name="laser-sim")
-        ls.runtimes.remove(laser)
-        ls.runtimes.insert(1, laser)  # after the simulator, before the fuser
+        ls.add(LaserSim, {"World": world, "InnerModelPath": str(LASER_INNERMODEL), "LaserID": "laser",
+                          "Period": 100}, name="laser-sim", after="simulator")  # before the fuser
     return ls
 
 
@@ -99,7 +102,7 @@ def resolved_settings(ls: Lockstep, *, world: str, sensor: str, nav_conf: str | 
     }
     if mission is not None:
         out.update(goal_tolerance_mm=mission["GoalTolerance"], timeout_s=mission["Timeout"],
-                   localised_every_s=mission["LocaliseEvery"] / 1000.0)
+                   goal_clearance_mm=mission["GoalClearance"], localised_every_s=mission["LocaliseEvery"] / 1000.0)
     if nav is not None:
         out.update(algorithm=nav["Algorithm"], safety_distance_mm=nav["SafetyDistance"],
                    nav_conf=nav_conf or "deploy/conf/sim-navigator.conf")

@@ -71,6 +71,8 @@ class Mission(Worker):
               min=0),
         Param("FootprintWidth", "float", 500.0, "robot footprint across, mm (goals where it fits)", min=1),
         Param("FootprintDepth", "float", 500.0, "robot footprint along, mm", min=1),
+        Param("GoalClearance", "float", 100.0, "the navigator's SafetyDistance: goals only where the footprint "
+              "grown by it on each side fits and can get to, mm", min=0),
         Param("Seed", "int", 0, "goal seed"),
     )
 
@@ -84,7 +86,7 @@ class Mission(Worker):
         cfg = self.cfg
         self.world = world_of(cfg)
         self.sampler = GoalSampler(self.world, footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]),
-                                   seed=cfg["Seed"])
+                                   seed=cfg["Seed"], clearance=cfg["GoalClearance"])
         self.nav = self.rt.proxy(TrajectoryRobot2DPrx, cfg["NavigatorProxy"])
         self.base = self.rt.proxy(DifferentialRobotPrx, cfg["DifferentialRobotProxy"])
         self.truth: m.TGroundTruth | None = None

@@ -38,20 +38,24 @@ class Lockstep:
         #: wall seconds spent in each component's compute() (and what it published, delivered in it)
         self.spent_s: dict[str, float] = {}
 
-    def add(self, worker_cls: type[Worker], values: Mapping[str, object], *, name: str | None = None) -> LocalRuntime:
-        """A component configured by ``values`` (.conf keys; paths relative to ``folder``); ConfigError."""
+    def add(self, worker_cls: type[Worker], values: Mapping[str, object], *, name: str | None = None,
+            after: str | None = None) -> LocalRuntime:
+        """A component configured by ``values`` (.conf keys; paths relative to ``folder``); ConfigError.
+        ``after``: the component it runs right after in each tick (default: after all added so far)."""
         name = name or worker_cls.NAME
         text = "\n".join(f"{k} = {conf_text(v)}" for k, v in {"Name": name, **values}.items())
-        return self.add_conf(worker_cls, parse_conf_text(text, path=str(self.folder / f"{name}.conf")))
+        return self.add_conf(worker_cls, parse_conf_text(text, path=str(self.folder / f"{name}.conf")), after=after)
 
-    def add_conf(self, worker_cls: type[Worker], conf: ConfFile) -> LocalRuntime:
-        """A component configured by a parsed .conf; ConfigError."""
+    def add_conf(self, worker_cls: type[Worker], conf: ConfFile, *, after: str | None = None) -> LocalRuntime:
+        """A component configured by a parsed .conf; ConfigError. ``after`` as for ``add`` (KeyError: no such
+        component)."""
         cfg = config_of(worker_cls, conf)
         name = cfg["Name"] or worker_cls.NAME
         if any(other.name == name for other in self.runtimes):
             raise ValueError(f"two components named {name!r}")
+        at = len(self.runtimes) if after is None else self.runtimes.index(self.runtime(after)) + 1
         rt = LocalRuntime(worker_cls, cfg, self.bus, clock=self.clock)
-        self.runtimes.append(rt)
+        self.runtimes.insert(at, rt)
         return rt
 
     @classmethod

@@ -18,17 +18,21 @@ class GoalSampler:
     """Draws reachable goals in ``world`` for a footprint (width, depth mm).
 
     A goal is drawn as the paper draws them, uniformly over the arena, and kept only where the robot
-    can get to: on a grid of ``cell`` mm, a cell is *open* when a disc of the footprint's sweep
-    radius (the robot may have to turn there) centred on it touches no static obstacle and stays
-    inside the arena; goals are drawn among the open cells connected (4-neighbours) to the robot's
-    cell, at least ``min_distance`` mm from the robot, and where the footprint fits.
+    can get to with ``clearance`` mm to spare on every side (the navigator's SafetyDistance: it stops
+    that far from anything): on a grid of ``cell`` mm, a cell is *open* when a disc of the footprint's
+    sweep radius (the robot may have to turn there) plus the clearance, centred on it, touches no
+    static obstacle and stays inside the arena; goals are drawn among the open cells connected
+    (4-neighbours) to the robot's cell, at least ``min_distance`` mm from the robot, and where the
+    footprint grown by the clearance on each side fits. (A 500 x 500 mm robot with 100 mm: passages of
+    908 mm and more.)
     """
 
     def __init__(self, world: World, *, footprint: tuple[float, float] = (500.0, 500.0), cell: float = 100.0,
-                 seed: int = 0) -> None:
-        self.world, self.footprint, self.cell = world, footprint, cell
+                 seed: int = 0, clearance: float = 0.0) -> None:
+        self.world, self.cell = world, cell
+        self.footprint = (footprint[0] + 2 * clearance, footprint[1] + 2 * clearance)  # where a goal must fit
         self.rng = np.random.default_rng(seed)
-        radius = math.hypot(footprint[0] / 2, footprint[1] / 2)
+        radius = math.hypot(footprint[0] / 2, footprint[1] / 2) + clearance
         x0, z0, x1, z1 = world.arena.bounds
         self.x0, self.z0 = x0, z0
         self.nx, self.nz = max(1, int((x1 - x0) // cell)), max(1, int((z1 - z0) // cell))
