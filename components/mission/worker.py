@@ -29,6 +29,8 @@ from rclaser.components.runtime import (
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, SIMULATOR
 
+from .judge import Verdict, judge
+
 
 @dataclass
 class GoalOutcome:
@@ -134,17 +136,12 @@ class Mission(Worker):
         self.collisions_seen = int(t.collisions)
         cur = self.current
         if cur is not None:
-            d = math.hypot(cur.x - t.robotX, cur.z - t.robotZ)
-            elapsed = now - cur.started_s
-            if d <= self.cfg["GoalTolerance"] and elapsed <= self.cfg["Timeout"]:
-                self._finish(cur, True, "reached", now)
-            elif at_fault:
-                self._finish(cur, False, "collision", now)
-            elif elapsed > self.cfg["Timeout"]:
-                self._finish(cur, False, "timeout", now)
-            elif self.nav_state == "FAILED":
-                self._finish(cur, False, "navigator-failed", now)
-            elif self.nav_state == "REACHED":  # the odometry says so, the truth not yet: again
+            verdict = judge(distance_mm=math.hypot(cur.x - t.robotX, cur.z - t.robotZ), elapsed_s=now - cur.started_s,
+                            tolerance_mm=self.cfg["GoalTolerance"], timeout_s=self.cfg["Timeout"],
+                            collided=at_fault, nav_state=self.nav_state)
+            if verdict.finished:
+                self._finish(cur, verdict is Verdict.REACHED, verdict.value, now)
+            elif verdict is Verdict.RESEND:  # the odometry says so, the truth not yet: again
                 self._go(cur)
             else:
                 return
