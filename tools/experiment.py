@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from rclaser.components.lib.footprint import Footprint
-from rclaser.components.lib.world import WorldError, load_world
+from rclaser.components.lib.world import World, WorldError, load_world
 from rclaser.components.lib.world.caster import Scene, cast_rays
 from rclaser.components.lib.world.picture import top_down_png
 from rclaser.components.runtime import ConfigError
@@ -76,7 +76,7 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     return ls
 
 
-def resolved_settings(ls: Lockstep, *, world: str, sensor: str, nav_conf: str | None) -> dict[str, object]:
+def resolved_settings(ls: Lockstep, *, world: World, sensor: str, nav_conf: str | None) -> dict[str, object]:
     """What ran, read from the run's resolved configuration (each component's ``.conf`` as merged for it) and
     its world: the cameras (how many, their rendered size and rate), the goals' rules, the odometry's noise and
     localisation, the navigator's algorithm and SafetyDistance, the people."""
@@ -92,7 +92,7 @@ def resolved_settings(ls: Lockstep, *, world: str, sensor: str, nav_conf: str | 
     mission = ls.runtime("mission").cfg if "mission" in names else None
     sim = ls.runtime("simulator").cfg
     nav = ls.runtime("navigator").cfg if "navigator" in names else None
-    people = load_world(world).people
+    people = world.people
     out: dict[str, object] = {
         "cameras": len(cams), "camera_size": "/".join(sorted(sizes)) or None,
         "camera_hz": rates.pop() if len(rates) == 1 else sorted(rates) or None,
@@ -168,7 +168,7 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
         traj = np.array(sim.trajectory)
         metres = float(np.sum(np.hypot(*np.diff(traj[:, :2], axis=0).T))) / 1000 if len(traj) > 1 else 0.0
         reached = [r for r in results if r.reached]
-        settings = resolved_settings(ls, world=world, sensor=sensor, nav_conf=nav_conf)
+        settings = resolved_settings(ls, world=w, sensor=sensor, nav_conf=nav_conf)
         d_g = float(settings.get("goal_tolerance_mm") or 0.0)
         out_dict = {
             "world": world, "navigator": navigator, "sensor": sensor, "seed": seed,

@@ -1,6 +1,6 @@
 """The local map seen along the virtual laser's beams, compiled: each beam walked over the map's columns, and a scan
 merged with what the walk found -- one loop per beam, so a scan costs a few hundred microseconds, not a few dozen
-numpy passes. ``localmap.LocalMap.merge_scan`` and ``LocalMap.beams`` call it.
+numpy passes. ``localmap.LocalMap.merge_scan`` calls it.
 
 Frames and units: the map's (the raw odometry frame, mm; cell (jz, ix) covers x in [x0 + ix res, ...) and z in
 [z0 + jz res, ...)); beam angles rad from +Z towards +X in that frame; ranges mm from the robot's centre; the column
@@ -64,18 +64,6 @@ def walk(state: np.ndarray, free_until: np.ndarray, now: float, body: np.ndarray
             run = r + step  # a free run can start only after this column
         r += step
     return free_end, first, run_start, seen, seen_run
-
-
-@jit_cached
-def beam_walk(state: np.ndarray, free_until: np.ndarray, now: float, body: np.ndarray, in_view: np.ndarray,
-              ox: float, oz: float, angles: np.ndarray, start: np.ndarray, max_range: float, geo: np.ndarray,
-              out: np.ndarray) -> None:
-    """``walk`` along every beam (``angles`` (N,) rad, ``start`` (N,) mm); out (5, N) float64: free_end, first,
-    run, seen, seen_run. geo: the map's (x0, z0, res, ...)."""
-    for i in range(angles.shape[0]):
-        fe, fi, ru, se, sr = walk(state, free_until, now, body, in_view, ox, oz, angles[i], start[i], max_range,
-                                  geo[0], geo[1], geo[2])
-        out[0, i], out[1, i], out[2, i], out[3, i], out[4, i] = fe, fi, ru, se, sr
 
 
 @jit_cached

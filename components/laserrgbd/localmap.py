@@ -592,18 +592,6 @@ class LocalMap:
         ms = np.clip((self.free_until - stamp_s) * 1000.0, 0, FREE_FOR_MAX_MS)
         return np.where(np.isfinite(ms), ms, FREE_FOR_MAX_MS).astype(np.uint16)
 
-    def beams(self, angle: np.ndarray, *, pose: Pose, start: np.ndarray, now_s: float) -> tuple[np.ndarray, ...]:
-        """Along each beam (base-frame angle rad), from ``start`` mm (the footprint's edge) out to MaxRange
-        (``beams_kernel.walk``): where the columns known free from it end, the first occupied column (or hole; inf:
-        none) no sensor marks now, the start of the free run that ends at it, the first occupied column a sensor
-        does mark now and the start of the free run that ends at that one; (N,) mm each. A column free at the last
-        tick but reached by a front since (``free_until`` before ``now_s``) is no longer free."""
-        out = np.empty((5, len(angle)))
-        bk.beam_walk(self.state, self.free_until, float(now_s), self.footprint_cells, self.in_view, float(pose[0]),
-                     float(pose[1]), np.asarray(angle, np.float64) + pose[2], np.asarray(start, np.float64),
-                     float(self.spec.max_range), self._geo(), out)
-        return tuple(out)
-
     def merge_scan(self, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *, pose: Pose,
                    start: np.ndarray, now_s: float) -> None:
         """A scan's beams (base-frame angle rad; dist, near float32 mm and state uint8 BeamState, (N,) each, from
@@ -644,6 +632,5 @@ def warm_up() -> None:
     lm.points(np.array([[0.0, 300.0, 400.0]]), pose=pose)
     lm.tick(now_s=0.1, pose=pose, max_age_s=0.2)
     start = np.full(4, 100.0)
-    lm.beams(a, pose=pose, start=start, now_s=0.1)
     lm.merge_scan(a, np.full(4, 400.0, np.float32), np.zeros(4, np.uint8), np.full(4, 100.0, np.float32),
                   pose=pose, start=start, now_s=0.1)
