@@ -191,12 +191,20 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
             assert wait_for(lambda s=s: {p.component for p in discover(s, timeout_s=0.5)} ==
                             {"simulator", "camera-front", "laserrgbd"}, timeout=40), r
         time.sleep(2)
-        for r, s in sessions.items():
-            from rclaser.components.runtime import CommonBehaviorPrx
+        from rclaser.components.runtime import CommonBehaviorPrx
 
-            st = remote(s, CommonBehaviorPrx, "laserrgbd").getState()
-            frames = st.counters()["camera/rgbd_front/frames"][1]
-            assert 5 < frames < 14, (r, frames)             # its own camera's 10 Hz, not both robots' 20 Hz
+        def fused(s) -> tuple[float, int]:  # noqa: ANN001 - a Zenoh session
+            return time.monotonic(), remote(s, CommonBehaviorPrx, "laserrgbd").getState().counters()[
+                "camera/rgbd_front/frames"][0]
+
+        # frames counted over 3 s (the counter's own rate is over a short window: arrivals bunched by a loaded
+        # machine read high)
+        before = {r: fused(s) for r, s in sessions.items()}
+        time.sleep(3)
+        for r, s in sessions.items():
+            (t0, n0), (t1, n1) = before[r], fused(s)
+            rate = (n1 - n0) / (t1 - t0)
+            assert 5 < rate < 14, (r, rate)             # its own camera's 10 Hz, not both robots' 20 Hz
         remote(sessions["r1"], DifferentialRobotPrx, "simulator", sender="rc-teleop").setSpeedBase(200.0, 0.0)
         assert wait_for(lambda: remote(sessions["r1"], DifferentialRobotPrx, "simulator").getBaseState().advVz > 0,
                         timeout=5)
