@@ -284,6 +284,9 @@ def test_no_scan_stops_the_base():
         def scan(self):
             return None
 
+        def local_map(self):
+            return None
+
         def change_speeds(self, adv, rot):
             self.calls.append((adv, rot))
             return True
@@ -318,6 +321,9 @@ def test_a_goal_inside_an_unknown_sector_is_not_driven_into():
 
         def scan(self):
             return v_scan
+
+        def local_map(self):
+            return None
 
         def change_speeds(self, adv, rot):
             self.commands.append((adv, rot))

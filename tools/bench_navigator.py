@@ -41,6 +41,9 @@ class _Replay:
     def scan(self) -> Scan | None:
         return self.sc
 
+    def local_map(self) -> None:
+        return None
+
     def change_speeds(self, adv: float, rot: float) -> bool:
         return True
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from rclaser.components.runtime import Arrival, DifferentialRobotPrx, ProxyUnavailable, RemoteError, Runtime
 from rclaser.interfaces import messages as m
-from rclaser.interfaces.idsl import GENERIC_BASE, LASER
+from rclaser.interfaces.idsl import GENERIC_BASE, LASER, LOCAL_MAP
 
 from .pose import Pose, arc
 from .scan import bin_centre_angles
@@ -45,6 +45,37 @@ class Scan:
     near: np.ndarray
 
 
+@dataclass(frozen=True, kw_only=True)
+class LocalMapSnapshot:
+    """A local map as a navigator reads it (``TLocalMap``'s content): ``t_s`` when it was stated (the robot's clock,
+    s); ``pose`` the robot's raw odometry pose then (mm, rad: where the robot stood in the map); ``origin`` the
+    odometry-frame corner (x, z mm) of cell (0, 0) and ``resolution`` mm a cell's side; ``state`` (H, W) uint8
+    column states (``messages.localmap``: 0 free, 100 occupied, 101 hole, 255 unknown); ``free_for_ms`` (H, W)
+    for how long after ``t_s`` each column stays free at least (65535: as long as anyone can tell); the obstacles
+    seen to move: ``movers`` (K, 5) float (x, z mm, vx, vz mm/s, radius mm) in the odometry frame."""
+
+    t_s: float
+    pose: Pose
+    origin: tuple[float, float]
+    resolution: float
+    state: np.ndarray
+    free_for_ms: np.ndarray
+    movers: np.ndarray = field(default_factory=lambda: np.zeros((0, 5)))
+
+
+def snapshot_of(msg: m.TLocalMap, *, t_s: float) -> LocalMapSnapshot:
+    """A ``TLocalMap`` (validated) as a snapshot stated at ``t_s`` (the robot's clock)."""
+    msg.validate()
+    shape = (int(msg.height), int(msg.width))
+    movers = np.stack([np.asarray(c, np.float64) for c in (msg.obstacleX, msg.obstacleZ, msg.obstacleVx,
+                                                             msg.obstacleVz, msg.obstacleRadius)], axis=1) \
+        if len(msg.obstacleX) else np.zeros((0, 5))
+    return LocalMapSnapshot(t_s=t_s, pose=(float(msg.robotX), float(msg.robotZ), float(msg.robotAlpha)),
+                            origin=(float(msg.originX), float(msg.originZ)), resolution=float(msg.resolution),
+                            state=np.asarray(msg.state).reshape(shape),
+                            free_for_ms=np.asarray(msg.freeFor).reshape(shape), movers=movers)
+
+
 class Robot(Protocol):
     """What a navigation core may ask of a robot."""
 
@@ -56,6 +87,9 @@ class Robot(Protocol):
 
     def scan(self) -> Scan | None:
         """The newest scan that is still fresh (None: none, or too old to drive on)."""
+
+    def local_map(self) -> LocalMapSnapshot | None:
+        """The newest local map that is still fresh (None: none, too old, or a robot without one)."""
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """Command speeds (mm/s, rad/s); False if the base did not take them."""
@@ -69,21 +103,32 @@ class BusRobot:
     from a base's ``GenericBase/pushBaseState`` (with ``odometry``), commands to its DifferentialRobot.
     A scan older than ``max_scan_age_s`` (on this host's clock at arrival) is not given out. With
     ``corrected`` the pose is the base's corrected one (``correctedX/Z/Alpha``: the odometry moved by
-    a localiser's ``correctOdometer``; the odometry itself until corrected)."""
+    a localiser's ``correctOdometer``; the odometry itself until corrected). With ``local_map`` (a component's
+    name) its ``LocalMap/pushLocalMap`` too, given out while younger than ``max_map_age_s``."""
 
     def __init__(self, rt: Runtime, *, laser: str, base: str, max_scan_age_s: float, odometry: bool = True,
-                 corrected: bool = False) -> None:
+                 corrected: bool = False, local_map: str = "", max_map_age_s: float = 1.0) -> None:
         self.rt, self.max_scan_age_s, self.corrected = rt, max_scan_age_s, corrected
+        self.max_map_age_s = max_map_age_s
         self.base = rt.proxy(DifferentialRobotPrx, base)
         self._scan: m.TLaserData | None = None
         self._scan_s = -math.inf
         self._state: RobotState | None = None
+        self._map: LocalMapSnapshot | None = None
         rt.subscribe(laser, LASER, "pushLaserData", self._on_scan)
+        if local_map:
+            rt.subscribe(local_map, LOCAL_MAP, "pushLocalMap", self._on_map)
         if odometry:
             rt.subscribe(base, GENERIC_BASE, "pushBaseState", self._on_base)
 
     def _on_scan(self, msg: m.TLaserData, arrival: Arrival) -> None:
         self._scan, self._scan_s = msg, arrival.monotonic_s
+
+    def _on_map(self, msg: m.TLocalMap, arrival: Arrival) -> None:
+        try:
+            self._map = snapshot_of(msg, t_s=arrival.monotonic_s)
+        except ValueError as exc:
+            self.rt.drop("local-map", f"a malformed local map: {exc}")
 
     def _on_base(self, msg: m.TBaseState, arrival: Arrival) -> None:
         pose = (float(msg.correctedX), float(msg.correctedZ), float(msg.correctedAlpha)) if self.corrected else \
@@ -108,6 +153,12 @@ class BusRobot:
         s = self._scan
         return Scan(t_s=self._scan_s, angle=np.asarray(s.angle), dist=np.asarray(s.dist), state=np.asarray(s.state),
                     near=np.asarray(s.near))
+
+    def local_map(self) -> LocalMapSnapshot | None:
+        """The newest local map, None once older than max_map_age_s."""
+        if self._map is None or self.now_s() - self._map.t_s > self.max_map_age_s:
+            return None
+        return self._map
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """setSpeedBase; False (dropped and counted) when the base does not answer."""
@@ -178,6 +229,10 @@ class KinematicRobot:
         state = np.where(hit, m.BeamState.HIT, m.BeamState.FREE).astype(np.uint8)
         return Scan(t_s=self.t_s, angle=self.angles, dist=np.where(hit, dist, self.max_range).astype(np.float32),
                     state=state, near=np.zeros(self.beams, np.float32))  # a laser at the centre: no blind zone
+
+    def local_map(self) -> None:
+        """None: the fake has no local map (the navigator reads its scan)."""
+        return None
 
     def change_speeds(self, adv: float, rot: float) -> bool:
         """Take the command (clamped)."""

@@ -15,7 +15,8 @@ from rclaser.components.lib.pose import wrap
 from rclaser.components.lib.robot import Robot
 
 from .decision import Algorithm, Decision, Observation
-from .geometry import ScanView
+from .geometry import FreeSpace, ScanView
+from .mapfree import MapView, PoseHistory, check_horizon_ms, pose_in_map
 from .moving import MovingObstacles, YieldParams
 from .safety import SafetyLimits, govern, ramp, turn_clear
 
@@ -33,7 +34,9 @@ class NavParams:
     weaker); goal_tolerance mm;
     timeout_s (0: none); period_s (the execution period); transport_s (bus latency counted by the
     safety rule); horizon mm (the longest arc it checks); yield_to_moving: stop for what moves near and
-    ahead (``moving.py``), with yield_params."""
+    ahead (``moving.py``), with yield_params; use_map: the safety rule reads the robot's local map when it has a
+    fresh one (else the scan's beams); unknown_free: unknown space beyond the body counts as free
+    (``UnknownSpace = free``; obstacles still count)."""
 
     footprint: Footprint = field(default_factory=Footprint)
     safety_distance: float = 100.0
@@ -51,6 +54,8 @@ class NavParams:
     horizon: float = 2500.0
     yield_to_moving: bool = True
     yield_params: YieldParams = field(default_factory=YieldParams)
+    use_map: bool = True
+    unknown_free: bool = False
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -82,6 +87,8 @@ class Navigator:
         self.max_adv, self.max_rot = params.max_adv, params.max_rot
         self.counts: dict[str, int] = {}
         self.moving = MovingObstacles(params.yield_params)
+        self.history = PoseHistory()
+        self.free_source = "none"  #: what the safety rule read last cycle: "map", "scan" or "none"
         self.last = Status(state=IDLE, adv=0.0, rot=0.0, decision=None, allowed_adv=0.0, distance=0.0, elapsed_s=0.0,
                            reason="idle")
         self._stopped = True
@@ -143,7 +150,7 @@ class Navigator:
             self._count("no-scan" if scan is None else "no-odometry")
             return self._halt(robot, EXECUTING, "no-scan" if scan is None else "no-odometry", distance, elapsed)
         try:
-            view = ScanView.of(scan)
+            view = ScanView.of(scan, unknown_free=self.p.unknown_free)
         except ValueError:
             self._count("bad-scan")
             return self._halt(robot, EXECUTING, "bad-scan", distance, elapsed)
@@ -153,17 +160,19 @@ class Navigator:
                               rot_deceleration=min(self.p.rot_acceleration, self.p.base_rot_deceleration),
                               latency_s=max(0.0, now - scan.t_s) + self.p.period_s + self.p.transport_s,
                               horizon=self.p.horizon)
+        self.history.add(state.t_s, state.pose)
+        free = self._free_space(robot, view, state.pose, now=now, limits=limits)
         verdicts: dict[float, bool] = {}
 
         def turn_ok(rot: float) -> bool:  # the rule's verdict on a turn in place, computed once when asked
             if rot not in verdicts:
-                verdicts[rot] = turn_clear(view, fp, rot=rot, limits=limits)
+                verdicts[rot] = turn_clear(free, fp, rot=rot, limits=limits)
             return verdicts[rot]
 
         yielding = self.moving.update(view, state.pose, fp)[0] and self.p.yield_to_moving
         if distance <= self.p.goal_tolerance:
             can_rotate = turn_ok(self.max_rot) or turn_ok(-self.max_rot)
-            return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, view, limits)
+            return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, free, limits)
         obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=self.target,
                           footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, turn_ok=turn_ok)
         decision = self._other_way(self.algorithm.decide(obs), obs)
@@ -171,7 +180,7 @@ class Navigator:
             self._count("yields")
             self.state = EXECUTING
             return self._send(robot, EXECUTING, 0.0, 0.0, decision, 0.0, distance, elapsed, "yield-to-moving")
-        allowed = govern(view, fp, min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot)),
+        allowed = govern(free, fp, min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot)),
                          limits=limits)
         adv = ramp(self.adv, allowed.adv, dt=dt, accel=self.p.acceleration, decel=self.p.deceleration)
         rot = ramp(self.rot, allowed.rot, dt=dt, accel=self.p.rot_acceleration, decel=self.p.rot_acceleration)
@@ -180,12 +189,28 @@ class Navigator:
             self._count("emergency-brakes")
         if allowed.rotation_refused:
             rot = 0.0
-        final = govern(view, fp, adv, rot, limits=limits)  # the ramped arc, checked again
+        final = govern(free, fp, adv, rot, limits=limits)  # the ramped arc, checked again
         if final.limited:
             self._count("limited")
         st = EXECUTING if decision.direction is not None or final.adv > 0 or final.rot != 0 else BLOCKED
         self.state = st
         return self._send(robot, st, final.adv, final.rot, decision, allowed.adv, distance, elapsed, decision.reason)
+
+    def _free_space(self, robot: Robot, view: ScanView, pose: tuple[float, float, float], *, now: float,
+                    limits: SafetyLimits) -> FreeSpace:
+        """What the safety rule reads this cycle: the robot's local map (placed by its own raw pose, its columns
+        free for as long as the check needs, the scan's obstacles over it) when it has a fresh one, else the
+        scan's beams."""
+        snap = robot.local_map() if self.p.use_map else None
+        if snap is None:
+            self.free_source = "scan"
+            return view
+        then = self.history.at(snap.t_s) or pose
+        until = check_horizon_ms(snap, now_s=now, latency_s=limits.latency_s, max_adv=self.max_adv,
+                                 deceleration=limits.deceleration)
+        self.free_source = "map"
+        return MapView(snap, pose=pose_in_map(snap, then=then, now=pose), until_ms=until,
+                       unknown_free=self.p.unknown_free, obstacles=view.obstacle_points())
 
     @staticmethod
     def _other_way(d: Decision, obs: Observation) -> Decision:
@@ -200,7 +225,7 @@ class Navigator:
         return d
 
     def _arrive(self, robot: Robot, heading: float, can_rotate: bool, distance: float, elapsed: float,
-                dt: float, view: ScanView, limits: SafetyLimits) -> Status:
+                dt: float, view: FreeSpace, limits: SafetyLimits) -> Status:
         if self.target_heading is not None:
             err = wrap(self.target_heading - heading)
             if abs(err) > ALIGNED_RAD and can_rotate:

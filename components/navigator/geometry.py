@@ -9,6 +9,7 @@ beams (angle rad, 0 ahead, positive towards +X, i.e. clockwise seen from above).
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 import numpy as np
 
@@ -19,16 +20,27 @@ HIT, FREE, UNKNOWN, REMEMBERED = (int(s) for s in (m.BeamState.HIT, m.BeamState.
                                                      m.BeamState.REMEMBERED))
 
 
+class FreeSpace(Protocol):
+    """What the safety rule asks of a view of the space around the robot (a ``ScanView``, a ``mapfree.MapView``)."""
+
+    def known_free(self, x: np.ndarray, z: np.ndarray, footprint: Footprint | None = None, *,
+                   margin: float = 0.0) -> np.ndarray:
+        """(K,) bool: base-frame points (x, z) mm known free, or inside ``footprint`` grown by ``margin``."""
+
+
 class ScanView:
     """A scan prepared for the cores: its columns checked, sorted by angle, and indexable by direction.
 
     angle, dist, state, near: (N,) arrays as in ``TLaserData``. Raises ValueError when the columns
     differ in length or the scan is empty. What each beam knows is what its state promises
     (``messages.BeamState``: ``known_free`` and ``obstacle_range``), nothing else -- a malformed beam is
-    unknown; and the robot's own footprint is free (the robot stands there).
+    unknown; and the robot's own footprint is free (the robot stands there). With ``unknown_free``
+    (``UnknownSpace = free``) every beam is taken as free from the robot out to its obstacle (an unknown beam:
+    out to its dist), as the paper's navigator did.
     """
 
-    def __init__(self, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray) -> None:
+    def __init__(self, angle: np.ndarray, dist: np.ndarray, state: np.ndarray, near: np.ndarray, *,
+                 unknown_free: bool = False) -> None:
         angle = np.asarray(angle, np.float64)
         dist, near = np.asarray(dist, np.float64), np.asarray(near, np.float64)
         state = np.asarray(state).astype(np.int64, copy=False)
@@ -56,11 +68,15 @@ class ScanView:
         self.free_lo, self.free_hi = m.known_free(self.state, self.dist, self.near)
         #: (N,) obstacle distance per beam (hit, remembered), inf elsewhere
         self.obstacle = m.obstacle_range(self.state, self.dist)
+        if unknown_free:
+            self.free_lo = np.zeros(n)
+            self.free_hi = np.where(np.isfinite(self.obstacle), self.obstacle, self.dist)
 
     @classmethod
-    def of(cls, scan: object) -> ScanView:
+    def of(cls, scan: object, *, unknown_free: bool = False) -> ScanView:
         """From anything with angle, dist, state, near (a TLaserData, a ``lib.robot.Scan``)."""
-        return cls(scan.angle, scan.dist, scan.state, scan.near)  # type: ignore[attr-defined]
+        return cls(scan.angle, scan.dist, scan.state, scan.near,  # type: ignore[attr-defined]
+                   unknown_free=unknown_free)
 
     def beams_at(self, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For directions (rad): the two beams around each (indices, (K,) each) and whether the

@@ -14,7 +14,7 @@ import numpy as np
 
 from rclaser.components.lib.footprint import Footprint
 
-from .geometry import ScanView
+from .geometry import FreeSpace
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -55,7 +55,7 @@ def arc_poses(curvature: float, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     return (1.0 - np.cos(phi)) / curvature, np.sin(phi) / curvature, phi
 
 
-def _swept_ok(view: ScanView, footprint: Footprint, x: np.ndarray, z: np.ndarray, phi: np.ndarray, *,
+def _swept_ok(view: FreeSpace, footprint: Footprint, x: np.ndarray, z: np.ndarray, phi: np.ndarray, *,
               margin: float) -> np.ndarray:
     """(S,) bool per pose (x, z mm, heading phi rad; base frame): its edge known free (inside the current
     footprint is free), and its edge grown by ``margin`` known free outside the current footprint grown
@@ -70,7 +70,7 @@ def _swept_ok(view: ScanView, footprint: Footprint, x: np.ndarray, z: np.ndarray
     return ok
 
 
-def free_arc_length(view: ScanView, footprint: Footprint, *, curvature: float, limits: SafetyLimits,
+def free_arc_length(view: FreeSpace, footprint: Footprint, *, curvature: float, limits: SafetyLimits,
                     needed: float | None = None) -> float:
     """The longest arc (mm) along ``curvature`` that the footprint can sweep by the rule (``_swept_ok``),
     checked up to ``needed`` mm (None: the horizon) and one step more."""
@@ -91,7 +91,7 @@ def stopping_angle(rot: float, *, latency_s: float, rot_deceleration: float) -> 
     return math.copysign(w * latency_s + w * w / (2.0 * rot_deceleration), rot)
 
 
-def turn_clear(view: ScanView, footprint: Footprint, *, rot: float, limits: SafetyLimits) -> bool:
+def turn_clear(view: FreeSpace, footprint: Footprint, *, rot: float, limits: SafetyLimits) -> bool:
     """May the robot turn in place at ``rot`` rad/s: the footprint swept over the rotation it makes
     before it could stop (the latency at rot, then braking; a whole spin sweeps the disc of
     ``Footprint.sweep_radius``, 354 mm for 500 x 500) known free by the rule, unknown counted as
@@ -117,7 +117,7 @@ class Allowed:
     rotation_refused: bool = False
 
 
-def govern(view: ScanView, footprint: Footprint, adv: float, rot: float, *, limits: SafetyLimits) -> Allowed:
+def govern(view: FreeSpace, footprint: Footprint, adv: float, rot: float, *, limits: SafetyLimits) -> Allowed:
     """The fastest command along the wanted arc (adv mm/s, rot rad/s) that the rule allows.
 
     The rule: never command a speed from which the footprint could not stop inside known free space
@@ -125,12 +125,12 @@ def govern(view: ScanView, footprint: Footprint, adv: float, rot: float, *, limi
     and the transport) and then brakes at the weaker of the navigator's and the base's deceleration, so
     it needs ``adv * latency + adv**2 / (2 * deceleration)`` mm of arc (``stopping_distance``). The
     footprint is swept along the commanded arc (braking both wheels keeps the curvature): at every pose
-    its edge must be known free (``ScanView.known_free``: observed, beyond each beam's near limit, before
-    its obstacle; where the robot stands now is free), and its edge grown by the safety distance must be
-    known free wherever it leaves the current footprint grown the same (the margin is asked of the space
-    the robot moves into, not of what is beside it already). A limited speed keeps the arc: adv and rot
-    are scaled together. A turn in place (adv < 1 mm/s) is allowed only by ``turn_clear``. A negative
-    adv is taken as 0: the navigator never reverses.
+    its edge must be known free (``FreeSpace.known_free``: the local map's columns free for long enough, or a
+    scan's beams observed beyond their near limit and before their obstacle; where the robot stands now is
+    free), and its edge grown by the safety distance must be known free wherever it leaves the current
+    footprint grown the same (the margin is asked of the space the robot moves into, not of what is beside it
+    already). A limited speed keeps the arc: adv and rot are scaled together. A turn in place (adv < 1 mm/s) is
+    allowed only by ``turn_clear``. A negative adv is taken as 0: the navigator never reverses.
     """
     if not (math.isfinite(adv) and math.isfinite(rot)):
         return Allowed(0.0, 0.0, 0.0, True)

@@ -50,6 +50,13 @@ PARAMS = (
     Param("TransportLatency", "int", 50, "bus latency the safety rule counts, ms", min=0),
     Param("CorrectedPose", "bool", True, "use the base's corrected pose (a localiser's correctOdometer), not the "
           "raw odometry"),
+    Param("LocalMapProxy", "str", "", "the LocalMap whose pushLocalMap the safety rule reads (default: LaserProxy; "
+          "'none': the scan's beams only)"),
+    Param("MaxMapAge", "int", 1000, "a local map older than this is not read (the scan's beams are), ms", min=1),
+    Param("UnknownSpace", "str", "blocked", "blocked: never drive or turn into unknown space (needs a layout without "
+          "blind sectors); free: unknown space beyond the body counts as free, as the paper's navigator and nav2's "
+          "track_unknown_space: false (obstacles still count; the risk: navigator README)",
+          choices=("blocked", "free")),
     Param("UnknownRange", "float", 800.0, "the algorithms steer away from unknown beams as from an obstacle this "
           "far, mm (the safety rule never lets the robot into unknown space)", min=0),
     # R-ORM
@@ -95,7 +102,14 @@ def navigator_of(cfg: Config) -> Navigator:
         max_rot=cfg["MaxRotation"], acceleration=cfg["MaxAcceleration"], deceleration=cfg["MaxDeceleration"],
         rot_acceleration=cfg["MaxRotAcceleration"], base_deceleration=cfg["BaseDeceleration"],
         goal_tolerance=cfg["GoalTolerance"], timeout_s=cfg["Timeout"], period_s=max(cfg["Period"], 1) / 1000,
-        transport_s=cfg["TransportLatency"] / 1000))
+        transport_s=cfg["TransportLatency"] / 1000, use_map=local_map_of(cfg) != "",
+        unknown_free=cfg["UnknownSpace"] == "free"))
+
+
+def local_map_of(cfg: Config) -> str:
+    """The component whose local map the navigator reads ("" for none)."""
+    name = cfg["LocalMapProxy"] or cfg["LaserProxy"]
+    return "" if name == "none" else name
 
 
 class TrajectoryServant:
@@ -178,7 +192,8 @@ class NavigatorWorker(Worker):
         """The robot on the bus, the core, the servants and the stream."""
         cfg = self.cfg
         self.robot = BusRobot(self.rt, laser=cfg["LaserProxy"], base=cfg["DifferentialRobotProxy"],
-                              max_scan_age_s=cfg["MaxScanAge"] / 1000, corrected=cfg["CorrectedPose"])
+                              max_scan_age_s=cfg["MaxScanAge"] / 1000, corrected=cfg["CorrectedPose"],
+                              local_map=local_map_of(cfg), max_map_age_s=cfg["MaxMapAge"] / 1000)
         self.nav = navigator_of(cfg)
         self.trajectory, self.control = TrajectoryServant(self), ControlServant(self)
         self.pub = self.rt.publisher(NAVIGATION_CONTROL, "pushNavState")
