@@ -11,19 +11,23 @@ import math
 from dataclasses import dataclass, field
 
 from rclaser.components.lib.footprint import Footprint
-from rclaser.components.lib.pose import wrap
-from rclaser.components.lib.robot import Robot
+from rclaser.components.lib.pose import Pose, wrap
+from rclaser.components.lib.robot import LocalMapSnapshot, Robot
 
 from .decision import Algorithm, Decision, Observation
 from .geometry import FreeSpace, ScanView
 from .mapfree import MapView, PoseHistory, check_horizon_ms, pose_in_map
-from .moving import MovingObstacles, YieldParams
+from .monitor import MonitorParams, monitor
+from .moving import GO, Yield, YieldParams, predict_yield
+from .recovery import Recovery, RecoveryParams
 from .safety import SafetyLimits, govern, ramp, turn_clear
 
 #: NavState.state values
 IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED = "IDLE", "EXECUTING", "BLOCKED", "REACHED", "FAILED", "STOPPED"
 #: doRotation: aligned within this, rad
 ALIGNED_RAD = 0.1
+#: a turn in place refused both ways is tried as an arc at this advance, mm/s (the safety rule still decides)
+CREEP_ADV = 120.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -31,12 +35,14 @@ class NavParams:
     """The navigator's limits. footprint; safety_distance mm; max_adv mm/s, max_rot rad/s;
     acceleration, deceleration mm/s^2 and rot_acceleration rad/s^2 (it never commands more);
     base_deceleration mm/s^2, base_rot_deceleration rad/s^2 (the base's own: the safety rule takes the
-    weaker); goal_tolerance mm;
-    timeout_s (0: none); period_s (the execution period); transport_s (bus latency counted by the
-    safety rule); horizon mm (the longest arc it checks); yield_to_moving: stop for what moves near and
-    ahead (``moving.py``), with yield_params; use_map: the safety rule reads the robot's local map when it has a
-    fresh one (else the scan's beams); unknown_free: unknown space beyond the body counts as free
-    (``UnknownSpace = free``; obstacles still count)."""
+    weaker); goal_tolerance mm; timeout_s (0: none); period_s (the execution period); transport_s (bus
+    latency counted by the safety rule); horizon mm (the longest arc it checks); yield_to_moving: slow or
+    stop where a mover the local map saw is predicted to cross the robot's path (``moving.py``), with
+    yield_params; use_map: the safety rule reads the robot's local map when it has a fresh one (else the
+    scan's beams); unknown_free: unknown space beyond the body counts as free (``UnknownSpace = free``;
+    obstacles still count); monitor_params: the collision monitor's zones (``monitor.py``: the last word
+    on every command, by the current hits only); recovery: what it does when it stood still too long
+    (``recovery.py``: look, back up, BLOCKED)."""
 
     footprint: Footprint = field(default_factory=Footprint)
     safety_distance: float = 100.0
@@ -56,6 +62,8 @@ class NavParams:
     yield_params: YieldParams = field(default_factory=YieldParams)
     use_map: bool = True
     unknown_free: bool = False
+    monitor_params: MonitorParams = field(default_factory=MonitorParams)
+    recovery: RecoveryParams = field(default_factory=RecoveryParams)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -86,9 +94,11 @@ class Navigator:
         self.last_s: float | None = None
         self.max_adv, self.max_rot = params.max_adv, params.max_rot
         self.counts: dict[str, int] = {}
-        self.moving = MovingObstacles(params.yield_params)
         self.history = PoseHistory()
+        self.recovery = Recovery(params.recovery)
+        self._turn_sign = 0.0  #: the way a turn towards a direction behind was taken (0: none)
         self.free_source = "none"  #: what the safety rule read last cycle: "map", "scan" or "none"
+        self._in_map: tuple[LocalMapSnapshot, Pose] | None = None  #: the last map and the robot's pose in it
         self.last = Status(state=IDLE, adv=0.0, rot=0.0, decision=None, allowed_adv=0.0, distance=0.0, elapsed_s=0.0,
                            reason="idle")
         self._stopped = True
@@ -103,6 +113,7 @@ class Navigator:
         self.started_s, self.state = now_s, EXECUTING
         if not keep_state:
             self.algorithm.reset()
+        self.recovery.reset()
 
     def abandon(self) -> None:
         """stop(): no target; the next step stops the base."""
@@ -169,19 +180,33 @@ class Navigator:
                 verdicts[rot] = turn_clear(free, fp, rot=rot, limits=limits)
             return verdicts[rot]
 
-        yielding = self.moving.update(view, state.pose, fp)[0] and self.p.yield_to_moving
         if distance <= self.p.goal_tolerance:
             can_rotate = turn_ok(self.max_rot) or turn_ok(-self.max_rot)
             return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, free, limits)
         obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=self.target,
                           footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, turn_ok=turn_ok)
         decision = self._other_way(self.algorithm.decide(obs), obs)
-        if yielding:  # something moves near and ahead: stop now and let it pass (the algorithm keeps its state)
+        need = math.atan2(*obs.target_base)  # where the goal lies (what a look would bring into view)
+        rec = self.recovery.act(pose=state.pose, t_s=now, view=view, free=free, footprint=fp, limits=limits, need=need,
+                                turn_ok=turn_ok)
+        if rec is not None:  # stood still too long: look, back up, or BLOCKED (recovery.py)
+            r_adv, r_rot, why = rec
+            self._count(why)
+            guard = monitor(view, fp, r_adv, r_rot, params=self.p.monitor_params)
+            st = BLOCKED if why == "blocked" else EXECUTING
+            self.state = st
+            return self._send(robot, st, guard.adv, guard.rot, decision, 0.0, distance, elapsed,
+                              f"collision-monitor-{guard.zone}" if guard.zone else why)
+        want_adv, want_rot = min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot))
+        yielded = self._yield(want_adv, want_rot, now=now)
+        if yielded.scale == 0.0:  # a mover is predicted to cross the path soon: stop and let it pass
             self._count("yields")
             self.state = EXECUTING
             return self._send(robot, EXECUTING, 0.0, 0.0, decision, 0.0, distance, elapsed, "yield-to-moving")
-        allowed = govern(free, fp, min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot)),
-                         limits=limits)
+        if yielded.scale < 1.0:
+            self._count("slowed-for-moving")
+            want_adv, want_rot = want_adv * yielded.scale, want_rot * yielded.scale
+        allowed = govern(free, fp, want_adv, want_rot, limits=limits)
         adv = ramp(self.adv, allowed.adv, dt=dt, accel=self.p.acceleration, decel=self.p.deceleration)
         rot = ramp(self.rot, allowed.rot, dt=dt, accel=self.p.rot_acceleration, decel=self.p.rot_acceleration)
         if allowed.adv < adv - 1e-6:  # the rule needs a harder brake than the ramp: brake (the base limits it)
@@ -192,9 +217,14 @@ class Navigator:
         final = govern(free, fp, adv, rot, limits=limits)  # the ramped arc, checked again
         if final.limited:
             self._count("limited")
-        st = EXECUTING if decision.direction is not None or final.adv > 0 or final.rot != 0 else BLOCKED
+        guard = monitor(view, fp, final.adv, final.rot, params=self.p.monitor_params)
+        reason = decision.reason
+        if guard.zone:
+            self._count(f"monitor-{guard.zone}s")
+            reason = f"collision-monitor-{guard.zone}"
+        st = EXECUTING  # BLOCKED only once a recovery found nothing to do (recovery.py)
         self.state = st
-        return self._send(robot, st, final.adv, final.rot, decision, allowed.adv, distance, elapsed, decision.reason)
+        return self._send(robot, st, guard.adv, guard.rot, decision, allowed.adv, distance, elapsed, reason)
 
     def _free_space(self, robot: Robot, view: ScanView, pose: tuple[float, float, float], *, now: float,
                     limits: SafetyLimits) -> FreeSpace:
@@ -203,25 +233,50 @@ class Navigator:
         scan's beams."""
         snap = robot.local_map() if self.p.use_map else None
         if snap is None:
-            self.free_source = "scan"
+            self.free_source, self._in_map = "scan", None
             return view
         then = self.history.at(snap.t_s) or pose
         until = check_horizon_ms(snap, now_s=now, latency_s=limits.latency_s, max_adv=self.max_adv,
                                  deceleration=limits.deceleration)
         self.free_source = "map"
-        return MapView(snap, pose=pose_in_map(snap, then=then, now=pose), until_ms=until,
-                       unknown_free=self.p.unknown_free, obstacles=view.obstacle_points())
+        self._in_map = (snap, pose_in_map(snap, then=then, now=pose))
+        return MapView(snap, pose=self._in_map[1], until_ms=until, unknown_free=self.p.unknown_free,
+                       obstacles=view.obstacle_points())
 
-    @staticmethod
-    def _other_way(d: Decision, obs: Observation) -> Decision:
+    def _yield(self, adv: float, rot: float, *, now: float) -> Yield:
+        """The prediction's verdict on the wanted command among the local map's movers (none without a map)."""
+        if not self.p.yield_to_moving or self._in_map is None:
+            return GO
+        snap, pose = self._in_map
+        return predict_yield(snap.movers, pose=pose, adv=adv, rot=rot, footprint=self.p.footprint,
+                             age_s=max(0.0, now - snap.t_s), params=self.p.yield_params)
+
+    def _other_way(self, d: Decision, obs: Observation) -> Decision:
         """A turn in place the safety rule forbids on its side but allows on the other, towards a direction
-        behind the robot (or a spin with none): made the other way round."""
-        if d.adv >= 1.0 or d.rot == 0.0 or (d.direction is not None and abs(d.direction) < math.pi / 2):
+        behind the robot (or a spin with none): made the other way round; refused both ways, made as a tight
+        forward arc (CREEP_ADV). Once a way is taken it is kept while the
+        direction stays behind and that way stays allowed (else the robot would swing back and forth as the
+        direction passes behind it)."""
+        if d.adv >= 1.0 or d.rot == 0.0:
+            self._turn_sign = 0.0
             return d
         right, left = obs.can_turn_right, obs.can_turn_left
-        if (d.rot > 0 and not right and left) or (d.rot < 0 and not left and right):
+        if not (right or left):  # no turn in place either way: turn while creeping forward, if the rule allows it
+            return Decision(adv=min(CREEP_ADV, obs.max_adv), rot=math.copysign(obs.max_rot, d.rot),
+                            direction=d.direction, subgoal=d.subgoal, reason=f"{d.reason}/arc")
+        if d.direction is not None and abs(d.direction) < math.pi / 2:
+            self._turn_sign = 0.0
+            return d
+        allowed = {1.0: right, -1.0: left}
+        sign = math.copysign(1.0, d.rot)
+        if self._turn_sign and self._turn_sign != sign and allowed[self._turn_sign]:
             return Decision(adv=d.adv, rot=-d.rot, direction=d.direction, subgoal=d.subgoal,
                             reason=f"{d.reason}/other-way")
+        if not allowed[sign] and allowed[-sign]:
+            self._turn_sign = -sign
+            return Decision(adv=d.adv, rot=-d.rot, direction=d.direction, subgoal=d.subgoal,
+                            reason=f"{d.reason}/other-way")
+        self._turn_sign = sign
         return d
 
     def _arrive(self, robot: Robot, heading: float, can_rotate: bool, distance: float, elapsed: float,

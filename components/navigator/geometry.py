@@ -68,6 +68,7 @@ class ScanView:
         self.free_lo, self.free_hi = m.known_free(self.state, self.dist, self.near)
         #: (N,) obstacle distance per beam (hit, remembered), inf elsewhere
         self.obstacle = m.obstacle_range(self.state, self.dist)
+        self.unknown_free = unknown_free
         if unknown_free:
             self.free_lo = np.zeros(n)
             self.free_hi = np.where(np.isfinite(self.obstacle), self.obstacle, self.dist)
@@ -117,8 +118,9 @@ class ScanView:
     def obstacle_ranges(self, *, unknown_range: float = 0.0) -> np.ndarray:
         """(N,) mm per beam: its obstacle (hit, remembered), with ``unknown_range`` > 0 a virtual obstacle
         that far along every unknown beam (what a direction planner must steer away from; the safety
-        rule keeps the robot out of unknown space anyway); inf where there is none."""
-        if unknown_range > 0:
+        rule keeps the robot out of unknown space anyway; not with ``unknown_free``: unknown is free then); inf where
+        there is none."""
+        if unknown_range > 0 and not self.unknown_free:
             return np.where(self.state == UNKNOWN, np.minimum(self.obstacle, unknown_range), self.obstacle)
         return self.obstacle
 

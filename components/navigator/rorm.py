@@ -218,7 +218,8 @@ class Rorm:
         view = obs.view
         px, pz = view.obstacle_points(unknown_range=p.unknown_range)
         gx, gz = obs.target_base
-        hw = radius + p.tunnel_margin
+        # a sub-goal is reachable through a tunnel the robot passes with the relaxation's least clearance
+        hw = radius + max(p.tunnel_margin, p.min_clearance if p.relax else p.security_distance)
         goal_ok = tunnel_free(px, pz, gx, gz, half_width=hw)
         self._patience(obs)
         # the sub-goal: the paper's forget / inertia rules over R-ORM's choice

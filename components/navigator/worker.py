@@ -20,18 +20,28 @@ from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
 
 from .core import EXECUTING, Navigator, NavParams
+from .monitor import MonitorParams
+from .moving import YieldParams
+from .recovery import RecoveryParams
 from .rorm import Rorm, RormParams
 from .vfhstar import VfhParams, VfhStar
 
 ALGORITHMS = ("rorm", "vfhstar")
+#: the local map's cells lie up to a cell nearer than the beams' hits: R-ORM's relaxation keeps this beyond
+#: SafetyDistance so it never aims at a passage the safety rule refuses, mm
+MAP_SLACK = 60.0
 
 PARAMS = (
     Param("LaserProxy", "proxy", "laserrgbd", "the Laser component whose scan stream it follows"),
     Param("DifferentialRobotProxy", "proxy", "simulator", "the base it drives (and whose odometry it reads)"),
     Param("Algorithm", "str", "rorm", "the navigation core", choices=ALGORITHMS),
-    Param("FootprintWidth", "float", 500.0, "robot footprint across (X), mm", min=1),
-    Param("FootprintDepth", "float", 500.0, "robot footprint along (Z), mm", min=1),
-    Param("FootprintRadius", "float", 0.0, "a round robot's radius, mm (0: the width x depth rectangle)", min=0),
+    Param("InnerModelPath", "path", "", "the robot's InnerModel: its body (collide planes under RobotID) is the "
+          "footprint, its cameras' blind sectors are where the robot turns to look (empty: Footprint* keys, no look)"),
+    Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
+    Param("FootprintWidth", "float", 500.0, "robot footprint across (X), mm, without an InnerModel", min=1),
+    Param("FootprintDepth", "float", 500.0, "robot footprint along (Z), mm, without an InnerModel", min=1),
+    Param("FootprintRadius", "float", 0.0, "a round robot's radius, mm (0: the width x depth rectangle), without "
+          "an InnerModel", min=0),
     Param("SafetyDistance", "float", 100.0, "never stop closer than this to anything not known free, mm", min=0,
           max=2000),
     Param("MaxAdvance", "float", 500.0, "advance speed limit, mm/s", min=1, editable=True),
@@ -57,16 +67,33 @@ PARAMS = (
           "blind sectors); free: unknown space beyond the body counts as free, as the paper's navigator and nav2's "
           "track_unknown_space: false (obstacles still count; the risk: navigator README)",
           choices=("blocked", "free")),
+    Param("YieldHorizon", "int", 2000, "yielding: movers' and the robot's paths are predicted this far ahead, ms "
+          "(0: no yielding)", min=0, max=10000),
+    Param("YieldStop", "int", 1000, "yielding: a predicted conflict sooner than this stops the robot (later ones "
+          "slow it), ms", min=0),
+    Param("YieldPass", "float", 150.0, "yielding: the least gap kept from a mover's edge, mm", min=0),
+    Param("MonitorStop", "float", 60.0, "collision monitor: a current hit within this of the footprint, on the "
+          "side it moves to, stops it, mm (at most SafetyDistance; 0: off)", min=0),
+    Param("MonitorSlow", "float", 300.0, "collision monitor: a current hit within this ahead caps the advance at "
+          "MonitorSlowSpeed, mm (0: off)", min=0),
+    Param("MonitorSlowSpeed", "float", 150.0, "collision monitor: the advance allowed in the slow zone, mm/s",
+          min=0),
     Param("UnknownRange", "float", 800.0, "the algorithms steer away from unknown beams as from an obstacle this "
           "far, mm (the safety rule never lets the robot into unknown space)", min=0),
     # R-ORM
     Param("SecurityDistance", "float", 300.0, "R-ORM: ORM's security distance Ds, mm", min=1),
     Param("Relax", "bool", True, "R-ORM: relax the security distance in narrow passages (false: plain ORM)"),
-    Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm",
+    Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm (never "
+          "below SafetyDistance + 60: a passage the safety rule refuses is never aimed at)",
           min=0),
     Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
     Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
-    Param("Patience", "int", 4000, "R-ORM: not moved for this long, spin until a new sub-goal, ms (0: off)", min=0),
+    Param("Patience", "int", 4000, "not moved for this long with a target: look (turn a blind sector into view), "
+          "else back up, else BLOCKED, ms (0: off)", min=0),
+    Param("BackUpDistance", "float", 300.0, "recovery: back up at most this far over known-free space, mm (0: "
+          "never)", min=0, max=2000),
+    Param("BackUpSpeed", "float", 120.0, "recovery: backing-up speed, mm/s", min=10, max=500),
+    Param("BackUps", "int", 3, "recovery: at most this many back-ups per target", min=0),
     # VFH*
     Param("VfhSectors", "int", 72, "VFH*: sectors of the polar histogram", min=8, max=720),
     Param("VfhWindow", "float", 2000.0, "VFH*: obstacles within this count, mm", min=100),
@@ -93,17 +120,48 @@ def navigator_of(cfg: Config) -> Navigator:
             t_high=cfg["VfhHigh"], wide=cfg["VfhWide"], depth=cfg["VfhDepth"], step=cfg["VfhStep"],
             discount=cfg["VfhDiscount"], unknown_range=cfg["UnknownRange"]))
     else:
+        # the relaxation never aims at a passage the safety rule would refuse (it keeps SafetyDistance each side);
+        # the paper's patience spin is replaced by the navigator's recovery (recovery.py)
         algorithm = Rorm(RormParams(
-            security_distance=cfg["SecurityDistance"], relax=cfg["Relax"], min_clearance=cfg["MinClearance"],
+            security_distance=cfg["SecurityDistance"], relax=cfg["Relax"],
+            min_clearance=max(cfg["MinClearance"], cfg["SafetyDistance"] + MAP_SLACK),
             unknown_range=cfg["UnknownRange"], forget_subgoal=cfg["ForgetSubgoal"], inertia_ms=cfg["Inertia"],
-            patience_ms=cfg["Patience"]))
+            patience_ms=0.0))
+    footprint, blind = body_of(cfg)
     return Navigator(algorithm, NavParams(
-        footprint=footprint_of(cfg), safety_distance=cfg["SafetyDistance"], max_adv=cfg["MaxAdvance"],
+        footprint=footprint, safety_distance=cfg["SafetyDistance"], max_adv=cfg["MaxAdvance"],
         max_rot=cfg["MaxRotation"], acceleration=cfg["MaxAcceleration"], deceleration=cfg["MaxDeceleration"],
         rot_acceleration=cfg["MaxRotAcceleration"], base_deceleration=cfg["BaseDeceleration"],
         goal_tolerance=cfg["GoalTolerance"], timeout_s=cfg["Timeout"], period_s=max(cfg["Period"], 1) / 1000,
         transport_s=cfg["TransportLatency"] / 1000, use_map=local_map_of(cfg) != "",
-        unknown_free=cfg["UnknownSpace"] == "free"))
+        unknown_free=cfg["UnknownSpace"] == "free", yield_to_moving=cfg["YieldHorizon"] > 0,
+        yield_params=YieldParams(horizon_s=cfg["YieldHorizon"] / 1000, stop_s=cfg["YieldStop"] / 1000,
+                                 pass_mm=cfg["YieldPass"]),
+        monitor_params=MonitorParams(stop_mm=cfg["MonitorStop"], slow_mm=cfg["MonitorSlow"],
+                                     slow_adv=cfg["MonitorSlowSpeed"]),
+        recovery=RecoveryParams(patience_s=cfg["Patience"] / 1000, backup_mm=cfg["BackUpDistance"],
+                                backup_speed=cfg["BackUpSpeed"], backups=cfg["BackUps"], blind=blind)))
+
+
+def body_of(cfg: Config) -> tuple[Footprint, tuple[tuple[float, float], ...]]:
+    """The footprint (the InnerModel's body, the one description every component reads; else the Footprint* keys)
+    and the cameras' blind sectors (rad, base frame; none without an InnerModel), by the coverage model
+    (``lib/coverage.py``)."""
+    if not cfg["InnerModelPath"]:
+        return footprint_of(cfg), ()
+    from innermodel import InnerModelError
+    from rclaser.components.lib.coverage import camera_views, coverage
+    from rclaser.components.lib.robot_body import robot_body
+    from rclaser.components.lib.world.conf import robot_of
+
+    im, robot_id = robot_of(cfg)
+    try:
+        body = robot_body(im, robot_id)
+    except InnerModelError as exc:
+        raise cfg.error("InnerModelPath", str(exc)) from None
+    views = camera_views(im, robot_id)
+    sectors = coverage(views, body, azimuth_step_deg=2.0, range_step=50.0).blind_sectors if views else []
+    return body.footprint, tuple((math.radians(a), math.radians(b)) for a, b in sectors)
 
 
 def local_map_of(cfg: Config) -> str:
@@ -184,9 +242,12 @@ class NavigatorWorker(Worker):
 
     @classmethod
     def check(cls, cfg: Config) -> None:
-        """The hysteresis thresholds are ordered."""
+        """The hysteresis thresholds are ordered; the monitor's stop zone is within the safety distance."""
         if cfg["VfhLow"] > cfg["VfhHigh"]:
             raise cfg.error("VfhLow", f"{cfg['VfhLow']} is above VfhHigh = {cfg['VfhHigh']}")
+        if cfg["MonitorStop"] > cfg["SafetyDistance"]:
+            raise cfg.error("MonitorStop", f"{cfg['MonitorStop']} mm is beyond SafetyDistance = "
+                                           f"{cfg['SafetyDistance']} mm: the stop zone is at most the rule's margin")
 
     def start(self) -> None:
         """The robot on the bus, the core, the servants and the stream."""

@@ -1,0 +1,144 @@
+"""What the robot does when it has stood still too long with a target (pure; no clock, no bus), instead of
+spinning in place for nothing:
+
+1. **Look**: turn only when the scan holds unknown beams towards the goal *and* the goal's direction lies in a
+   blind sector of the robot's cameras (the coverage model's, from the InnerModel, fixed to the robot): the turn,
+   out of the sector by its nearer edge, brings that direction into a camera's view. Unknown for any other reason
+   (out of range, behind an obstacle) is not helped by turning.
+2. **Back up** a bounded distance straight back (nav2's BackUp), only over space known free: the footprint swept
+   backwards, grown by the safety distance, over the stopping distance.
+3. Else **BLOCKED**, reported; the algorithm keeps deciding every cycle and the robot goes on as soon as it can.
+
+Frames and units: the base frame (mm, rad; laser convention); speeds mm/s, rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rclaser.components.lib.footprint import Footprint
+from rclaser.components.lib.pose import Pose, wrap
+
+from .geometry import UNKNOWN, FreeSpace, ScanView
+from .safety import SafetyLimits, _swept_ok, stopping_distance
+
+#: moved less than this (mm, or rad) since the last check: "has not moved"
+STILL_MM, STILL_RAD = 50.0, 0.15
+#: unknown beams within this of the needed direction are the ones looked for, rad
+LOOK_HALF_RAD = 0.4
+
+
+@dataclass(frozen=True, kw_only=True)
+class RecoveryParams:
+    """patience_s: standing still this long with a target starts a recovery (0: never); backup_mm, backup_speed
+    mm/s: how far and how fast it backs up (0 mm: never); backups: at most this many per target; blind: the
+    cameras' blind sectors ((from, to) rad, base frame) where a turn brings unknown space into view; look_rot
+    rad/s."""
+
+    patience_s: float = 4.0
+    backup_mm: float = 300.0
+    backup_speed: float = 120.0
+    backups: int = 3
+    blind: tuple[tuple[float, float], ...] = ()
+    look_rot: float = 0.5
+
+
+def in_sectors(angle: float, sectors: tuple[tuple[float, float], ...]) -> bool:
+    """Does ``angle`` (rad) lie in one of ``sectors`` ((from, to) rad, counter-clockwise from ``from``)?"""
+    a = wrap(angle)
+    for lo, hi in sectors:
+        if (wrap(a - lo)) % (2 * math.pi) <= (hi - lo) % (2 * math.pi) + 1e-9:
+            return True
+    return False
+
+
+def back_clear(free: FreeSpace, footprint: Footprint, *, speed: float, limits: SafetyLimits) -> bool:
+    """May it back up straight at ``speed`` mm/s: the footprint swept backwards over its stopping distance (and
+    one step more), grown by the safety distance, known free."""
+    need = stopping_distance(speed, latency_s=limits.latency_s, deceleration=limits.deceleration) + limits.step
+    s = np.arange(limits.step, need + limits.step / 2, limits.step)
+    zeros = np.zeros_like(s)
+    return bool(_swept_ok(free, footprint, zeros, -s, zeros, margin=limits.safety_distance).all())
+
+
+class Recovery:
+    """The patience clock and the recovery in progress (``mode``: "", "look", "back-up", "blocked")."""
+
+    def __init__(self, params: RecoveryParams = RecoveryParams()) -> None:
+        self.p = params
+        self.reset()
+
+    def reset(self) -> None:
+        """A new target: the clock restarts, no recovery, no backups made."""
+        self.mode = ""
+        self.still_pose: Pose | None = None
+        self.still_since = 0.0
+        self.backup_from: Pose | None = None
+        self.backups = 0
+
+    def moved(self, pose: Pose, t_s: float) -> bool:
+        """Track the pose (odometry frame); True once it has stood still (within STILL_MM, STILL_RAD) for
+        patience_s. Moving ends a BLOCKED."""
+        if self.still_pose is None or math.hypot(pose[0] - self.still_pose[0], pose[1] - self.still_pose[1]) \
+                > STILL_MM or abs(wrap(pose[2] - self.still_pose[2])) > STILL_RAD:
+            self.still_pose, self.still_since = pose, t_s
+            if self.mode == "blocked":
+                self.mode = ""
+        return self.p.patience_s > 0 and t_s - self.still_since >= self.p.patience_s
+
+    def act(self, *, pose: Pose, t_s: float, view: ScanView, free: FreeSpace, footprint: Footprint,
+            limits: SafetyLimits, need: float | None, turn_ok: object) -> tuple[float, float, str] | None:
+        """This cycle's recovery command (adv, rot, reason) or None (no recovery: the algorithm drives). ``need``:
+        the direction (rad, base frame) the robot needs; ``turn_ok(rot)``: the safety rule's verdict on a turn."""
+        stuck = self.moved(pose, t_s)
+        if self.mode == "back-up":
+            assert self.backup_from is not None
+            gone = math.hypot(pose[0] - self.backup_from[0], pose[1] - self.backup_from[1])
+            if gone < self.p.backup_mm and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
+                return -self.p.backup_speed, 0.0, "backing-up"
+            self.mode, self.still_pose, self.still_since = "", pose, t_s  # done (or no longer clear): decide again
+            return None
+        if self.mode == "look":  # turn until the needed direction is out of the blind sectors, or the turn is refused
+            rot = self._look_rot(need)
+            if rot and turn_ok(rot):  # type: ignore[operator]
+                return 0.0, rot, "looking"
+            self.mode, self.still_pose, self.still_since = "", pose, t_s
+            return None
+        if not stuck and self.mode != "blocked":
+            return None
+        if self.mode == "blocked":
+            return None if not stuck else (0.0, 0.0, "blocked")
+        # stuck: look, else back up, else BLOCKED
+        if need is not None and self._unknown_towards(view, need):
+            rot = self._look_rot(need)
+            if rot and turn_ok(rot):  # type: ignore[operator]
+                self.mode = "look"
+                return 0.0, rot, "looking"
+        if self.p.backup_mm > 0 and self.backups < self.p.backups \
+                and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
+            self.mode, self.backup_from = "back-up", pose
+            self.backups += 1
+            return -self.p.backup_speed, 0.0, "backing-up"
+        self.mode = "blocked"
+        return 0.0, 0.0, "blocked"
+
+    def _look_rot(self, need: float | None) -> float:
+        """The turn (rad/s) that takes direction ``need`` (rad, base frame) out of the blind sector it lies in by
+        the nearer edge (a turn by +d moves a direction by -d in the base frame); 0 when it lies in none."""
+        if need is None:
+            return 0.0
+        for lo, hi in self.p.blind:
+            if in_sectors(need, ((lo, hi),)):
+                to_lo = wrap(need - lo) % (2 * math.pi)  # turning towards +X this much puts it at lo
+                to_hi = wrap(hi - need) % (2 * math.pi)
+                return self.p.look_rot if to_lo <= to_hi else -self.p.look_rot
+        return 0.0
+
+    @staticmethod
+    def _unknown_towards(view: ScanView, need: float) -> bool:
+        """Unknown beams within LOOK_HALF_RAD of the direction ``need``."""
+        d = np.abs((view.angle - need + math.pi) % (2 * math.pi) - math.pi)
+        return bool(((d <= LOOK_HALF_RAD) & (view.state == UNKNOWN)).any())
