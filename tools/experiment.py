@@ -38,13 +38,16 @@ DEPLOYMENT = REPO / "deploy" / "sim" / "robot.yaml"
 WANDER = REPO / "deploy" / "wander.yaml"
 NAV_CONF = REPO / "deploy" / "conf" / "sim-navigator.conf"
 LASER_INNERMODEL = REPO / "deploy" / "innermodel" / "robot3cams.xml"
+DEFAULT_ROBOT = REPO / "deploy" / "innermodel" / "sim_robot.xml"
 #: footprint edge distances are sampled this often, simulated s
 CLEARANCE_EVERY_S = 0.5
 
 
 def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, goals: int, nav_conf: str | None,
-          width: int = 160, height: int = 160, rate: float = 10.0) -> Lockstep:
-    """The lockstep robot of an experiment."""
+          width: int = 160, height: int = 160, rate: float = 10.0, robot: str | None = None,
+          unknown: str | None = None) -> Lockstep:
+    """The lockstep robot of an experiment. ``robot``: an InnerModel instead of the shipped robot's (its rgbd nodes
+    are the cameras, each its own camerargbd-sim); ``unknown``: the navigator's UnknownSpace."""
     period = max(1, int(round(1000 / rate)))
     comps: dict[str, dict] = {
         "simulator": {"Seed": seed, "PicturePath": "", "OdometryNoise": 0.01, "OdometryRotNoise": 0.01,
@@ -55,12 +58,17 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     if navigator in ("rorm", "vfhstar"):
         extra = {k: e.value for k, e in load_conf(nav_conf).entries.items()} if nav_conf else {}
         comps["navigator"] = {**extra, "Algorithm": navigator}
+        if unknown:
+            comps["navigator"]["UnknownSpace"] = unknown
         # goals where the robot fits with the navigator's own SafetyDistance to spare (--conf's, else the file's)
         safety = extra.get("SafetyDistance") or load_conf(NAV_CONF).entries["SafetyDistance"].value
         comps["mission"]["GoalClearance"] = float(safety)
     exclude: list[str] = []
     settings: dict[str, object] = {"World": world}
     deployment = WANDER if navigator == "wander" else DEPLOYMENT
+    if robot and sensor == "rgbd":
+        settings["InnerModelPath"] = str(Path(robot).resolve())
+        exclude = ["camera-*"]  # the robot's own cameras instead, below
     if sensor == "laser":
         exclude = ["camera-*"]
         settings["InnerModelPath"] = str(LASER_INNERMODEL)
@@ -68,6 +76,8 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     ls = Lockstep.from_deployment(deployment, folder=folder, settings=settings,
                                   camera_size=(width, height) if sensor == "rgbd" else None, components=comps,
                                   exclude=exclude)
+    if robot and sensor == "rgbd":
+        add_cameras(ls, robot, world=world, size=(width, height), period=period, seed=seed)
     if sensor == "laser":
         from rclaser.components.laser_sim.worker import LaserSim
 
@@ -76,7 +86,24 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
     return ls
 
 
-def resolved_settings(ls: Lockstep, *, world: World, sensor: str, nav_conf: str | None) -> dict[str, object]:
+def add_cameras(ls: Lockstep, robot: str, *, world: str, size: tuple[int, int], period: int, seed: int) -> None:
+    """One camerargbd-sim per rgbd node of InnerModel ``robot``, rendered at ``size`` every ``period`` ms, stepped
+    after the simulator (laserrgbd finds them by discovery: its RGBDProxies is camera-*)."""
+    from innermodel import InnerModel
+    from rclaser.components.camerargbd_sim.worker import CameraRGBDSim
+
+    resized = ls.resized_innermodel(robot, size)
+    after = "simulator"
+    for k, node in enumerate(InnerModel.load(resized).nodes_of_type("rgbd")):
+        name = f"camera-{node.id}"
+        ls.add(CameraRGBDSim, {"Name": name, "World": world, "CameraID": node.id, "InnerModelPath": resized,
+                               "Seed": seed + k + 1,
+                               "Period": period, "Noise": False, "PublishImage": False}, name=name, after=after)
+        after = name
+
+
+def resolved_settings(ls: Lockstep, *, world: World, sensor: str, nav_conf: str | None,
+                      robot: str | None = None) -> dict[str, object]:
     """What ran, read from the run's resolved configuration (each component's ``.conf`` as merged for it) and
     its world: the cameras (how many, their rendered size and rate), the goals' rules, the odometry's noise and
     localisation, the navigator's algorithm and SafetyDistance, the people."""
@@ -96,6 +123,8 @@ def resolved_settings(ls: Lockstep, *, world: World, sensor: str, nav_conf: str 
     out: dict[str, object] = {
         "cameras": len(cams), "camera_size": "/".join(sorted(sizes)) or None,
         "camera_hz": rates.pop() if len(rates) == 1 else sorted(rates) or None,
+        "robot": (robot or str(DEFAULT_ROBOT.relative_to(REPO))) if sensor == "rgbd"
+        else str(LASER_INNERMODEL.relative_to(REPO)),
         "odometry_noise": sim["OdometryNoise"], "odometry_rot_noise": sim["OdometryRotNoise"],
         "people": people.count if people else 0, "careless_people": people.careless if people else 0,
         "personal_distance_mm": people.personal_distance if people else None,
@@ -105,6 +134,7 @@ def resolved_settings(ls: Lockstep, *, world: World, sensor: str, nav_conf: str 
                    goal_clearance_mm=mission["GoalClearance"], localised_every_s=mission["LocaliseEvery"] / 1000.0)
     if nav is not None:
         out.update(algorithm=nav["Algorithm"], safety_distance_mm=nav["SafetyDistance"],
+                   unknown_space=nav["UnknownSpace"],
                    nav_conf=nav_conf or "deploy/conf/sim-navigator.conf")
     return out
 
@@ -133,13 +163,14 @@ def clearance_mm(scene: Scene, world_pose: tuple[float, float, float], people: n
 
 def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd", goals: int = 20,
         hours: float | None = None, seed: int = 0, nav_conf: str | None = None, out: str | None = None,
-        progress: bool = True) -> dict:
-    """Run one experiment; the figures as a dict."""
+        progress: bool = True, robot: str | None = None, unknown: str | None = None) -> dict:
+    """Run one experiment; the figures as a dict. robot: an InnerModel (default the shipped robot's); unknown:
+    the navigator's UnknownSpace (default its .conf's)."""
     w = load_world(world)
     scene = Scene(w)
     with tempfile.TemporaryDirectory(prefix="rc-experiment-") as tmp:
         ls = build(world=world, navigator=navigator, sensor=sensor, seed=seed, folder=Path(tmp),
-                   goals=0 if hours else goals, nav_conf=nav_conf)
+                   goals=0 if hours else goals, nav_conf=nav_conf, robot=robot, unknown=unknown)
         ls.start()
         sim = ls.runtime("simulator").worker.sim
         mission = ls.runtime("mission").worker if navigator != "wander" else None
@@ -168,7 +199,7 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
         traj = np.array(sim.trajectory)
         metres = float(np.sum(np.hypot(*np.diff(traj[:, :2], axis=0).T))) / 1000 if len(traj) > 1 else 0.0
         reached = [r for r in results if r.reached]
-        settings = resolved_settings(ls, world=w, sensor=sensor, nav_conf=nav_conf)
+        settings = resolved_settings(ls, world=w, sensor=sensor, nav_conf=nav_conf, robot=robot)
         d_g = float(settings.get("goal_tolerance_mm") or 0.0)
         out_dict = {
             "world": world, "navigator": navigator, "sensor": sensor, "seed": seed,
@@ -241,6 +272,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     group.add_argument("--hours", type=float, help="simulated hours to run instead")
     parser.add_argument("--seed", type=int, default=0, help="(default 0)")
     parser.add_argument("--conf", help="a navigator .conf over deploy/conf/sim-navigator.conf's keys")
+    parser.add_argument("--robot", metavar="INNERMODEL",
+                        help="the robot's InnerModel (default deploy/innermodel/sim_robot.xml): its body and its "
+                             "rgbd nodes, each a simulated camera (e.g. deploy/gualzru/sim_robot.xml)")
+    parser.add_argument("--unknown", choices=["blocked", "free"],
+                        help="the navigator's UnknownSpace (default its .conf's: blocked)")
     parser.add_argument("--out", help="write trajectory.png and goals.csv here")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -254,7 +290,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
     try:
         out = run(world=args.world, navigator=args.navigator, sensor=args.sensor, goals=args.goals,
-                  hours=args.hours, seed=args.seed, nav_conf=args.conf, out=args.out, progress=not args.quiet)
+                  hours=args.hours, seed=args.seed, nav_conf=args.conf, out=args.out, progress=not args.quiet,
+                  robot=args.robot, unknown=args.unknown)
     except (WorldError, ConfigError, DeploymentError, OSError, ValueError) as exc:
         print(f"rc-experiment: {exc}", file=sys.stderr)
         return 2

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from rclaser.components.lib.world.conf import world_of
+from rclaser.components.lib.world.conf import footprint_of, world_of
 from rclaser.components.lib.world.goals import GoalSampler
 from rclaser.components.runtime import (
     Arrival,
@@ -71,8 +71,9 @@ class Mission(Worker):
         Param("Timeout", "float", 60.0, "a goal not reached within this failed, s", min=1),
         Param("LocaliseEvery", "int", 1000, "correct the odometry from the ground truth this often, ms (0: never)",
               min=0),
-        Param("FootprintWidth", "float", 500.0, "robot footprint across, mm (goals where it fits)", min=1),
-        Param("FootprintDepth", "float", 500.0, "robot footprint along, mm", min=1),
+        Param("InnerModelPath", "path", required=True, help="the robot's InnerModel: its body is the footprint goals "
+              "are drawn for (the one description every component reads)"),
+        Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
         Param("GoalClearance", "float", 100.0, "the navigator's SafetyDistance: goals only where the footprint "
               "grown by it on each side fits and can get to, mm", min=0),
         Param("Seed", "int", 0, "goal seed"),
@@ -80,14 +81,15 @@ class Mission(Worker):
 
     @classmethod
     def check(cls, cfg: Config) -> None:
-        """The world loads."""
+        """The world and the robot's body load."""
         world_of(cfg)
+        footprint_of(cfg)
 
     def start(self) -> None:
         """The goal sampler, the proxies, the streams."""
         cfg = self.cfg
         self.world = world_of(cfg)
-        self.sampler = GoalSampler(self.world, footprint=(cfg["FootprintWidth"], cfg["FootprintDepth"]),
+        self.sampler = GoalSampler(self.world, footprint=footprint_of(cfg),
                                    seed=cfg["Seed"], clearance=cfg["GoalClearance"])
         self.nav = self.rt.proxy(TrajectoryRobot2DPrx, cfg["NavigatorProxy"])
         self.base = self.rt.proxy(DifferentialRobotPrx, cfg["DifferentialRobotProxy"])

@@ -193,9 +193,8 @@ class Navigator:
             r_adv, r_rot, why = rec
             self._count(why)
             guard = monitor(view, fp, r_adv, r_rot, params=self.p.monitor_params)
-            st = BLOCKED if why == "blocked" else EXECUTING
-            self.state = st
-            return self._send(robot, st, guard.adv, guard.rot, decision, 0.0, distance, elapsed,
+            self.state = EXECUTING
+            return self._send(robot, EXECUTING, guard.adv, guard.rot, decision, 0.0, distance, elapsed,
                               f"collision-monitor-{guard.zone}" if guard.zone else why)
         want_adv, want_rot = min(decision.adv, self.max_adv), max(-self.max_rot, min(self.max_rot, decision.rot))
         yielded = self._yield(want_adv, want_rot, now=now)
@@ -222,7 +221,10 @@ class Navigator:
         if guard.zone:
             self._count(f"monitor-{guard.zone}s")
             reason = f"collision-monitor-{guard.zone}"
-        st = EXECUTING  # BLOCKED only once a recovery found nothing to do (recovery.py)
+        st = EXECUTING
+        if self.recovery.mode == "blocked" and guard.adv == 0.0 and guard.rot == 0.0:
+            st, reason = BLOCKED, "blocked"  # a recovery found nothing to do, and the algorithm still cannot move
+            self._count("blocked")
         self.state = st
         return self._send(robot, st, guard.adv, guard.rot, decision, allowed.adv, distance, elapsed, reason)
 

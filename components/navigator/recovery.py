@@ -65,7 +65,8 @@ def back_clear(free: FreeSpace, footprint: Footprint, *, speed: float, limits: S
 
 
 class Recovery:
-    """The patience clock and the recovery in progress (``mode``: "", "look", "back-up", "blocked")."""
+    """The patience clock and the recovery in progress (``mode``: "", "look", "back-up", "blocked": nothing to do; the
+    navigator reports BLOCKED while the algorithm's commands stay refused)."""
 
     def __init__(self, params: RecoveryParams = RecoveryParams()) -> None:
         self.p = params
@@ -91,7 +92,8 @@ class Recovery:
 
     def act(self, *, pose: Pose, t_s: float, view: ScanView, free: FreeSpace, footprint: Footprint,
             limits: SafetyLimits, need: float | None, turn_ok: object) -> tuple[float, float, str] | None:
-        """This cycle's recovery command (adv, rot, reason) or None (no recovery: the algorithm drives). ``need``:
+        """This cycle's recovery command (adv, rot, reason) or None (no recovery, or BLOCKED: the algorithm drives,
+        ``mode`` says whether it is blocked). ``need``:
         the direction (rad, base frame) the robot needs; ``turn_ok(rot)``: the safety rule's verdict on a turn."""
         stuck = self.moved(pose, t_s)
         if self.mode == "back-up":
@@ -107,10 +109,8 @@ class Recovery:
                 return 0.0, rot, "looking"
             self.mode, self.still_pose, self.still_since = "", pose, t_s
             return None
-        if not stuck and self.mode != "blocked":
+        if not stuck or self.mode == "blocked":  # BLOCKED: the algorithm goes on deciding; any motion ends it
             return None
-        if self.mode == "blocked":
-            return None if not stuck else (0.0, 0.0, "blocked")
         # stuck: look, else back up, else BLOCKED
         if need is not None and self._unknown_towards(view, need):
             rot = self._look_rot(need)
@@ -123,7 +123,7 @@ class Recovery:
             self.backups += 1
             return -self.p.backup_speed, 0.0, "backing-up"
         self.mode = "blocked"
-        return 0.0, 0.0, "blocked"
+        return None
 
     def _look_rot(self, need: float | None) -> float:
         """The turn (rad/s) that takes direction ``need`` (rad, base frame) out of the blind sector it lies in by

@@ -98,15 +98,20 @@ class Lockstep:
         return ls
 
     def _resized_innermodel(self, dep: Deployment, conf: ConfFile, size: tuple[int, int | None]) -> str:
-        """A copy of the .conf's InnerModel with every rgbd node at ``size`` (focal scaled; height None: the node's
-        aspect ratio); its path."""
+        """A copy of the .conf's InnerModel with every rgbd node at ``size`` (``resized_innermodel``); its path."""
         source = (conf.folder_of("InnerModelPath") / conf.entries["InnerModelPath"].value).resolve()
+        try:
+            return self.resized_innermodel(source, size)
+        except InnerModelError as exc:
+            raise ConfigError(str(exc), path=str(dep.path), key="InnerModelPath") from None
+
+    def resized_innermodel(self, source: str | Path, size: tuple[int, int | None]) -> str:
+        """A copy of InnerModel ``source`` in the run's folder with every rgbd node at ``size`` (focal scaled to keep
+        each field of view; height None: the node's aspect ratio); its path. InnerModelError for a broken file."""
+        source = Path(source).resolve()
         target = self.folder / f"{source.stem}-{size[0]}x{size[1] or 'aspect'}.xml"
         if not target.exists():
-            try:
-                im = InnerModel.load(source)
-            except InnerModelError as exc:
-                raise ConfigError(str(exc), path=str(dep.path), key="InnerModelPath") from None
+            im = InnerModel.load(source)
             for node in im.nodes_of_type("rgbd"):
                 scale = size[0] / float(node.values["width"])
                 height = size[1] or int(round(float(node.values["height"]) * scale))
