@@ -48,7 +48,7 @@ CONF_COMMANDS = {
     "overlap-laserrgbd": "laserrgbd", "sim-camera-front": "camerargbd-sim", "sim-camera-left": "camerargbd-sim",
     "sim-camera-right": "camerargbd-sim", "sim-laserrgbd": "laserrgbd", "sim-mission": "mission",
     "sim-navigator": "navigator", "sim-ros2-bridge": "ros2-bridge", "sim-simulator": "simulator",
-    "sim-viewer": "sim-viewer", "sim-wander": "wander",
+    "sim-viewer": "sim-viewer", "sim-wander": "wander", "barn-navigator": "navigator",
 }
 INNERMODELS = sorted([*(SHARED / "data" / "innermodel").glob("*.xml"), *(REPO / "deploy" / "innermodel").glob("*.xml")])
 WORLDS = sorted(WORLDS_DIR.glob("*.yaml"))

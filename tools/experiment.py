@@ -45,9 +45,10 @@ CLEARANCE_EVERY_S = 0.5
 
 def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, goals: int, nav_conf: str | None,
           width: int = 160, height: int = 160, rate: float = 10.0, robot: str | None = None,
-          unknown: str | None = None) -> Lockstep:
+          unknown: str | None = None, overrides: dict[str, dict] | None = None) -> Lockstep:
     """The lockstep robot of an experiment. ``robot``: an InnerModel instead of the shipped robot's (its rgbd nodes
-    are the cameras, each its own camerargbd-sim); ``unknown``: the navigator's UnknownSpace."""
+    are the cameras, each its own camerargbd-sim); ``unknown``: the navigator's UnknownSpace; ``overrides``: more keys
+    per component (name or glob), over everything else (BARN's rules)."""
     period = max(1, int(round(1000 / rate)))
     comps: dict[str, dict] = {
         "simulator": {"Seed": seed, "PicturePath": "", "OdometryNoise": 0.01, "OdometryRotNoise": 0.01,
@@ -63,6 +64,8 @@ def build(*, world: str, navigator: str, sensor: str, seed: int, folder: Path, g
         # goals where the robot fits with the navigator's own SafetyDistance to spare (--conf's, else the file's)
         safety = extra.get("SafetyDistance") or load_conf(NAV_CONF).entries["SafetyDistance"].value
         comps["mission"]["GoalClearance"] = float(safety)
+    for name, values in (overrides or {}).items():
+        comps[name] = {**comps.get(name, {}), **values}
     exclude: list[str] = []
     settings: dict[str, object] = {"World": world}
     deployment = WANDER if navigator == "wander" else DEPLOYMENT
@@ -163,18 +166,21 @@ def clearance_mm(scene: Scene, world_pose: tuple[float, float, float], people: n
 
 def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd", goals: int = 20,
         hours: float | None = None, seed: int = 0, nav_conf: str | None = None, out: str | None = None,
-        progress: bool = True, robot: str | None = None, unknown: str | None = None) -> dict:
+        progress: bool = True, robot: str | None = None, unknown: str | None = None,
+        overrides: dict[str, dict] | None = None, limit_s: float | None = None) -> dict:
     """Run one experiment; the figures as a dict. robot: an InnerModel (default the shipped robot's); unknown:
-    the navigator's UnknownSpace (default its .conf's)."""
+    the navigator's UnknownSpace (default its .conf's); overrides: more keys per component; limit_s: the most
+    simulated time (default: t_out per goal and a margin)."""
     w = load_world(world)
     scene = Scene(w)
     with tempfile.TemporaryDirectory(prefix="rc-experiment-") as tmp:
         ls = build(world=world, navigator=navigator, sensor=sensor, seed=seed, folder=Path(tmp),
-                   goals=0 if hours else goals, nav_conf=nav_conf, robot=robot, unknown=unknown)
+                   goals=0 if hours else goals, nav_conf=nav_conf, robot=robot, unknown=unknown, overrides=overrides)
         ls.start()
         sim = ls.runtime("simulator").worker.sim
         mission = ls.runtime("mission").worker if navigator != "wander" else None
-        limit_s = hours * 3600 if hours else goals * 60.0 + 30.0  # goals: at most t_out each, and a margin
+        if limit_s is None:
+            limit_s = hours * 3600 if hours else goals * 60.0 + 30.0  # goals: at most t_out each, and a margin
         t0 = time.perf_counter()
         nod_sign, nods, min_clear = 0, 0, math.inf
         next_clear = 0.0
@@ -216,6 +222,8 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
                          for k in sorted({r.reason for r in results if not r.reached})},
             "sim_seconds": round(sim.time_s, 1), "wall_seconds": round(wall, 1),
             "settings": settings,
+            "goal_results": [{"index": r.index, "reached": r.reached, "reason": r.reason, "time_s": round(r.time_s, 2)}
+                             for r in results],
         }
         if out:
             folder = Path(out)
@@ -278,16 +286,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--unknown", choices=["blocked", "free"],
                         help="the navigator's UnknownSpace (default its .conf's: blocked)")
     parser.add_argument("--out", help="write trajectory.png and goals.csv here")
+    parser.add_argument("--jobs", type=int, default=1, help="barn:all: worlds run at a time (default 1)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    if args.world.startswith("barn:"):
-        print("rc-experiment: barn: worlds are not supported yet (BARN's rules and a Jackal-sized robot are "
-              "still to come; run `simulator --check barn:N` to inspect one)", file=sys.stderr)
-        return 2
     if (args.goals is not None and args.goals <= 0) or (args.hours is not None and args.hours <= 0):
         parser.error("--goals and --hours must be > 0")
     logging.basicConfig(level=logging.WARNING, stream=sys.stderr)
+    if args.world.startswith("barn:"):
+        return _barn(args)
     try:
         out = run(world=args.world, navigator=args.navigator, sensor=args.sensor, goals=args.goals,
                   hours=args.hours, seed=args.seed, nav_conf=args.conf, out=args.out, progress=not args.quiet,
@@ -303,6 +310,36 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{out['distance_m']} m in {out['sim_seconds']} simulated s ({out['wall_seconds']} wall s)")
     print(f"  mean time {out['mean_time_s']} s, path ratio {out['path_length_ratio']}, nodding "
           f"{out['nodding_per_m']}/m, min clearance {out['min_clearance_mm']} mm, failures {out['failures']}")
+    return 0
+
+
+def _barn(args: argparse.Namespace) -> int:
+    """barn:N, barn:PATH#N or barn:all, by BARN's rules (tools/experiment_barn.py)."""
+    from .experiment_barn import run_all, run_barn
+
+    if args.sensor != "rgbd" or args.navigator == "wander":
+        print("rc-experiment: BARN runs the cameras robot with rorm or vfhstar", file=sys.stderr)
+        return 2
+    try:
+        if args.world == "barn:all":
+            out = run_all(navigator=args.navigator, seed=args.seed, unknown=args.unknown, nav_conf=args.conf,
+                          jobs=args.jobs, progress=not args.quiet)
+        else:
+            out = run_barn(args.world, navigator=args.navigator, seed=args.seed, robot=args.robot,
+                           unknown=args.unknown, nav_conf=args.conf, out=args.out, progress=not args.quiet)
+    except (WorldError, ConfigError, DeploymentError, OSError, ValueError) as exc:
+        print(f"rc-experiment: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(out))
+    elif args.world == "barn:all":
+        print(f"barn:all, {out['navigator']}: {out['worlds']} worlds, success {out['success_rate']}, collisions "
+              f"{out['collision_rate']}, timeouts {out['timeout_rate']}, mean time {out['mean_time_s']} s, mean "
+              f"BARN score {out['mean_barn_score']} ({out['wall_seconds']} wall s)")
+    else:
+        what = "reached" if out["success"] else ("COLLISION" if out["collision"] else "TIMEOUT")
+        print(f"{out['world']}, {out['navigator']}: {what} in {out['time_s']} s (t_opt {out['t_opt_s']} s), BARN score "
+              f"{out['barn_score']}, {out['distance_m']} m, min clearance {out['min_clearance_mm']} mm")
     return 0
 
 

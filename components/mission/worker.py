@@ -76,6 +76,8 @@ class Mission(Worker):
         Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
         Param("GoalClearance", "float", 100.0, "the navigator's SafetyDistance: goals only where the footprint "
               "grown by it on each side fits and can get to, mm", min=0),
+        Param("WorldGoals", "bool", False, "give the world's own goals in order (BARN's single goal), then stop, "
+              "instead of drawing random ones"),
         Param("Seed", "int", 0, "goal seed"),
     )
 
@@ -89,8 +91,12 @@ class Mission(Worker):
         """The goal sampler, the proxies, the streams."""
         cfg = self.cfg
         self.world = world_of(cfg)
-        self.sampler = GoalSampler(self.world, footprint=footprint_of(cfg),
+        fp = footprint_of(cfg)
+        self.sampler = GoalSampler(self.world, footprint=fp,
                                    seed=cfg["Seed"], clearance=cfg["GoalClearance"])
+        self.fixed = list(self.world.goal_points(footprint=fp)) if cfg["WorldGoals"] else None
+        if self.fixed is not None and not self.fixed:
+            raise cfg.error("WorldGoals", f"the world {self.world.name} states no goals")
         self.nav = self.rt.proxy(TrajectoryRobot2DPrx, cfg["NavigatorProxy"])
         self.base = self.rt.proxy(DifferentialRobotPrx, cfg["DifferentialRobotProxy"])
         self.truth: m.TGroundTruth | None = None
@@ -147,13 +153,15 @@ class Mission(Worker):
                 self._go(cur)
             else:
                 return
-        if self.cfg["Goals"] and len(self.results) >= self.cfg["Goals"]:
+        if (self.cfg["Goals"] and len(self.results) >= self.cfg["Goals"]) or \
+                (self.fixed is not None and len(self.results) >= len(self.fixed)):
             self.done = True
             self._call("navigator", self.nav.stop)
             self.log.info("mission done: %d of %d goals reached", sum(r.reached for r in self.results),
                           len(self.results))
             return
-        goal = self.sampler.draw(float(t.robotX), float(t.robotZ), min_distance=self.cfg["MinGoalDistance"])
+        goal = self.fixed[len(self.results)] if self.fixed is not None else \
+            self.sampler.draw(float(t.robotX), float(t.robotZ), min_distance=self.cfg["MinGoalDistance"])
         if goal is None:
             self.rt.drop("no-goal", "no reachable goal far enough from the robot")
             return

@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 
 from rclaser.components.lib.footprint import Footprint
-from rclaser.components.lib.pose import Pose, wrap
+from rclaser.components.lib.pose import Pose, to_base, to_parent, wrap
 from rclaser.components.lib.robot import LocalMapSnapshot, Robot
 
 from .decision import Algorithm, Decision, Observation
@@ -19,6 +19,7 @@ from .geometry import FreeSpace, ScanView
 from .mapfree import MapView, PoseHistory, check_horizon_ms, pose_in_map
 from .monitor import MonitorParams, monitor
 from .moving import GO, Yield, YieldParams, predict_yield
+from .planner import Plan, PlanParams, plan
 from .recovery import Recovery, RecoveryParams
 from .safety import SafetyLimits, govern, ramp, turn_clear
 
@@ -28,6 +29,8 @@ IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED = "IDLE", "EXECUTING", "BLOCK
 ALIGNED_RAD = 0.1
 #: a turn in place refused both ways is tried as an arc at this advance, mm/s (the safety rule still decides)
 CREEP_ADV = 120.0
+#: a refused arc: the fractions of its rotation tried instead, in order (straighter towards the same side)
+ARC_FALLBACK = (0.6, 0.3, 0.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,7 +45,8 @@ class NavParams:
     scan's beams); unknown_free: unknown space beyond the body counts as free (``UnknownSpace = free``;
     obstacles still count); monitor_params: the collision monitor's zones (``monitor.py``: the last word
     on every command, by the current hits only); recovery: what it does when it stood still too long
-    (``recovery.py``: look, back up, BLOCKED)."""
+    (``recovery.py``: look, back up, BLOCKED); planner: the path over the local map whose carrot the algorithm
+    steers to (``planner.py``; None: the algorithm steers to the target itself)."""
 
     footprint: Footprint = field(default_factory=Footprint)
     safety_distance: float = 100.0
@@ -64,6 +68,7 @@ class NavParams:
     unknown_free: bool = False
     monitor_params: MonitorParams = field(default_factory=MonitorParams)
     recovery: RecoveryParams = field(default_factory=RecoveryParams)
+    planner: PlanParams | None = field(default_factory=PlanParams)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -97,6 +102,8 @@ class Navigator:
         self.history = PoseHistory()
         self.recovery = Recovery(params.recovery)
         self._turn_sign = 0.0  #: the way a turn towards a direction behind was taken (0: none)
+        self.plan: Plan | None = None  #: the last path over the local map (map frame)
+        self._planned = (-math.inf, None)  # (when, for which target)
         self.free_source = "none"  #: what the safety rule read last cycle: "map", "scan" or "none"
         self._in_map: tuple[LocalMapSnapshot, Pose] | None = None  #: the last map and the robot's pose in it
         self.last = Status(state=IDLE, adv=0.0, rot=0.0, decision=None, allowed_adv=0.0, distance=0.0, elapsed_s=0.0,
@@ -183,10 +190,11 @@ class Navigator:
         if distance <= self.p.goal_tolerance:
             can_rotate = turn_ok(self.max_rot) or turn_ok(-self.max_rot)
             return self._arrive(robot, state.pose[2], can_rotate, distance, elapsed, dt, free, limits)
-        obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=self.target,
+        aim = self._carrot(state.pose, now=now)
+        obs = Observation(t_s=now, pose=state.pose, adv=self.adv, rot=self.rot, view=view, target=aim,
                           footprint=fp, max_adv=self.max_adv, max_rot=self.max_rot, turn_ok=turn_ok)
         decision = self._other_way(self.algorithm.decide(obs), obs)
-        need = math.atan2(*obs.target_base)  # where the goal lies (what a look would bring into view)
+        need = math.atan2(*to_base(state.pose, *self.target))  # where the goal lies (what a look would bring into view)
         rec = self.recovery.act(pose=state.pose, t_s=now, view=view, free=free, footprint=fp, limits=limits, need=need,
                                 turn_ok=turn_ok)
         if rec is not None:  # stood still too long: look, back up, or BLOCKED (recovery.py)
@@ -206,6 +214,18 @@ class Navigator:
             self._count("slowed-for-moving")
             want_adv, want_rot = want_adv * yielded.scale, want_rot * yielded.scale
         allowed = govern(free, fp, want_adv, want_rot, limits=limits)
+        if want_adv >= 1.0 and want_rot != 0.0 and allowed.adv < 0.5 * want_adv:
+            # the wanted arc is refused (its corner would sweep into something): the straighter arcs towards the same
+            # side, the first the rule lets through at half the wanted speed, else the one it lets go fastest
+            fell_back = False
+            for f in ARC_FALLBACK:
+                other = govern(free, fp, want_adv, want_rot * f, limits=limits)
+                if other.adv > allowed.adv:
+                    allowed, fell_back = other, True
+                if allowed.adv >= 0.5 * want_adv:
+                    break
+            if fell_back:
+                self._count("arc-fallbacks")
         adv = ramp(self.adv, allowed.adv, dt=dt, accel=self.p.acceleration, decel=self.p.deceleration)
         rot = ramp(self.rot, allowed.rot, dt=dt, accel=self.p.rot_acceleration, decel=self.p.rot_acceleration)
         if allowed.adv < adv - 1e-6:  # the rule needs a harder brake than the ramp: brake (the base limits it)
@@ -238,12 +258,36 @@ class Navigator:
             self.free_source, self._in_map = "scan", None
             return view
         then = self.history.at(snap.t_s) or pose
-        until = check_horizon_ms(snap, now_s=now, latency_s=limits.latency_s, max_adv=self.max_adv,
+        reachable = min(self.max_adv, abs(self.adv) + self.p.acceleration * self.p.period_s)  # by the next cycle
+        until = check_horizon_ms(snap, now_s=now, latency_s=limits.latency_s, max_adv=reachable,
                                  deceleration=limits.deceleration)
         self.free_source = "map"
         self._in_map = (snap, pose_in_map(snap, then=then, now=pose))
         return MapView(snap, pose=self._in_map[1], until_ms=until, unknown_free=self.p.unknown_free,
                        obstacles=view.obstacle_points())
+
+    def _carrot(self, pose: Pose, *, now: float) -> tuple[float, float]:
+        """What the algorithm steers to (steering frame): the carrot of a path over the local map to the target
+        (replanned every ``every_s`` and for a new target), else the target itself."""
+        assert self.target is not None
+        pp = self.p.planner
+        if pp is None or self._in_map is None:
+            self.plan = None
+            return self.target
+        snap, in_map = self._in_map
+        if now - self._planned[0] >= pp.every_s or self._planned[1] != self.target or self.plan is None:
+            tx, tz = to_base(pose, self.target[0], self.target[1])  # the target in the base frame, then the map's
+            mx, mz = to_parent(in_map, float(tx), float(tz))
+            self.plan = plan(snap, start=(in_map[0], in_map[1]), target=(float(mx), float(mz)), params=pp)
+            self._planned = (now, self.target)
+            self._count("plans")
+        if self.plan is None:
+            return self.target
+        if self.plan.to_target and self.plan.carrot == tuple(self.plan.path[-1]):
+            return self.target  # the carrot is the target itself
+        bx, bz = to_base(in_map, *self.plan.carrot)
+        ox, oz = to_parent(pose, float(bx), float(bz))
+        return float(ox), float(oz)
 
     def _yield(self, adv: float, rot: float, *, now: float) -> Yield:
         """The prediction's verdict on the wanted command among the local map's movers (none without a map)."""

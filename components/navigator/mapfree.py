@@ -102,7 +102,7 @@ class MapView:
 def check_horizon_ms(snap: LocalMapSnapshot, *, now_s: float, latency_s: float, max_adv: float,
                      deceleration: float) -> float:
     """How long after the map was stated the safety rule's check is for, ms: the map's age, the latency and the
-    time to stop from ``max_adv`` mm/s at ``deceleration`` mm/s^2 (a column must stay free until the robot could
-    have stopped in it)."""
+    time to stop from ``max_adv`` mm/s (the fastest the robot can be going by the next cycle) at ``deceleration``
+    mm/s^2 (a column must stay free until the robot could have stopped in it)."""
     return 1000.0 * (max(0.0, now_s - snap.t_s) + latency_s + max_adv / max(deceleration, 1.0))
 

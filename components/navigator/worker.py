@@ -19,17 +19,17 @@ from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
 
+from . import planner
 from .core import EXECUTING, Navigator, NavParams
 from .monitor import MonitorParams
 from .moving import YieldParams
+from .planner import PlanParams
 from .recovery import RecoveryParams
 from .rorm import Rorm, RormParams
 from .vfhstar import VfhParams, VfhStar
 
 ALGORITHMS = ("rorm", "vfhstar")
-#: the local map's cells lie up to a cell nearer than the beams' hits: R-ORM's relaxation keeps this beyond
-#: SafetyDistance so it never aims at a passage the safety rule refuses, mm
-MAP_SLACK = 60.0
+
 
 PARAMS = (
     Param("LaserProxy", "proxy", "laserrgbd", "the Laser component whose scan stream it follows"),
@@ -78,14 +78,19 @@ PARAMS = (
           "MonitorSlowSpeed, mm (0: off)", min=0),
     Param("MonitorSlowSpeed", "float", 150.0, "collision monitor: the advance allowed in the slow zone, mm/s",
           min=0),
+    Param("PlanLookahead", "float", 1200.0, "the algorithm steers to the point this far along the cheapest path over "
+          "the local map to the target, mm (0: to the target itself, purely reactive)", min=0),
+    Param("PlanEvery", "int", 500, "the path over the local map is replanned this often, ms", min=100),
     Param("UnknownRange", "float", 800.0, "the algorithms steer away from unknown beams as from an obstacle this "
           "far, mm (the safety rule never lets the robot into unknown space)", min=0),
     # R-ORM
     Param("SecurityDistance", "float", 300.0, "R-ORM: ORM's security distance Ds, mm", min=1),
     Param("Relax", "bool", True, "R-ORM: relax the security distance in narrow passages (false: plain ORM)"),
     Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm (never "
-          "below SafetyDistance + 60: a passage the safety rule refuses is never aimed at)",
+          "below SafetyDistance + MapSlack: a passage the safety rule refuses is never aimed at)",
           min=0),
+    Param("MapSlack", "float", 60.0, "R-ORM: kept beyond SafetyDistance in passages, mm: the local map's cells lie "
+          "up to a cell nearer than the beams' hits (its LocalMapResolution plus a little)", min=0),
     Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
     Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
     Param("Patience", "int", 4000, "not moved for this long with a target: look (turn a blind sector into view), "
@@ -124,7 +129,7 @@ def navigator_of(cfg: Config) -> Navigator:
         # the paper's patience spin is replaced by the navigator's recovery (recovery.py)
         algorithm = Rorm(RormParams(
             security_distance=cfg["SecurityDistance"], relax=cfg["Relax"],
-            min_clearance=max(cfg["MinClearance"], cfg["SafetyDistance"] + MAP_SLACK),
+            min_clearance=max(cfg["MinClearance"], cfg["SafetyDistance"] + cfg["MapSlack"]),
             unknown_range=cfg["UnknownRange"], forget_subgoal=cfg["ForgetSubgoal"], inertia_ms=cfg["Inertia"],
             patience_ms=0.0))
     footprint, blind = body_of(cfg)
@@ -140,7 +145,11 @@ def navigator_of(cfg: Config) -> Navigator:
         monitor_params=MonitorParams(stop_mm=cfg["MonitorStop"], slow_mm=cfg["MonitorSlow"],
                                      slow_adv=cfg["MonitorSlowSpeed"]),
         recovery=RecoveryParams(patience_s=cfg["Patience"] / 1000, backup_mm=cfg["BackUpDistance"],
-                                backup_speed=cfg["BackUpSpeed"], backups=cfg["BackUps"], blind=blind)))
+                                backup_speed=cfg["BackUpSpeed"], backups=cfg["BackUps"], blind=blind),
+        planner=PlanParams(half_width=footprint.half_width, sweep_radius=footprint.sweep_radius,
+                           safety_mm=cfg["SafetyDistance"],
+                           lookahead=cfg["PlanLookahead"], every_s=cfg["PlanEvery"] / 1000)
+        if cfg["PlanLookahead"] > 0 and local_map_of(cfg) else None))
 
 
 def body_of(cfg: Config) -> tuple[Footprint, tuple[tuple[float, float], ...]]:
@@ -256,6 +265,7 @@ class NavigatorWorker(Worker):
                               max_scan_age_s=cfg["MaxScanAge"] / 1000, corrected=cfg["CorrectedPose"],
                               local_map=local_map_of(cfg), max_map_age_s=cfg["MaxMapAge"] / 1000)
         self.nav = navigator_of(cfg)
+        planner.warm_up()
         self.trajectory, self.control = TrajectoryServant(self), ControlServant(self)
         self.pub = self.rt.publisher(NAVIGATION_CONTROL, "pushNavState")
         self.planning_ms = 0.0
