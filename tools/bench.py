@@ -138,9 +138,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-shm", action="store_true", help="latency: disable Zenoh shared memory")
     parser.add_argument("--port", type=int, default=17461, help="latency: loopback TCP port")
     parser.add_argument("--trials", type=int, default=5, help="calibrate: perturbed trials of the automatic steps")
-    parser.add_argument("--against", metavar="CHECKOUT", help="live: alternate with another checkout's laserrgbd "
-                        "(its .venv), e.g. the commit before a change; prints both and their CPU ratio")
-    parser.add_argument("--rounds", type=int, default=2, help="live --against: rounds of (this, other)")
+    parser.add_argument("--against", metavar="CHECKOUT", help="live / navigator: alternate with another checkout's "
+                        "laserrgbd / navigator (its .venv), e.g. the commit before a change; prints both (and their "
+                        "ratio)")
+    parser.add_argument("--rounds", type=int, default=2, help="live / navigator --against: rounds of (this, other)")
     args = parser.parse_args(argv)
     out: dict = {}
     if args.what in ("all", "codec"):
@@ -168,9 +169,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         out["live"] = bench_live(seconds=args.seconds or 30.0, decimation=args.decimation, rate=args.rate)
     if args.what == "navigator":
+        from pathlib import Path
+
         from .bench_navigator import bench_navigator
 
-        out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)))
+        out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)), rounds=args.rounds,
+                                           against=Path(args.against).resolve() if args.against else None)
     if args.what == "depth-codecs":
         from .bench_codecs import bench_codecs
 
