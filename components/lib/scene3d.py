@@ -54,6 +54,8 @@ OBSTACLE_COLOUR: RGB = (215, 175, 110)
 KIND_COLOURS: dict[str, RGB] = {"wall": ARENA_WALL_COLOUR, "table_top": (165, 110, 60), "table_leg": (165, 110, 60),
                                 "pit": (5, 5, 5)}
 TARGET_COLOUR: RGB = (40, 200, 60)
+#: the target of a navigator that reports BLOCKED (a recovery found nothing to do)
+BLOCKED_COLOUR: RGB = (230, 120, 20)
 SUBGOAL_COLOUR: RGB = (250, 210, 40)
 DIRECTION_COLOUR: RGB = (0, 200, 230)
 #: Beam ends are drawn this high (mm) so they sit on the floor, above its grid.
@@ -317,9 +319,9 @@ class RobotScene:
 
 
 class NavMarkers:
-    """A navigator's target (green disc), sub-goal (yellow disc) and chosen direction (a cyan line from the
-    robot, 1 m), from its ``TNavStatus``; targets are drawn in the world frame (the navigator's corrected
-    odometry frame is the world's once a localiser corrects it, as the mission does)."""
+    """A navigator's target (green disc; orange while it reports BLOCKED), sub-goal (yellow disc) and chosen
+    direction (a cyan line from the robot, 1 m), from its ``TNavStatus``; targets are drawn in the world frame (the
+    navigator's corrected odometry frame is the world's once a localiser corrects it, as the mission does)."""
 
     def __init__(self, scene: viser.SceneApi, *, name: str = "/nav") -> None:
         self.scene, self.name = scene, name
@@ -330,8 +332,9 @@ class NavMarkers:
 
     def show(self, status: m.TNavStatus, robot_pose: tuple[float, float, float]) -> None:
         """Draw (or remove) each marker of ``status``, the direction from the robot's true pose (mm, rad)."""
+        blocked = status.nav.state == m.NavStateName.BLOCKED
         for part, has, x, z, colour, r in (("target", status.hasTarget, status.targetX, status.targetZ,
-                                            TARGET_COLOUR, 150.0),
+                                            BLOCKED_COLOUR if blocked else TARGET_COLOUR, 150.0),
                                            ("subgoal", status.hasSubgoal, status.subgoalX, status.subgoalZ,
                                             SUBGOAL_COLOUR, 100.0)):
             if has:
@@ -381,7 +384,8 @@ def legend_entries(cameras: Sequence[str] = ()) -> list[tuple[RGB, str, str]]:
             (OCCUPIED_RGBA[:3], "map: occupied", "something at some height (clear: unknown)"),
             (HOLE_RGBA[:3], "map: hole", "the floor drops"),
             (TARGET_COLOUR, "target", "the navigator's goal"),
-            (SUBGOAL_COLOUR, "sub-goal", "where R-ORM steers meanwhile"),
+            (BLOCKED_COLOUR, "target, blocked", "the navigator reports BLOCKED: nothing it may do gets it closer"),
+            (SUBGOAL_COLOUR, "sub-goal", "where it steers meanwhile: R-ORM's sub-goal or the path's carrot"),
             (DIRECTION_COLOUR, "direction", "the direction chosen, 1 m")]
     return out
 

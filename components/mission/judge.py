@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from enum import StrEnum
 
+from rclaser.interfaces.messages import NavStateName
+
 
 class Verdict(StrEnum):
     """What becomes of the current goal: finished (``reached`` or one of the failures), sent again, or pending."""
@@ -35,8 +37,8 @@ def judge(*, distance_mm: float, elapsed_s: float, tolerance_mm: float, timeout_
         return Verdict.COLLISION
     if elapsed_s > timeout_s:
         return Verdict.TIMEOUT
-    if nav_state == "FAILED":
+    if nav_state == NavStateName.FAILED:
         return Verdict.NAVIGATOR_FAILED
-    if nav_state == "REACHED":
+    if nav_state == NavStateName.REACHED:
         return Verdict.RESEND
     return Verdict.PENDING

@@ -170,7 +170,7 @@ class Mission(Worker):
         self._go(self.current)
 
     def _go(self, goal: GoalOutcome) -> None:
-        self.nav_state = "EXECUTING"
+        self.nav_state = m.NavStateName.EXECUTING
         if self._call("navigator", self.nav.go, m.TargetPose(x=goal.x, z=goal.z)):
             self.log.info("goal %d: (%.0f, %.0f)", goal.index, goal.x, goal.z)
 

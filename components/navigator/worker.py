@@ -318,7 +318,7 @@ class NavigatorWorker(Worker):
         """The pushNavState message of the last cycle."""
         nav, s = self.nav, self.nav.last
         d = s.decision
-        target, sub = nav.target, d.subgoal if d is not None else None
+        target, sub = nav.target, d.subgoal if d is not None and d.subgoal is not None else s.carrot
         return m.TNavStatus(nav=self.nav_state(), algorithm=self.cfg["Algorithm"], hasTarget=target is not None,
                             targetX=target[0] if target else 0.0, targetZ=target[1] if target else 0.0,
                             hasSubgoal=sub is not None, subgoalX=sub[0] if sub else 0.0,

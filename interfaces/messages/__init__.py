@@ -34,7 +34,7 @@ from .laser import (
 from .localmap import TLocalMap
 from .rclaser import TCollision, TGroundTruth, TMaxSpeed, TNavStatus
 from .registry import REGISTRY, message
-from .trajectory import NavigationParameterMap, NavState, TargetPose, TFloatResult, TGoReferenced
+from .trajectory import NavigationParameterMap, NavState, NavStateName, TargetPose, TFloatResult, TGoReferenced
 
 #: the wire modules in the order the wire tables list them
 MODULE_ORDER = ("RoboCompCommon", "RoboCompLaser", "RoboCompGenericBase", "RoboCompDifferentialRobot",
@@ -46,7 +46,7 @@ ALL_MESSAGES: tuple[type, ...] = tuple(sorted(REGISTRY.values(),
 
 __all__ = [
     "ALL_MESSAGES", "COMPACT_MAX_MM", "MAX_DEPTH_PIXELS", "MAX_DEPTH_SIDE", "REGISTRY", "BeamState", "Empty",
-    "LaserConfData", "NavState", "NavigationParameterMap", "TBasePose", "TBaseState", "TCameraRequest",
+    "LaserConfData", "NavState", "NavStateName", "NavigationParameterMap", "TBasePose", "TBaseState", "TCameraRequest",
     "TCollision", "TComponentState", "TDepth", "TEmergencyStop", "TFloatResult", "TGoReferenced",
     "TGroundTruth", "TImage", "TLaserAndBState", "TLaserData", "TLaserDataCompact", "TLocalMap", "TMaxSpeed",
     "TMotorGoalPosition", "TMotorStateMap", "TNavStatus", "TParameterList", "TPeriod", "TPoints", "TRGBD",

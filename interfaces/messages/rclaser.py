@@ -88,10 +88,11 @@ class TMaxSpeed:
 class TNavStatus:
     """pushNavState, once per navigator cycle: the RoboComp NavState, the algorithm, the target
     (targetX/Z mm, odometry frame; hasTarget), the sub-goal it steers to (subgoalX/Z mm, odometry
-    frame; hasSubgoal), the chosen direction (rad, base frame, 0 ahead, + towards +X), the speeds it
-    wanted (wantedAdv mm/s, wantedRot rad/s) and the speed the safety rule allowed (allowedAdv
-    mm/s), and why it did what it did (reason: e.g. 'goal-reachable', 'subgoal', 'patience-spin',
-    'no-scan', 'blocked')."""
+    frame; hasSubgoal: R-ORM's, else the carrot of the path over the local map), the chosen direction
+    (rad, base frame, 0 ahead, + towards +X), the speeds it wanted (wantedAdv mm/s, wantedRot rad/s) and
+    the speed the safety rule allowed (allowedAdv mm/s), and why it did what it did (reason: e.g.
+    'goal-reachable', 'subgoal', 'yield-to-moving', 'backing-up', 'collision-monitor-stop', 'no-scan',
+    'blocked')."""
 
     MAX_BYTES = 64 * 1024  #: a subscriber's default cap, bytes
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 from ..fields import (
@@ -12,6 +13,19 @@ from ..fields import (
     StringList,
 )
 from .registry import message
+
+
+class NavStateName(enum.StrEnum):
+    """``NavState.state``'s values, RoboComp's, the one list the navigator, the mission and the viewer read: IDLE (no
+    target yet), EXECUTING (driving to one, or yielding, or recovering), BLOCKED (standing still, a recovery found
+    nothing to do: it goes on as soon as it can), REACHED, FAILED (its timeout), STOPPED (``stop()``)."""
+
+    IDLE = "IDLE"
+    EXECUTING = "EXECUTING"
+    BLOCKED = "BLOCKED"
+    REACHED = "REACHED"
+    FAILED = "FAILED"
+    STOPPED = "STOPPED"
 
 
 @message("RoboCompTrajectoryRobot2D")
@@ -34,7 +48,7 @@ class TargetPose:
 class NavState:
     """RoboComp's NavState, verbatim: the robot's pose (x, z mm, ang rad, odometry frame), its
     commanded speeds (advV mm/s, rotV rad/s), distanceToTarget mm, elapsedTime, estimatedTime and
-    planningTime ms, and state (IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED)."""
+    planningTime ms, and state (``NavStateName``: IDLE, EXECUTING, BLOCKED, REACHED, FAILED, STOPPED)."""
 
     x: Float32 = 0.0
     z: Float32 = 0.0
