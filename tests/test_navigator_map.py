@@ -311,3 +311,24 @@ def test_stuck_before_a_blind_sector_it_turns_to_look_only_where_a_camera_would_
     assert "looking" not in reasons and reasons[-1] == "blocked"
     assert in_sectors(math.radians(170), ((math.radians(150), math.radians(-148)),))
     assert not in_sectors(0.0, ((math.radians(150), math.radians(-148)),))
+
+
+def test_swinging_between_two_refused_turns_is_no_progress_but_a_long_turn_is():
+    """The patience clock: a robot swinging on the spot between -0.7 and -2.0 rad (each turn refused at its end:
+    what kept a robot in a table's corner for five goals) is stuck after patience_s; one turning steadily on the
+    spot (a half turn takes longer than patience_s) is making progress until it has spun a whole turn."""
+    from rclaser.components.navigator.recovery import Recovery
+
+    swing = Recovery(RecoveryParams(patience_s=4.0))
+    stuck_at = None
+    for k in range(100):  # 10 s at 10 Hz, a triangle wave of period 3.2 s
+        t = k * 0.1
+        phase = (t % 3.2) / 1.6
+        heading = -0.7 - 1.3 * (phase if phase <= 1 else 2 - phase)
+        if swing.moved((-1544.0, -384.0, heading), t) and stuck_at is None:
+            stuck_at = t
+    assert stuck_at is not None and 4.0 <= stuck_at <= 6.0, stuck_at
+    steady = Recovery(RecoveryParams(patience_s=4.0))
+    spins = [steady.moved((0.0, 0.0, 0.4 * k * 0.1), k * 0.1) for k in range(250)]  # 0.4 rad/s for 25 s
+    first = spins.index(True) * 0.1
+    assert 2 * math.pi / 0.4 <= first <= 2 * math.pi / 0.4 + 4.5, first  # a whole turn, then patience_s

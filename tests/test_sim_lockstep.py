@@ -56,6 +56,24 @@ def test_driving_into_a_wall_is_one_collision_and_the_robot_stops_at_it():
     assert sim.base.odometry[1] == pytest.approx(sim.base.pose[1], abs=1e-6)  # the bumped steps are not odometry
 
 
+def test_a_collision_is_counted_by_what_was_hit():
+    """Under a table (top at 740 mm, legs 50 mm) the robot meets the top; beside it, a leg; the arena's edge
+    is a wall of its own kind."""
+    table = {"type": "table", "x": 0, "z": 1200, "width": 1600, "depth": 800, "top_height": 740, "leg": 50}
+    world = open_world([table])
+    assert world.touched(0.0, 600.0, 0.0) == ["table_top"]
+    assert world.touched(-775.0, 1000.0, 0.0) == ["table_leg", "table_top"]
+    assert world.touched(0.0, -2800.0, 0.0) == ["arena_wall"] and world.touched(0.0, 0.0, 0.0) == []
+    sim = Simulation(world)
+    events = []
+    for k in range(300):  # 3 s at 500 mm/s into the table's front edge, 550 mm from the robot's front
+        if k % 10 == 0:
+            sim.command(500.0, 0.0)
+        events += sim.step(0.01)
+    assert [e.what for e in events] == ["obstacle: table_top"]
+    assert sim.counters.collisions == 1 and sim.counters.collisions_by == {"table_top": 1}
+
+
 def test_passing_close_by_is_not_a_collision():
     # the robot (500 wide) drives along a box whose side is 10 mm from its flank
     sim = Simulation(open_world([{"type": "box", "x": 510, "z": 1000, "width": 20, "depth": 1500, "height": 800}]))

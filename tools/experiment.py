@@ -211,6 +211,7 @@ def run(*, world: str = "arena5x5", navigator: str = "rorm", sensor: str = "rgbd
             "world": world, "navigator": navigator, "sensor": sensor, "seed": seed,
             "goals": len(results), "reached": len(reached), "failed": len(results) - len(reached),
             "collisions": sim.counters.collisions, "people_bumps": sim.counters.person_contacts,
+            "collisions_by": dict(sorted(sim.counters.collisions_by.items())),
             "success_rate": round(len(reached) / len(results), 4) if results else None,
             "mean_time_s": round(float(np.mean([r.time_s for r in reached])), 2) if reached else None,
             "path_length_ratio": round(float(np.mean([path_ratio(r.path_mm, r.straight_mm, tolerance_mm=d_g)
@@ -306,7 +307,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(json.dumps(out))
         return 0
     print(f"{out['world']}, {out['navigator']} on {out['sensor']}: {out['reached']}/{out['goals']} goals reached "
-          f"({out['success_rate']}), {out['collisions']} at-fault collisions, {out['people_bumps']} people bumps, "
+          f"({out['success_rate']}), {out['collisions']} at-fault collisions"
+          f"{' ' + str(out['collisions_by']) if out['collisions_by'] else ''}, "
+          f"{out['people_bumps']} people bumps, "
           f"{out['distance_m']} m in {out['sim_seconds']} simulated s ({out['wall_seconds']} wall s)")
     print(f"  mean time {out['mean_time_s']} s, path ratio {out['path_length_ratio']}, nodding "
           f"{out['nodding_per_m']}/m, min clearance {out['min_clearance_mm']} mm, failures {out['failures']}")

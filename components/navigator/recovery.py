@@ -77,18 +77,33 @@ class Recovery:
         self.mode = ""
         self.still_pose: Pose | None = None
         self.still_since = 0.0
+        self.heading, self.last_heading = 0.0, 0.0  # rad turned since the still pose (unwrapped), the last heading
+        self.swing = (0.0, 0.0)  # the least and most of ``heading`` so far, rad
         self.backup_from: Pose | None = None
         self.backups = 0
 
     def moved(self, pose: Pose, t_s: float) -> bool:
-        """Track the pose (odometry frame); True once it has stood still (within STILL_MM, STILL_RAD) for
-        patience_s. Moving ends a BLOCKED."""
+        """Track the pose (odometry frame); True once it has made no progress for patience_s. Progress: moving more
+        than STILL_MM from where the clock started, or turning STILL_RAD beyond any heading reached since then
+        (so swinging back and forth between two refused turns, or spinning a full turn on the spot, is not
+        progress). Progress ends a BLOCKED."""
         if self.still_pose is None or math.hypot(pose[0] - self.still_pose[0], pose[1] - self.still_pose[1]) \
-                > STILL_MM or abs(wrap(pose[2] - self.still_pose[2])) > STILL_RAD:
-            self.still_pose, self.still_since = pose, t_s
-            if self.mode == "blocked":
-                self.mode = ""
+                > STILL_MM:
+            self.still_pose, self.heading, self.last_heading, self.swing = pose, 0.0, pose[2], (0.0, 0.0)
+            self._progress(t_s)
+        else:
+            self.heading += wrap(pose[2] - self.last_heading)
+            self.last_heading = pose[2]
+            lo, hi = self.swing
+            if hi - lo < 2 * math.pi and (self.heading > hi + STILL_RAD or self.heading < lo - STILL_RAD):
+                self.swing = (min(lo, self.heading), max(hi, self.heading))
+                self._progress(t_s)
         return self.p.patience_s > 0 and t_s - self.still_since >= self.p.patience_s
+
+    def _progress(self, t_s: float) -> None:
+        self.still_since = t_s
+        if self.mode == "blocked":
+            self.mode = ""
 
     def act(self, *, pose: Pose, t_s: float, view: ScanView, free: FreeSpace, footprint: Footprint,
             limits: SafetyLimits, need: float | None, turn_ok: object) -> tuple[float, float, str] | None:
@@ -101,13 +116,15 @@ class Recovery:
             gone = math.hypot(pose[0] - self.backup_from[0], pose[1] - self.backup_from[1])
             if gone < self.p.backup_mm and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
                 return -self.p.backup_speed, 0.0, "backing-up"
-            self.mode, self.still_pose, self.still_since = "", pose, t_s  # done (or no longer clear): decide again
+            self.mode, self.still_pose = "", None  # done (or no longer clear): decide again, the clock restarted
+            self.moved(pose, t_s)
             return None
         if self.mode == "look":  # turn until the needed direction is out of the blind sectors, or the turn is refused
             rot = self._look_rot(need)
             if rot and turn_ok(rot):  # type: ignore[operator]
                 return 0.0, rot, "looking"
-            self.mode, self.still_pose, self.still_since = "", pose, t_s
+            self.mode, self.still_pose = "", None
+            self.moved(pose, t_s)
             return None
         if not stuck or self.mode == "blocked":  # BLOCKED: the algorithm goes on deciding; any motion ends it
             return None

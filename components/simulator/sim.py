@@ -71,6 +71,7 @@ class Counters:
     collisions: int = 0
     person_contacts: int = 0
     blocked_steps: int = 0
+    collisions_by: dict[str, int] = field(default_factory=dict)  # at-fault contacts by what was hit
     goals: list[GoalResult] = field(default_factory=list)
 
 
@@ -84,7 +85,8 @@ class Simulation:
     unless, in the physics sub-step it started in (the speeds that moved the base, read before the bumper
     halts it), the robot was at rest (``at_rest``) or its footprint's velocity at the point nearest the person
     pointed away from them (``moving_away``): those are ``person-bump`` (a person walked into it: counted as
-    ``person_contacts``, the run's people bumps).
+    ``person_contacts``, the run's people bumps). ``collisions_by`` counts the at-fault ones by what was hit
+    (``World.touched``'s kinds, such as ``table_top`` or ``wall``, and ``person``).
     Goals: the world's goals one after another; reached within ``goal_tolerance`` mm of the robot's
     centre, failed after ``goal_timeout_s`` s.
     """
@@ -108,6 +110,7 @@ class Simulation:
         self._in_contact: set[str] = set()
         self._near_footprint = (footprint[0] + 2 * CONTACT_MARGIN, footprint[1] + 2 * CONTACT_MARGIN)
         self._near_obstacle = False
+        self._hit = ""  # what the last step the bumper undid touched (World.touched's kinds)
 
     def command(self, adv: float, rot: float) -> tuple[float, float]:
         """setSpeedBase now (mm/s, rad/s), clamped; returns what was kept."""
@@ -117,6 +120,7 @@ class Simulation:
         x, z, a = pose
         self._near_obstacle = self.world.collides(x, z, a, footprint=self._near_footprint)
         if self._near_obstacle and self.world.collides(x, z, a, footprint=self.footprint):
+            self._hit = " ".join(self.world.touched(x, z, a, footprint=self.footprint))
             return "obstacle"
         if self.people.overlapping(pose):
             return "person"
@@ -171,7 +175,10 @@ class Simulation:
                 self.counters.person_contacts += 1
             else:
                 self.counters.collisions += 1
-            events.append(Collision(time_s=self.time_s, kind=kind, what=what, pose=self.base.pose, moving=moving))
+                for hit in (self._hit or "obstacle").split() if kind == "obstacle" else ["person"]:
+                    self.counters.collisions_by[hit] = self.counters.collisions_by.get(hit, 0) + 1
+            told = f"obstacle: {self._hit}" if kind == "obstacle" and self._hit else what
+            events.append(Collision(time_s=self.time_s, kind=kind, what=told, pose=self.base.pose, moving=moving))
         self._in_contact = now  # a contact lasts while within CONTACT_MARGIN
         return events
 

@@ -124,13 +124,32 @@ class World:
         static obstacle (pits included) or, when the arena has walls (and ``walls``), touches or crosses them.
         Exact: separating axis test against rectangles, closest point against circles."""
         width, depth = footprint
-        if walls and self.arena.walls:  # the walls' inner faces are the arena's edges: touching is a collision
-            x0, z0, x1, z1 = self.arena.bounds
-            corners = rect_corners(x, z, alpha, *footprint)
-            if (corners[:, 0].min() <= x0 + CONTACT_EPS or corners[:, 0].max() >= x1 - CONTACT_EPS
-                    or corners[:, 1].min() <= z0 + CONTACT_EPS or corners[:, 1].max() >= z1 - CONTACT_EPS):
-                return True
+        if walls and self._touches_arena_walls(x, z, alpha, footprint):
+            return True
         return bool(np.any(self._geometry.rect_hits(x, z, alpha, width, depth)))
+
+    def _touches_arena_walls(self, x: float, z: float, alpha: float, footprint: tuple[float, float]) -> bool:
+        """The walls' inner faces are the arena's edges: touching one is a collision."""
+        if not self.arena.walls:
+            return False
+        x0, z0, x1, z1 = self.arena.bounds
+        corners = rect_corners(x, z, alpha, *footprint)
+        return bool(corners[:, 0].min() <= x0 + CONTACT_EPS or corners[:, 0].max() >= x1 - CONTACT_EPS
+                    or corners[:, 1].min() <= z0 + CONTACT_EPS or corners[:, 1].max() >= z1 - CONTACT_EPS)
+
+    def touched(self, x: float, z: float, alpha: float, *,
+                footprint: tuple[float, float] = DEFAULT_FOOTPRINT) -> list[str]:
+        """What a footprint at (x, z, alpha) touches, as sorted kinds: ``arena_wall``, ``box``, ``cylinder``,
+        ``pit``, ``table_top``, ``table_leg``, ``wall`` (empty when it touches nothing). A table top counts
+        as ``collides`` counts it, whatever its height."""
+        kinds = set()
+        if self._touches_arena_walls(x, z, alpha, footprint):
+            kinds.add("arena_wall")
+        geo = self._geometry
+        hits = geo.rect_hits(x, z, alpha, *footprint)
+        parts = [o.kind for o in geo.rects] + [c.kind for c in geo.circles]
+        kinds.update(k for k, hit in zip(parts, hits, strict=True) if hit)
+        return sorted(kinds)
 
     def outside_arena(self, x: float, z: float, alpha: float, *,
                       footprint: tuple[float, float] = DEFAULT_FOOTPRINT) -> bool:
