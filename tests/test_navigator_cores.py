@@ -244,6 +244,19 @@ def test_vfh_star_looks_ahead():
     assert plus is not None
 
 
+def test_vfh_with_no_valley_in_its_window_looks_within_half_of_it():
+    """A ring of obstacles 1300 mm round the robot (magnitude 0.58: between the thresholds, so blocked with no
+    previous histogram) leaves no valley within the 2 m window; within 1 m the way is open, and VFH* takes the
+    goal's direction (``near``). A ring at 500 mm blocks both: no direction."""
+    a = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    far = VfhStar(VfhParams(depth=3))
+    got, _ = far.choose(1300 * np.sin(a), 1300 * np.cos(a), 0.0, 3000.0, speed=0.0, max_rot=0.8, reach=410)
+    assert got == pytest.approx(0.0) and far.near
+    near = VfhStar(VfhParams(depth=3))
+    got, _ = near.choose(500 * np.sin(a), 500 * np.cos(a), 0.0, 3000.0, speed=0.0, max_rot=0.8, reach=410)
+    assert got is None and not near.near
+
+
 # ------------------------------------------------------------------ the navigator on a kinematic robot
 @pytest.mark.parametrize("algorithm", ["rorm", "vfhstar"])
 def test_limits_are_never_exceeded_and_goals_are_reached(algorithm):

@@ -163,12 +163,13 @@ class VfhStar:
         """Forget the hysteresis and the previous direction."""
         self.previous_binary: np.ndarray | None = None
         self.previous_dir = 0.0
-        self.expanded = 0
+        self.expanded, self.dead_ended, self.near = 0, False, False
 
     def _node_candidates(self, px: np.ndarray, pz: np.ndarray, gx: float, gz: float, *, speed: float,
-                         max_rot: float, reach: float, previous: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+                         max_rot: float, reach: float, previous: np.ndarray | None,
+                         window: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         p = self.p
-        hist = primary_histogram(px, pz, sectors=p.sectors, window=p.window, reach=reach)
+        hist = primary_histogram(px, pz, sectors=p.sectors, window=window or p.window, reach=reach)
         blocked = binary_histogram(hist, previous, t_low=p.t_low, t_high=p.t_high)
         masked = masked_histogram(blocked, px, pz, speed=speed, max_rot=max_rot, reach=reach)
         return candidates(masked, math.atan2(gx, gz), wide=p.wide), (hist, blocked)
@@ -176,12 +177,20 @@ class VfhStar:
     def choose(self, px: np.ndarray, pz: np.ndarray, gx: float, gz: float, *, speed: float, max_rot: float,
                reach: float) -> tuple[float | None, np.ndarray]:
         """The first direction (rad) of the cheapest branch to depth n_g, and the root's primary
-        histogram; None when the root has no candidate."""
+        histogram; None when the root has no candidate, within ``window`` or, failing that, half of it
+        (``near``: in a cramped place only the nearer obstacles decide; the magnitudes still slow it).
+        When every branch dead-ends before depth n_g (in a small room, projections ``step`` mm ahead
+        soon meet a wall), the root's cheapest candidate, as plain VFH+ would choose (``dead_ended``):
+        the look-ahead found no proof of a way on, not a proof that there is none."""
         p = self.p
         cands, (hist, blocked) = self._node_candidates(px, pz, gx, gz, speed=speed, max_rot=max_rot, reach=reach,
                                                        previous=self.previous_binary)
+        self.expanded, self.dead_ended, self.near = 1, False, False
+        if cands.size == 0:  # no valley within the window: within half of it, only the nearer obstacles decide
+            cands, (hist, blocked) = self._node_candidates(px, pz, gx, gz, speed=speed, max_rot=max_rot, reach=reach,
+                                                           previous=None, window=p.window / 2)
+            self.near = cands.size > 0
         self.previous_binary = blocked
-        self.expanded = 1
         if cands.size == 0:
             return None, hist
         goal_dir = math.atan2(gx, gz)
@@ -213,7 +222,8 @@ class VfhStar:
                 tie += 1
                 heapq.heappush(heap, (g + float(cc) + self._heuristic(nx, nz, na, gx, gz, depth + 1), tie, depth + 1,
                                       first, nx, nz, na, g + float(cc)))
-        return None, hist  # every branch dead-ended
+        self.dead_ended = True  # every branch dead-ended within n_g steps: VFH+'s choice at the root
+        return float(cands[int(np.argmin(root_cost))]), hist
 
     def _pose(self, x: float, z: float, a: float, c: float) -> tuple[float, float, float]:
         h = a + c
@@ -240,4 +250,6 @@ class VfhStar:
                                    max_adv=obs.max_adv, max_rot=obs.max_rot, rot_gain=p.rot_gain,
                                    turn_in_place=p.turn_in_place, slow_distance=p.slow_distance, goal_slow=p.goal_slow)
         adv *= max(0.2, 1.0 - min(float(hist[k]), p.t_high) / p.t_high)
-        return Decision(adv=adv, rot=rot, direction=direction, subgoal=None, reason=f"vfh*-depth{p.depth}")
+        reason = "vfh+-dead-ends" if self.dead_ended else f"vfh*-depth{p.depth}"
+        reason += "/near" if self.near else ""
+        return Decision(adv=adv, rot=rot, direction=direction, subgoal=None, reason=reason)

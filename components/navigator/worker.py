@@ -89,8 +89,8 @@ PARAMS = (
     Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm (never "
           "below SafetyDistance + MapSlack: a passage the safety rule refuses is never aimed at)",
           min=0),
-    Param("MapSlack", "float", 60.0, "R-ORM: kept beyond SafetyDistance in passages, mm: the local map's cells lie "
-          "up to a cell nearer than the beams' hits (its LocalMapResolution plus a little)", min=0),
+    Param("MapSlack", "float", 60.0, "R-ORM and VFH*: kept beyond SafetyDistance in passages, mm: the local map's "
+          "cells lie up to a cell nearer than the beams' hits (its LocalMapResolution plus a little)", min=0),
     Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
     Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
     Param("Patience", "int", 4000, "not moved for this long with a target: look (turn a blind sector into view), "
@@ -102,7 +102,8 @@ PARAMS = (
     # VFH*
     Param("VfhSectors", "int", 72, "VFH*: sectors of the polar histogram", min=8, max=720),
     Param("VfhWindow", "float", 2000.0, "VFH*: obstacles within this count, mm", min=100),
-    Param("VfhSafety", "float", 200.0, "VFH*: enlargement beyond the half width, mm", min=0),
+    Param("VfhSafety", "float", 0.0, "VFH*: enlargement beyond the half width, mm (at least SafetyDistance + "
+          "MapSlack, as R-ORM's passages: more would refuse passages the goal sampler allows)", min=0),
     Param("VfhLow", "float", 0.4, "VFH*: binary histogram's low threshold", min=0, max=1),
     Param("VfhHigh", "float", 0.6, "VFH*: binary histogram's high threshold", min=0, max=1),
     Param("VfhWide", "int", 16, "VFH*: a valley of more sectors is wide", min=1),
@@ -121,7 +122,8 @@ def navigator_of(cfg: Config) -> Navigator:
     """The core a .conf describes (its algorithm with its parameters, the limits)."""
     if cfg["Algorithm"] == "vfhstar":
         algorithm: Rorm | VfhStar = VfhStar(VfhParams(
-            sectors=cfg["VfhSectors"], window=cfg["VfhWindow"], safety=cfg["VfhSafety"], t_low=cfg["VfhLow"],
+            sectors=cfg["VfhSectors"], window=cfg["VfhWindow"], t_low=cfg["VfhLow"],
+            safety=max(cfg["VfhSafety"], cfg["SafetyDistance"] + cfg["MapSlack"]),
             t_high=cfg["VfhHigh"], wide=cfg["VfhWide"], depth=cfg["VfhDepth"], step=cfg["VfhStep"],
             discount=cfg["VfhDiscount"], unknown_range=cfg["UnknownRange"]))
     else:
