@@ -111,9 +111,9 @@ def test_the_navigator_drives_to_a_goal_and_stops_the_base_when_the_scans_stop(r
     last = states[-1]
     assert last.hasTarget and last.targetZ == pytest.approx(3000.0) and last.algorithm == "rorm"
     # the methods a reactive navigator does not do say why
-    with pytest.raises(RemoteError, match="never drives backwards"):
+    with pytest.raises(RemoteError, match="backs up only to recover"):
         nav.goBackwards(m.TargetPose(x=0.0, z=-1000.0))
-    with pytest.raises(RemoteError, match="no map"):
+    with pytest.raises(RemoteError, match="no global map"):
         nav.mapBasedTarget({"room": "kitchen"})
     remote(robot.session, NavigationControlPrx, "navigator", timeout_s=2).setMaxSpeed(150.0, 0.5)
     assert wait_for(lambda: truth.getGroundTruth().adv <= 150.0 + 1.0, timeout=3)

@@ -212,14 +212,15 @@ class TrajectoryServant:
                                   "needs a planned final pose; use go() with the target of the robot's centre")
 
     def goBackwards(self, request: m.TargetPose) -> m.TFloatResult:
-        """Not done: the navigator never reverses."""
-        raise NotImplementedError("goBackwards is not supported: the navigator never drives backwards (its safety "
-                                  "rule needs the space it drives into seen, and reversing blind is not safe)")
+        """Not done: the navigator reverses only to recover (a bounded back-up over known-free space)."""
+        raise NotImplementedError("goBackwards is not supported: the navigator drives forwards to its targets and "
+                                  "backs up only to recover, a bounded distance over space its local map knows "
+                                  "free (BackUpDistance); use go()")
 
     def mapBasedTarget(self, request: m.NavigationParameterMap) -> None:
-        """Not done: no map."""
-        raise NotImplementedError("mapBasedTarget is not supported: a reactive navigator has no map; send the "
-                                  "target's coordinates with go()")
+        """Not done: no global map (only the robot's local one)."""
+        raise NotImplementedError("mapBasedTarget is not supported: the navigator has no global map (it plans only "
+                                  "over the robot's local map); send the target's coordinates with go()")
 
     def getState(self) -> m.NavState:
         """The robot's pose, the commanded speeds, distance to the target, times, state."""

@@ -4,7 +4,7 @@
      600 mm up, tilted 0.55 rad down, with the sim robot's optics (the Azure Kinect DK's depth camera in WFOV mode,
      120 x 120 degrees, 320 x 320 px; experiments render 160 x 160). Designed with rc-coverage
      (rc-coverage deploy/innermodel/jackal.xml): no blind sector, the floor seen from close beyond the footprint's
-     edge all round (components/laserrgbd/README.md, "The robots' coverage"). BARN's obstacles are 1 m tall
+     edge all round (components/laserrgbd/README.md, "What the shipped robots see"). BARN's obstacles are 1 m tall
      cylinders: the cameras see them at every height up to MaxHeight. mm and rad. -->
 <innerModel>
 <transform id="world">
