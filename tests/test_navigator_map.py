@@ -332,3 +332,26 @@ def test_swinging_between_two_refused_turns_is_no_progress_but_a_long_turn_is():
     spins = [steady.moved((0.0, 0.0, 0.4 * k * 0.1), k * 0.1) for k in range(250)]  # 0.4 rad/s for 25 s
     first = spins.index(True) * 0.1
     assert 2 * math.pi / 0.4 <= first <= 2 * math.pi / 0.4 + 4.5, first  # a whole turn, then patience_s
+
+
+def test_stuck_where_no_turn_in_place_is_allowed_and_behind_is_closed_it_arcs_out_a_bounded_distance():
+    """No turn in place either way, no room to back up (a wall 150 mm behind), but the rule allows a forward arc to
+    the right (the goal's side): the recovery arcs out, slowly, towards the goal's side, and stops arcing after
+    arc_mm. With no arc allowed either it reports BLOCKED (mode "blocked")."""
+    from rclaser.components.navigator.recovery import ARC_ADV, Recovery
+    from rclaser.components.navigator.safety import SafetyLimits
+
+    sc, _ = _boxed(open_behind=False)
+    view = ScanView.of(sc)
+    kw = dict(view=view, free=view, footprint=Footprint(width=500.0, depth=500.0), limits=SafetyLimits(),
+              need=2.5, turn_ok=lambda rot: False)
+    rec = Recovery(RecoveryParams(patience_s=1.0, arc_mm=300.0, arc_rot=0.4))
+    out = [rec.act(pose=(0.0, 0.0, 0.0), t_s=k * 0.1, arc_ok=lambda adv, rot: 120.0 if rot > 0 else 0.0, **kw)
+           for k in range(12)]
+    assert out[:10] == [None] * 10 and out[-1] == (ARC_ADV, 0.4, "arcing-out")
+    assert rec.act(pose=(50.0, 150.0, 0.3), t_s=1.3, arc_ok=lambda adv, rot: 120.0, **kw)[2] == "arcing-out"
+    assert rec.act(pose=(120.0, 320.0, 0.9), t_s=1.4, arc_ok=lambda adv, rot: 120.0, **kw) is None  # 300 mm: done
+    closed = Recovery(RecoveryParams(patience_s=1.0))
+    for k in range(12):
+        assert closed.act(pose=(0.0, 0.0, 0.0), t_s=k * 0.1, arc_ok=lambda adv, rot: 0.0, **kw) is None
+    assert closed.mode == "blocked"

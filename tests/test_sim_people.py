@@ -49,6 +49,21 @@ def run(sim: Simulation, seconds: float, *, adv: float = 0.0, rot: float = 0.0, 
     return events
 
 
+def test_a_careful_person_pinned_between_a_standing_robot_and_a_table_slides_out():
+    """A person 320 mm from the robot's edge (inside their personal distance) with a table at their back: the
+    robot's push drives them into the table. They slide along it and get on their way, their own way round
+    (before, they stood there for good, and the robot beside them with them)."""
+    table = {"type": "table", "x": -900, "z": -1400, "alpha": 0.0, "width": 1200, "depth": 700}
+    sim = Simulation(world([table]), footprint=FOOTPRINT)
+    sim.base.pose = sim.base.odometer.pose = (-200.0, 0.0, 0.8)
+    place(sim, 0, (-500.0, -795.0), target=(1500.0, -700.0))
+    assert sim.world.circle_collides(-500.0, -805.0, RADIUS)  # one step back is the table
+    gaps = []
+    run(sim, 8.0, every=lambda s: gaps.append(gap_to_robot(s, 0)))
+    assert math.dist(sim.people.pos[0], (-500.0, -795.0)) > 1000.0, sim.people.pos[0]  # out, and on their way
+    assert min(gaps) > 0.0
+
+
 # ------------------------------------------------------------------ people keep their distance
 @pytest.mark.parametrize("side", [0.0, 60.0, -60.0])
 def test_a_careful_person_walks_around_a_standing_robot_keeping_their_distance(side):

@@ -27,7 +27,7 @@ from .params import NavParams
 from .planner import Plan, plan
 from .record import NOTHING, STOP, Command, Inputs, NavRecord, Stage
 from .recovery import Recovery
-from .safety import SafetyLimits, govern, ramp, turn_clear
+from .safety import Allowed, SafetyLimits, govern, ramp, turn_clear
 from .steering import arc_fallback, other_way
 
 __all__ = ["BLOCKED", "EXECUTING", "FAILED", "IDLE", "REACHED", "STOPPED", "Navigator", "NavParams", "NavRecord"]
@@ -50,6 +50,11 @@ class _Sensed:
     limits: SafetyLimits
     distance: float
     elapsed: float
+
+
+def _arc_adv(allowed: Allowed) -> float:
+    """The advance the rule allows on an arc, 0 when it refused the arc's rotation."""
+    return 0.0 if allowed.rotation_refused else allowed.adv
 
 
 class Navigator:
@@ -199,7 +204,8 @@ class Navigator:
         decision, self._turn_sign = other_way(self.algorithm.decide(obs), obs, kept=self._turn_sign)
         need = math.atan2(*to_base(state.pose, *self.target))  # where the goal lies (what a look would bring into view)
         rec = self.recovery.act(pose=state.pose, t_s=now, view=s.view, free=s.free, footprint=fp, limits=s.limits,
-                                need=need, turn_ok=turn_ok)
+                                need=need, turn_ok=turn_ok,
+                                arc_ok=lambda a, r: _arc_adv(govern(s.free, fp, a, r, limits=s.limits)))
         if rec is not None:  # stood still too long: look or back up (recovery.py)
             r_adv, r_rot, why = rec
             self._count(why)

@@ -5,9 +5,12 @@ spinning in place for nothing:
    blind sector of the robot's cameras (the coverage model's, from the InnerModel, fixed to the robot): the turn,
    out of the sector by its nearer edge, brings that direction into a camera's view. Unknown for any other reason
    (out of range, behind an obstacle) is not helped by turning.
-2. **Back up** a bounded distance straight back (nav2's BackUp), only over space known free: the footprint swept
+2. **Arc out**: a slow forward arc towards the side the goal lies on (else the other), a bounded distance, when
+   the safety rule allows it: out of a corner where neither turn in place is allowed and straight back runs
+   along what blocks the turn (a table's edge beside the robot).
+3. **Back up** a bounded distance straight back (nav2's BackUp), only over space known free: the footprint swept
    backwards, grown by the safety distance, over the stopping distance.
-3. Else **BLOCKED**, reported; the algorithm keeps deciding every cycle and the robot goes on as soon as it can.
+4. Else **BLOCKED**, reported; the algorithm keeps deciding every cycle and the robot goes on as soon as it can.
 
 Frames and units: the base frame (mm, rad; laser convention); speeds mm/s, rad/s.
 """
@@ -29,6 +32,8 @@ from .safety import SafetyLimits, _swept_ok, stopping_distance
 STILL_MM, STILL_RAD = 50.0, 0.15
 #: unknown beams within this of the needed direction are the ones looked for, rad
 LOOK_HALF_RAD = 0.4
+#: the arc out: its advance, and the least the safety rule must allow on it to be taken, mm/s
+ARC_ADV, ARC_MIN_ADV = 120.0, 40.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -36,7 +41,8 @@ class RecoveryParams:
     """patience_s: standing still this long with a target starts a recovery (0: never); backup_mm, backup_speed
     mm/s: how far and how fast it backs up (0 mm: never); backups: at most this many per target; blind: the
     cameras' blind sectors ((from, to) rad, base frame) where a turn brings unknown space into view; look_rot
-    rad/s."""
+    rad/s; arc_mm, arc_rot rad/s: the forward arc out of a spot where no turn in place is allowed (0 mm: never),
+    at most ``backups`` per target."""
 
     patience_s: float = 4.0
     backup_mm: float = 300.0
@@ -44,6 +50,8 @@ class RecoveryParams:
     backups: int = 3
     blind: tuple[tuple[float, float], ...] = ()
     look_rot: float = 0.5
+    arc_mm: float = 300.0
+    arc_rot: float = 0.4
 
 
 def in_sectors(angle: float, sectors: tuple[tuple[float, float], ...]) -> bool:
@@ -80,7 +88,7 @@ class Recovery:
         self.heading, self.last_heading = 0.0, 0.0  # rad turned since the still pose (unwrapped), the last heading
         self.swing = (0.0, 0.0)  # the least and most of ``heading`` so far, rad
         self.backup_from: Pose | None = None
-        self.backups = 0
+        self.backups, self.arcs, self.arc_sign = 0, 0, 1.0
 
     def moved(self, pose: Pose, t_s: float) -> bool:
         """Track the pose (odometry frame); True once it has made no progress for patience_s. Progress: moving more
@@ -106,10 +114,12 @@ class Recovery:
             self.mode = ""
 
     def act(self, *, pose: Pose, t_s: float, view: ScanView, free: FreeSpace, footprint: Footprint,
-            limits: SafetyLimits, need: float | None, turn_ok: object) -> tuple[float, float, str] | None:
+            limits: SafetyLimits, need: float | None, turn_ok: object,
+            arc_ok: object = lambda adv, rot: 0.0) -> tuple[float, float, str] | None:
         """This cycle's recovery command (adv, rot, reason) or None (no recovery, or BLOCKED: the algorithm drives,
         ``mode`` says whether it is blocked). ``need``:
-        the direction (rad, base frame) the robot needs; ``turn_ok(rot)``: the safety rule's verdict on a turn."""
+        the direction (rad, base frame) the robot needs; ``turn_ok(rot)``: the safety rule's verdict on a turn;
+        ``arc_ok(adv, rot)``: the advance (mm/s) the safety rule allows on an arc."""
         stuck = self.moved(pose, t_s)
         if self.mode == "back-up":
             assert self.backup_from is not None
@@ -117,6 +127,15 @@ class Recovery:
             if gone < self.p.backup_mm and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
                 return -self.p.backup_speed, 0.0, "backing-up"
             self.mode, self.still_pose = "", None  # done (or no longer clear): decide again, the clock restarted
+            self.moved(pose, t_s)
+            return None
+        if self.mode == "arc-out":  # a forward arc towards the needed side, a bounded distance
+            assert self.backup_from is not None
+            gone = math.hypot(pose[0] - self.backup_from[0], pose[1] - self.backup_from[1])
+            rot = math.copysign(self.p.arc_rot, self.arc_sign)
+            if gone < self.p.arc_mm and arc_ok(ARC_ADV, rot) >= ARC_MIN_ADV:  # type: ignore[operator]
+                return ARC_ADV, rot, "arcing-out"
+            self.mode, self.still_pose = "", None
             self.moved(pose, t_s)
             return None
         if self.mode == "look":  # turn until the needed direction is out of the blind sectors, or the turn is refused
@@ -134,6 +153,13 @@ class Recovery:
             if rot and turn_ok(rot):  # type: ignore[operator]
                 self.mode = "look"
                 return 0.0, rot, "looking"
+        if self.p.arc_mm > 0 and self.arcs < self.p.backups and need is not None:
+            sign = 1.0 if need >= 0 else -1.0
+            for side in (sign, -sign):  # the needed side first
+                if arc_ok(ARC_ADV, side * self.p.arc_rot) >= ARC_MIN_ADV:  # type: ignore[operator]
+                    self.mode, self.backup_from, self.arc_sign = "arc-out", pose, side
+                    self.arcs += 1
+                    return ARC_ADV, side * self.p.arc_rot, "arcing-out"
         if self.p.backup_mm > 0 and self.backups < self.p.backups \
                 and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
             self.mode, self.backup_from = "back-up", pose

@@ -93,12 +93,16 @@ PARAMS = (
           "cells lie up to a cell nearer than the beams' hits (its LocalMapResolution plus a little)", min=0),
     Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
     Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
-    Param("Patience", "int", 4000, "not moved for this long with a target: look (turn a blind sector into view), "
-          "else back up, else BLOCKED, ms (0: off)", min=0),
+    Param("Patience", "int", 4000, "no progress for this long with a target: look (turn a blind sector into view), "
+          "else arc out, else back up, else BLOCKED, ms (0: off)", min=0),
     Param("BackUpDistance", "float", 300.0, "recovery: back up at most this far over known-free space, mm (0: "
           "never)", min=0, max=2000),
     Param("BackUpSpeed", "float", 120.0, "recovery: backing-up speed, mm/s", min=10, max=500),
-    Param("BackUps", "int", 3, "recovery: at most this many back-ups per target", min=0),
+    Param("BackUps", "int", 3, "recovery: at most this many back-ups (and as many arcs out) per target", min=0),
+    Param("ArcOutDistance", "float", 300.0, "recovery: where no turn in place is allowed, a slow forward arc towards "
+          "the goal's side at most this far, mm (0: never)", min=0, max=2000),
+    Param("ArcOutRotation", "float", 0.4, "recovery: the arc out's rotation, rad/s (at 120 mm/s: a 300 mm radius)",
+          min=0.05, max=2),
     # VFH*
     Param("VfhSectors", "int", 72, "VFH*: sectors of the polar histogram", min=8, max=720),
     Param("VfhWindow", "float", 2000.0, "VFH*: obstacles within this count, mm", min=100),
@@ -147,7 +151,8 @@ def navigator_of(cfg: Config) -> Navigator:
         monitor_params=MonitorParams(stop_mm=cfg["MonitorStop"], slow_mm=cfg["MonitorSlow"],
                                      slow_adv=cfg["MonitorSlowSpeed"]),
         recovery=RecoveryParams(patience_s=cfg["Patience"] / 1000, backup_mm=cfg["BackUpDistance"],
-                                backup_speed=cfg["BackUpSpeed"], backups=cfg["BackUps"], blind=blind),
+                                backup_speed=cfg["BackUpSpeed"], backups=cfg["BackUps"], blind=blind,
+                                arc_mm=cfg["ArcOutDistance"], arc_rot=cfg["ArcOutRotation"]),
         planner=PlanParams(half_width=footprint.half_width, sweep_radius=footprint.sweep_radius,
                            safety_mm=cfg["SafetyDistance"],
                            lookahead=cfg["PlanLookahead"], every_s=cfg["PlanEvery"] / 1000)

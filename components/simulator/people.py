@@ -5,8 +5,9 @@ Pure and seeded.
 Each person is steered by a social force (Helbing & Molnar's model, small and vectorised): a pull toward their
 waypoint at their own speed, a push away from each other person, and, for all but the world's ``careless``
 ones, a push away from the robot's footprint that grows inside their personal distance, with a sideways part,
-so that they walk around the robot rather than into it. Static obstacles block them (they stop and pick
-another waypoint); nobody ever walks through the robot: a careless walker blocked by it stops within a stride,
+so that they walk around the robot rather than into it. Static obstacles block them: they slide along
+them (a blocked step turned by up to 1.5 rad), and where even that is blocked they stop and pick another
+waypoint; nobody ever walks through the robot: a careless walker blocked by it stops within a stride,
 in contact.
 """
 
@@ -35,6 +36,8 @@ PEOPLE_PUSH, PEOPLE_RANGE, PEOPLE_GAP = 2000.0, 100.0, 100.0
 #: A person walks at most this much faster than their own speed (pushed), and gives up a waypoint they came no
 #: nearer to by PROGRESS_MM in PROGRESS_S (someone, the robot say, stands in the way).
 MAX_SPEED_FACTOR, PROGRESS_MM, PROGRESS_S = 1.3, 100.0, 4.0
+#: A blocked step is tried turned by these angles, rad, to slide along what blocks it.
+SLIDE_ANGLES = (0.5, -0.5, 1.0, -1.0, 1.5, -1.5)
 
 
 def circle_touches_rect(cx: float, cz: float, r: float, x: float, z: float, alpha: float,
@@ -168,6 +171,29 @@ class PeopleWalkers:
             return True
         return circle_touches_rect(p[0], p[1], self.radius, *robot, *self.footprint)
 
+    def _slide(self, i: int, v: np.ndarray, dt: float, robot: tuple[float, float, float], *,
+               gap: float) -> np.ndarray | None:
+        """A blocked step's velocity turned by up to SLIDE_ANGLES (those nearer their waypoint's direction
+        first) so it slides along what blocks it: the first that is not blocked and (careful walkers) does not
+        take them nearer the robot inside their personal distance; None when every one is blocked (a person
+        pinned between the robot's personal distance and a table would otherwise stand there for good)."""
+        to = self.target[i] - self.pos[i]
+        best = []
+        for ang in SLIDE_ANGLES:
+            c, s_ = math.cos(ang), math.sin(ang)
+            w = np.array([c * v[0] - s_ * v[1], s_ * v[0] + c * v[1]])
+            best.append((-float(w @ to), ang, w))
+        for _, _, w in sorted(best, key=lambda b: b[0]):
+            q = self.pos[i] + w * dt
+            if self._blocked(i, q, robot):
+                continue
+            if not self.careless[i]:
+                g = float(rect_gap(q[None], *robot, *self.footprint)[0][0]) - self.radius
+                if g < self.personal and g < gap:
+                    continue
+            return w
+        return None
+
     def step(self, dt: float, *, now_s: float, robot: tuple[float, float, float]) -> None:
         """Advance dt s (ending at now_s) with the robot at ``robot`` (x, z, alpha)."""
         for i in range(len(self.pos)):
@@ -193,6 +219,10 @@ class PeopleWalkers:
             arrive = self.walking[i] and dist <= max(stride, 1e-9)
             nxt = self.target[i].copy() if arrive else self.pos[i] + v * dt
             if stride > 0 and self._blocked(i, nxt, robot):
+                slid = None if arrive else self._slide(i, v, dt, robot, gap=float(gap[i]))
+                if slid is not None:  # along what blocks them, as people do, rather than stopping dead
+                    self.pos[i], self.vel[i] = self.pos[i] + slid * dt, slid
+                    continue
                 self.vel[i] = 0.0
                 if self.walking[i]:
                     self.walking[i] = False
