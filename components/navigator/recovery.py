@@ -108,6 +108,11 @@ class Recovery:
                 self._progress(t_s)
         return self.p.patience_s > 0 and t_s - self.still_since >= self.p.patience_s
 
+    def _end(self, pose: Pose, t_s: float) -> None:
+        """A manoeuvre is over: decide again, with the patience clock restarted from here."""
+        self.mode, self.still_pose = "", None
+        self.moved(pose, t_s)
+
     def _progress(self, t_s: float) -> None:
         self.still_since = t_s
         if self.mode == "blocked":
@@ -126,25 +131,19 @@ class Recovery:
             gone = math.hypot(pose[0] - self.backup_from[0], pose[1] - self.backup_from[1])
             if gone < self.p.backup_mm and back_clear(free, footprint, speed=self.p.backup_speed, limits=limits):
                 return -self.p.backup_speed, 0.0, "backing-up"
-            self.mode, self.still_pose = "", None  # done (or no longer clear): decide again, the clock restarted
-            self.moved(pose, t_s)
-            return None
+            return self._end(pose, t_s)  # done (or no longer clear): decide again
         if self.mode == "arc-out":  # a forward arc towards the needed side, a bounded distance
             assert self.backup_from is not None
             gone = math.hypot(pose[0] - self.backup_from[0], pose[1] - self.backup_from[1])
             rot = math.copysign(self.p.arc_rot, self.arc_sign)
             if gone < self.p.arc_mm and arc_ok(ARC_ADV, rot) >= ARC_MIN_ADV:  # type: ignore[operator]
                 return ARC_ADV, rot, "arcing-out"
-            self.mode, self.still_pose = "", None
-            self.moved(pose, t_s)
-            return None
+            return self._end(pose, t_s)
         if self.mode == "look":  # turn until the needed direction is out of the blind sectors, or the turn is refused
             rot = self._look_rot(need)
             if rot and turn_ok(rot):  # type: ignore[operator]
                 return 0.0, rot, "looking"
-            self.mode, self.still_pose = "", None
-            self.moved(pose, t_s)
-            return None
+            return self._end(pose, t_s)
         if not stuck or self.mode == "blocked":  # BLOCKED: the algorithm goes on deciding; any motion ends it
             return None
         # stuck: look, else back up, else BLOCKED

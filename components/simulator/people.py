@@ -178,12 +178,10 @@ class PeopleWalkers:
         take them nearer the robot inside their personal distance; None when every one is blocked (a person
         pinned between the robot's personal distance and a table would otherwise stand there for good)."""
         to = self.target[i] - self.pos[i]
-        best = []
-        for ang in SLIDE_ANGLES:
-            c, s_ = math.cos(ang), math.sin(ang)
-            w = np.array([c * v[0] - s_ * v[1], s_ * v[0] + c * v[1]])
-            best.append((-float(w @ to), ang, w))
-        for _, _, w in sorted(best, key=lambda b: b[0]):
+        turned = {a: np.array([math.cos(a) * v[0] - math.sin(a) * v[1], math.sin(a) * v[0] + math.cos(a) * v[1]])
+                  for a in SLIDE_ANGLES}
+        for a in sorted(turned, key=lambda a: (-float(turned[a] @ to), a)):  # ties: by angle
+            w = turned[a]
             q = self.pos[i] + w * dt
             if self._blocked(i, q, robot):
                 continue
