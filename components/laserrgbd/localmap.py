@@ -539,8 +539,10 @@ class LocalMap:
         of it invaded (through a ring column not observed) or holding a mover's marks is restored (its floor and
         slices up to the robot's free, unknown above) once the ring columns in its azimuth sectors (SECTOR_DEG, and
         SHADOW_SECTORS either side) are observed and no mover is within SHADOW_MM (it is seen gone); when no mover
-        has been about for MemoryTime and the ring beside it is still not observed (a blind sector), it is unknown
-        for good. Returns whether a voxel changed."""
+        has been about for MemoryTime and the ring beside it is still not observed (a blind sector, or no frame
+        came: a starved laserrgbd), its slices are unknown, and stay so until that ring is observed again with no
+        mover about, when it is restored the same way (the band is entered only through the ring: unknown for good
+        would keep a robot from ever turning in place again). Returns whether a voxel changed."""
         self.band, ring, zone, _, sector = self._band_masks(pose)
         ids = self.moving.mover_ids()
         movers = (np.isin(self.cover, list(ids)) & zone) if ids else np.zeros_like(zone)
@@ -569,6 +571,7 @@ class LocalMap:
             fix = gone & marked
             low = self.vox[:, :, 1: k + 1]
             low[fix & np.any(low == kn.OCCUPIED, axis=2)] = kn.FREE
+            low[gone & np.any(low == kn.UNKNOWN, axis=2)] = kn.FREE  # lapsed (below): as before nothing came
             high = self.vox[:, :, k + 1:]
             high[fix & np.any(high == kn.OCCUPIED, axis=2)] = kn.UNKNOWN
             self.moving_mark[fix] = -np.inf
@@ -577,12 +580,11 @@ class LocalMap:
             self.provisional_since[gone] = np.inf
             changed = True
         if now_s - self.mover_near_s > self.spec.memory_s:  # no mover about for long, the ring there still not seen
-            lapsed = pending & shadowed
+            lapsed = pending & shadowed & (self.moving_mark > -np.inf)  # a mover's marks: unknown, still pending
             if lapsed.any():
                 self.vox[lapsed, 1:] = kn.UNKNOWN
                 self.moving_mark[lapsed] = -np.inf
-                self.provisional[lapsed] = False
-                self.provisional_since[lapsed] = np.inf
+                self.provisional[lapsed] = True
                 changed = True
         return changed
 

@@ -18,6 +18,7 @@ from rclaser.components.lib.pose import Pose, to_base, to_parent, wrap
 from rclaser.components.lib.robot import LocalMapSnapshot, Robot
 from rclaser.interfaces.messages import NavStateName
 
+from .blocked import what_blocks
 from .decision import Algorithm, Decision, Observation
 from .geometry import FreeSpace, ScanView
 from .mapfree import MapView, PoseHistory, check_horizon_ms, pose_in_map
@@ -241,11 +242,12 @@ class Navigator:
         if guard.zone:
             self._count(f"monitor-{guard.zone}s")
             reason, stage = f"collision-monitor-{guard.zone}", Stage.GOVERN
-        st = EXECUTING
+        st, detail = EXECUTING, ""
         if self.recovery.mode == "blocked" and guard.adv == 0.0 and guard.rot == 0.0:
             st, reason = BLOCKED, "blocked"  # a recovery found nothing to do, and the algorithm still cannot move
             self._count("blocked")
-        return self._send(st, guard.adv, guard.rot, decision, allowed.adv, s, stage, reason, carrot)
+            detail = what_blocks(s.free, fp, margin=s.limits.safety_distance, obstacles=s.view.obstacle_points())
+        return self._send(st, guard.adv, guard.rot, decision, allowed.adv, s, stage, reason, carrot, detail)
 
     # ------------------------------------------------------------------ the stages' helpers
     def _free_space(self, snap: LocalMapSnapshot | None, view: ScanView, pose: Pose, *, now: float,
@@ -311,11 +313,12 @@ class Navigator:
         return self._halt(REACHED, "reached", s.distance, s.elapsed, stage=Stage.ARRIVE)
 
     def _send(self, state: NavStateName, adv: float, rot: float, decision: Decision | None, allowed: float,
-              s: _Sensed, stage: Stage, reason: str, carrot: tuple[float, float] | None) -> tuple[Command, NavRecord]:
+              s: _Sensed, stage: Stage, reason: str, carrot: tuple[float, float] | None,
+              detail: str = "") -> tuple[Command, NavRecord]:
         self.state = state
         self.last = NavRecord(state=state, adv=adv, rot=rot, decision=decision, allowed_adv=allowed,
                               distance=s.distance, elapsed_s=s.elapsed, reason=reason, stage=stage,
-                              free_source=self.free_source, carrot=carrot)
+                              free_source=self.free_source, carrot=carrot, detail=detail)
         return Command("speeds", adv, rot), self.last
 
     def _halt(self, state: NavStateName, reason: str, distance: float, elapsed: float, *,

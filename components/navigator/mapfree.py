@@ -19,7 +19,7 @@ import numpy as np
 from rclaser.components.lib.footprint import Footprint
 from rclaser.components.lib.pose import Pose, compose, relative, to_parent
 from rclaser.components.lib.robot import LocalMapSnapshot
-from rclaser.interfaces.messages.localmap import FREE, UNKNOWN
+from rclaser.interfaces.messages.localmap import FREE, HOLE, UNKNOWN
 
 #: freeFor's "as long as anyone can tell"
 FOREVER_MS = 65535
@@ -75,10 +75,23 @@ class MapView:
         if unknown_free:
             ok |= snap.state == UNKNOWN
         self.h, self.w = ok.shape
+        self.scan_hit = np.zeros_like(ok)
         if obstacles is not None and len(obstacles[0]):
             jz, ix, inside = self.cells(*obstacles)
             ok[jz[inside], ix[inside]] = False
+            self.scan_hit[jz[inside], ix[inside]] = True
         self.ok = ok
+
+    def what_at(self, x: np.ndarray, z: np.ndarray) -> list[str]:
+        """Why each base-frame point (x, z mm; (K,) each) is not free, in words: "a hit of the scan", "an occupied
+        column", "a hole", "unknown space", "space a mover may reach" (free, but not for long enough), "outside
+        the local map"; "free" where it is."""
+        jz, ix, inside = self.cells(x, z)
+        state = self.snap.state[jz, ix]
+        return np.select([~inside, self.scan_hit[jz, ix], self.ok[jz, ix], state == FREE, state == UNKNOWN,
+                          state == HOLE],
+                         ["outside the local map", "a hit of the scan", "free", "space a mover may reach",
+                          "unknown space", "a hole"], "an occupied column").tolist()
 
     def cells(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Base-frame points (mm) as map cells: (jz, ix, inside the map), (K,) each."""

@@ -55,8 +55,9 @@ STOP = Command("stop")
 class NavRecord:
     """One cycle: the state, the commanded speeds (adv mm/s, rot rad/s), the decision (None when it did not decide),
     the speed the safety rule allowed (mm/s), the distance to the target (mm), the elapsed time (s), why, the stage
-    that set the command, what the safety rule read ("map", "scan", "none") and the carrot steered to (odometry
-    frame mm; None: the target itself, or no decision)."""
+    that set the command, what the safety rule read ("map", "scan", "none"), the carrot steered to (odometry
+    frame mm; None: the target itself, or no decision) and, when BLOCKED, what blocks it in words
+    (``blocked.what_blocks``)."""
 
     state: NavStateName
     adv: float
@@ -69,3 +70,4 @@ class NavRecord:
     stage: Stage = Stage.SENSE
     free_source: str = "none"
     carrot: tuple[float, float] | None = None
+    detail: str = ""

@@ -10,7 +10,9 @@ spinning in place for nothing:
    along what blocks the turn (a table's edge beside the robot).
 3. **Back up** a bounded distance straight back (nav2's BackUp), only over space known free: the footprint swept
    backwards, grown by the safety distance, over the stopping distance.
-4. Else **BLOCKED**, reported; the algorithm keeps deciding every cycle and the robot goes on as soon as it can.
+4. Else **BLOCKED**, reported; the algorithm keeps deciding every cycle and the robot goes on as soon as it can;
+   every ``patience_s`` in BLOCKED the steps above are tried again (within their budgets per target), since what
+   blocked them may have gone; a new target starts afresh.
 
 Frames and units: the base frame (mm, rad; laser convention); speeds mm/s, rad/s.
 """
@@ -89,6 +91,7 @@ class Recovery:
         self.swing = (0.0, 0.0)  # the least and most of ``heading`` so far, rad
         self.backup_from: Pose | None = None
         self.backups, self.arcs, self.arc_sign = 0, 0, 1.0
+        self.blocked_s = -math.inf  # when BLOCKED was last decided
 
     def moved(self, pose: Pose, t_s: float) -> bool:
         """Track the pose (odometry frame); True once it has made no progress for patience_s. Progress: moving more
@@ -144,8 +147,8 @@ class Recovery:
             if rot and turn_ok(rot):  # type: ignore[operator]
                 return 0.0, rot, "looking"
             return self._end(pose, t_s)
-        if not stuck or self.mode == "blocked":  # BLOCKED: the algorithm goes on deciding; any motion ends it
-            return None
+        if not stuck or (self.mode == "blocked" and t_s - self.blocked_s < self.p.patience_s):
+            return None  # BLOCKED: the algorithm goes on deciding; any motion ends it; patience_s on, try again
         # stuck: look, else back up, else BLOCKED
         if need is not None and self._unknown_towards(view, need):
             rot = self._look_rot(need)
@@ -164,7 +167,7 @@ class Recovery:
             self.mode, self.backup_from = "back-up", pose
             self.backups += 1
             return -self.p.backup_speed, 0.0, "backing-up"
-        self.mode = "blocked"
+        self.mode, self.blocked_s = "blocked", t_s
         return None
 
     def _look_rot(self, need: float | None) -> float:

@@ -20,7 +20,7 @@ from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
 
 from . import planner
-from .core import EXECUTING, Navigator, NavParams
+from .core import EXECUTING, Navigator, NavParams, NavRecord
 from .monitor import MonitorParams
 from .moving import YieldParams
 from .planner import PlanParams
@@ -115,6 +115,21 @@ PARAMS = (
     Param("VfhStep", "float", 500.0, "VFH*: projection step, mm", min=50),
     Param("VfhDiscount", "float", 0.8, "VFH*: cost discount per level", min=0.01, max=1),
 )
+
+
+#: the reasons that are a manoeuvre of their own, logged when they start and end
+MANOEUVRES = {"looking": "looking", "arcing-out": "arcing out", "backing-up": "backing up",
+              "yield-to-moving": "yielding"}
+
+
+def behaviour(record: NavRecord) -> str:
+    """What the navigator is doing, in one word, for the log: its state (IDLE, EXECUTING, BLOCKED, REACHED, FAILED,
+    STOPPED), or the manoeuvre it is in (``MANOEUVRES``), or "waiting" for a scan or odometry."""
+    if record.reason in ("no-scan", "no-odometry", "bad-scan") and record.state == EXECUTING:
+        return "waiting"
+    if record.state == EXECUTING and record.reason in MANOEUVRES:
+        return MANOEUVRES[record.reason]
+    return str(record.state)
 
 
 def footprint_of(cfg: Config) -> Footprint:
@@ -278,6 +293,7 @@ class NavigatorWorker(Worker):
         self.pub = self.rt.publisher(NAVIGATION_CONTROL, "pushNavState")
         self.planning_ms = 0.0
         self.said = ""
+        self.doing, self.doing_target = "IDLE", None  # what the navigator does (``behaviour``), for which target
         self.log.info("%s on %s's scan, driving %s", cfg["Algorithm"], cfg["LaserProxy"], cfg["DifferentialRobotProxy"])
 
     def servant(self, interface: Interface) -> object:
@@ -309,7 +325,38 @@ class NavigatorWorker(Worker):
             self.log.info("target %s after %.1f s", "reached" if status.reason == "reached" else "FAILED (timeout)",
                           status.elapsed_s)
         self.said = status.reason
+        self._log_change(status)
         self.pub.put(self.nav_status())
+
+    def _log_change(self, status: NavRecord) -> None:
+        """Log every change of what the navigator does (``behaviour``) once, with its reason: BLOCKED by what and
+        where, a recovery's manoeuvre, yielding, waiting for data, and what ended each."""
+        now, target = behaviour(status), self.nav.target
+        before, new_target = self.doing, target != self.doing_target
+        self.doing, self.doing_target = now, target
+        if now == before:
+            if now == "BLOCKED" and new_target and target is not None:
+                self.log.warning("state BLOCKED, for the new target (%.0f, %.0f) too: %s", *target, status.detail)
+            return
+        if now in ("REACHED", "FAILED"):  # logged as "target reached / FAILED after ..."
+            return
+        st = self.robot.state()
+        where = f" at ({st.pose[0]:.0f}, {st.pose[1]:.0f}, {st.pose[2]:.2f} rad)" if st is not None else ""
+        if now == "BLOCKED":
+            why = status.detail
+        elif new_target and target is not None:
+            why = f"a new target ({target[0]:.0f}, {target[1]:.0f})"
+        elif now in MANOEUVRES.values() or now == "waiting":
+            why = status.reason
+        elif before == "BLOCKED":
+            why = "the way cleared"
+        elif before == "yielding":
+            why = "no mover predicted across its way"
+        elif before in MANOEUVRES.values():
+            why = f"{before} done"
+        else:
+            why = status.reason
+        (self.log.warning if now == "BLOCKED" else self.log.info)("state %s -> %s%s: %s", before, now, where, why)
 
     def nav_state(self) -> m.NavState:
         """RoboComp's NavState now."""

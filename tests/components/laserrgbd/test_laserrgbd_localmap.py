@@ -323,3 +323,21 @@ def test_a_wall_at_a_grazing_angle_and_noisy_depth_are_never_taken_as_moving():
     rig.run(12.0, pose=lambda t: (-1500.0 + 250.0 * t, 0.0, math.pi / 2),
             every=lambda r: moving.append(len(r.map.moving.moving())))
     assert max(moving) == 0, f"{max(moving)} obstacles taken as moving"
+
+
+def test_the_band_beside_the_body_comes_back_when_the_cameras_come_back_after_a_starved_spell():
+    """laserrgbd starved (no frame for longer than MemoryTime, as under a loaded CPU) while the robot stands: the band
+    beside its body, which no camera sees (the body hides its floor), becomes unknown, since anything could have
+    walked into it through the unobserved ring; once the frames come back and the ring beside it is seen with nobody
+    about, it is free again (it was left unknown for good, so the robot could never turn in place again: the main
+    job's robot BLOCKED at its start)."""
+    rig = MapRig(open_world(), memory_s=3.0)
+    beside = [(277.0, 0.0), (-277.0, 0.0), (0.0, 277.0), (0.0, -277.0)]  # 27 mm beyond the body's edge
+    rig.run(2.0)
+    assert [rig.column(x, z) for x, z in beside] == [FREE_COL] * 4
+    rig.rate = 1 / 20.0  # one frame now, then none for 20 s
+    rig.run(6.0)
+    assert all(rig.column(x, z) != FREE_COL for x, z in beside), "free though nothing was seen for 6 s"
+    rig.rate = 10.0
+    rig.run(1.0)
+    assert [rig.column(x, z) for x, z in beside] == [FREE_COL] * 4, "the band stayed unknown with the ring in view"
