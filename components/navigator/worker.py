@@ -20,21 +20,17 @@ from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import NAVIGATION_CONTROL, TRAJECTORY_ROBOT_2D, Interface
 
 from . import planner
+from .algorithms import REGISTRY, algorithm_params
 from .core import EXECUTING, Navigator, NavParams, NavRecord
 from .monitor import MonitorParams
 from .moving import YieldParams
 from .planner import PlanParams
 from .recovery import RecoveryParams
-from .rorm import Rorm, RormParams
-from .vfhstar import VfhParams, VfhStar
-
-ALGORITHMS = ("rorm", "vfhstar")
-
 
 PARAMS = (
     Param("LaserProxy", "proxy", "laserrgbd", "the Laser component whose scan stream it follows"),
     Param("DifferentialRobotProxy", "proxy", "simulator", "the base it drives (and whose odometry it reads)"),
-    Param("Algorithm", "str", "rorm", "the navigation core", choices=ALGORITHMS),
+    Param("Algorithm", "str", "rorm", "the navigation core", choices=tuple(REGISTRY)),
     Param("InnerModelPath", "path", "", "the robot's InnerModel: its body (collide planes under RobotID) is the "
           "footprint, its cameras' blind sectors are where the robot turns to look (empty: Footprint* keys, no look)"),
     Param("RobotID", "str", "", "the differentialrobot node of the InnerModel (default: the first one)"),
@@ -83,16 +79,8 @@ PARAMS = (
     Param("PlanEvery", "int", 500, "the path over the local map is replanned this often, ms", min=100),
     Param("UnknownRange", "float", 800.0, "the algorithms steer away from unknown beams as from an obstacle this "
           "far, mm (the safety rule never lets the robot into unknown space)", min=0),
-    # R-ORM
-    Param("SecurityDistance", "float", 300.0, "R-ORM: ORM's security distance Ds, mm", min=1),
-    Param("Relax", "bool", True, "R-ORM: relax the security distance in narrow passages (false: plain ORM)"),
-    Param("MinClearance", "float", 40.0, "R-ORM: the least security distance the relaxation goes down to, mm (never "
-          "below SafetyDistance + MapSlack: a passage the safety rule refuses is never aimed at)",
-          min=0),
     Param("MapSlack", "float", 60.0, "R-ORM and VFH*: kept beyond SafetyDistance in passages, mm: the local map's "
           "cells lie up to a cell nearer than the beams' hits (its LocalMapResolution plus a little)", min=0),
-    Param("ForgetSubgoal", "bool", True, "R-ORM: drop the sub-goal as soon as the goal is reachable"),
-    Param("Inertia", "int", 1500, "R-ORM: a new sub-goal is kept this long, ms (0: off)", min=0),
     Param("Patience", "int", 4000, "no progress for this long with a target: look (turn a blind sector into view), "
           "else arc out, else back up, else BLOCKED, ms (0: off)", min=0),
     Param("BackUpDistance", "float", 300.0, "recovery: back up at most this far over known-free space, mm (0: "
@@ -103,18 +91,9 @@ PARAMS = (
           "the goal's side at most this far, mm (0: never)", min=0, max=2000),
     Param("ArcOutRotation", "float", 0.4, "recovery: the arc out's rotation, rad/s (at 120 mm/s: a 300 mm radius)",
           min=0.05, max=2),
-    # VFH*
-    Param("VfhSectors", "int", 72, "VFH*: sectors of the polar histogram", min=8, max=720),
-    Param("VfhWindow", "float", 2000.0, "VFH*: obstacles within this count, mm", min=100),
-    Param("VfhSafety", "float", 0.0, "VFH*: enlargement beyond the half width, mm (at least SafetyDistance + "
-          "MapSlack, as R-ORM's passages: more would refuse passages the goal sampler allows)", min=0),
-    Param("VfhLow", "float", 0.4, "VFH*: binary histogram's low threshold", min=0, max=1),
-    Param("VfhHigh", "float", 0.6, "VFH*: binary histogram's high threshold", min=0, max=1),
-    Param("VfhWide", "int", 16, "VFH*: a valley of more sectors is wide", min=1),
-    Param("VfhDepth", "int", 3, "VFH*: look-ahead depth n_g (0: plain VFH+)", min=0, max=6),
-    Param("VfhStep", "float", 500.0, "VFH*: projection step, mm", min=50),
-    Param("VfhDiscount", "float", 0.8, "VFH*: cost discount per level", min=0.01, max=1),
 )
+
+PARAMS = (*PARAMS, *algorithm_params())
 
 
 #: the reasons that are a manoeuvre of their own, logged when they start and end
@@ -139,20 +118,7 @@ def footprint_of(cfg: Config) -> Footprint:
 
 def navigator_of(cfg: Config) -> Navigator:
     """The core a .conf describes (its algorithm with its parameters, the limits)."""
-    if cfg["Algorithm"] == "vfhstar":
-        algorithm: Rorm | VfhStar = VfhStar(VfhParams(
-            sectors=cfg["VfhSectors"], window=cfg["VfhWindow"], t_low=cfg["VfhLow"],
-            safety=max(cfg["VfhSafety"], cfg["SafetyDistance"] + cfg["MapSlack"]),
-            t_high=cfg["VfhHigh"], wide=cfg["VfhWide"], depth=cfg["VfhDepth"], step=cfg["VfhStep"],
-            discount=cfg["VfhDiscount"], unknown_range=cfg["UnknownRange"]))
-    else:
-        # the relaxation never aims at a passage the safety rule would refuse (it keeps SafetyDistance each side);
-        # the paper's patience spin is replaced by the navigator's recovery (recovery.py)
-        algorithm = Rorm(RormParams(
-            security_distance=cfg["SecurityDistance"], relax=cfg["Relax"],
-            min_clearance=max(cfg["MinClearance"], cfg["SafetyDistance"] + cfg["MapSlack"]),
-            unknown_range=cfg["UnknownRange"], forget_subgoal=cfg["ForgetSubgoal"], inertia_ms=cfg["Inertia"],
-            patience_ms=0.0))
+    algorithm = REGISTRY[cfg["Algorithm"]].build(cfg)
     footprint, blind = body_of(cfg)
     return Navigator(algorithm, NavParams(
         footprint=footprint, safety_distance=cfg["SafetyDistance"], max_adv=cfg["MaxAdvance"],
