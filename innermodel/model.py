@@ -196,30 +196,30 @@ class InnerModel:
 
     def update_joint(self, node_id: str, angle: float) -> float:
         """Set a revolute joint's angle (rad), clamped to [min, max]; returns the applied angle."""
-        node = self.node(node_id)
-        if node.type != "joint":
-            hint = "; use update_prismatic" if node.type == "prismaticjoint" else ""
-            raise InnerModelError(f"node {node_id!r} is a <{node.type}>, not a <joint>{hint}")
-        if math.isnan(float(angle)):
-            raise InnerModelError("joint angle must be a number, got NaN")
-        value = min(max(float(angle), node.values["min"]), node.values["max"])
-        node.values["angle"] = value
-        node.modified["angle"] = None
-        self._invalidate(node_id)
-        return value
+        return self._move_joint(node_id, angle, kind="joint", attribute="angle", what="joint angle",
+                                hints={"prismaticjoint": "; use update_prismatic"})
 
     def update_prismatic(self, node_id: str, position: float) -> float:
         """Set a prismatic joint's position (mm), clamped to [min, max]; returns the applied value."""
+        return self._move_joint(node_id, position, kind="prismaticjoint", attribute="position",
+                                what="prismatic joint position")
+
+    def _move_joint(self, node_id: str, value: float, *, kind: str, attribute: str, what: str,
+                    hints: dict[str, str] | None = None) -> float:
+        """Set the ``attribute`` (angle rad, position mm) of the ``kind`` node ``node_id`` to ``value`` clamped to
+        its [min, max]; the applied value. InnerModelError for a node of another type (``hints``: what to add to
+        the message for a node of a given type) or a NaN ``value`` (``what`` names it)."""
         node = self.node(node_id)
-        if node.type != "prismaticjoint":
-            raise InnerModelError(f"node {node_id!r} is a <{node.type}>, not a <prismaticjoint>")
-        if math.isnan(float(position)):
-            raise InnerModelError("prismatic joint position must be a number, got NaN")
-        value = min(max(float(position), node.values["min"]), node.values["max"])
-        node.values["position"] = value
-        node.modified["position"] = None
+        if node.type != kind:
+            hint = (hints or {}).get(node.type, "")
+            raise InnerModelError(f"node {node_id!r} is a <{node.type}>, not a <{kind}>{hint}")
+        if math.isnan(float(value)):
+            raise InnerModelError(f"{what} must be a number, got NaN")
+        applied = min(max(float(value), node.values["min"]), node.values["max"])
+        node.values[attribute] = applied
+        node.modified[attribute] = None
         self._invalidate(node_id)
-        return value
+        return applied
 
     def update_sensor(self, node_id: str, **values: float) -> None:
         """Set numeric attributes of a sensor node -- an rgbd or camera's width, height, focal (px), a

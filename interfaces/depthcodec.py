@@ -25,7 +25,7 @@ import zlib
 import numba
 import numpy as np
 
-from .messages.camera_rgbd import MAX_DEPTH_SIDE
+from .depthbounds import MAX_DEPTH_SIDE
 
 CODECS = ("", "rvl", "zstd", "lz4", "png")
 

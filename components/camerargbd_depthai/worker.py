@@ -13,14 +13,14 @@ import threading
 import time
 from collections.abc import Sequence
 
-from innermodel import InnerModel, InnerModelError
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.depthfiles import DepthFileError, expand
+from rclaser.components.lib.extras import MissingExtra, require, require_or_exit
 from rclaser.components.lib.frame_checks import FrameRejected, plausible_camera
+from rclaser.components.lib.innermodel_conf import sensor_node
 from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.components.runtime.api import Served
-from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE
 
@@ -94,19 +94,9 @@ class CameraRGBDDepthai(Worker):
 
     @classmethod
     def check(cls, cfg: Config) -> None:
-        """The node is an rgbd node of the InnerModel, the settings are possible, fake frames read."""
-        try:
-            keys.check_name(cfg["CameraID"], what="CameraID")
-        except ValueError as exc:
-            raise cfg.error("CameraID", str(exc)) from None
-        try:
-            im = InnerModel.load(cfg["InnerModelPath"])
-        except InnerModelError as exc:
-            raise cfg.error("InnerModelPath", str(exc)) from None
-        if cfg["CameraID"] not in im or im.node(cfg["CameraID"]).type != "rgbd":
-            rgbd = ", ".join(n.id for n in im.nodes_of_type("rgbd")) or "none"
-            raise cfg.error("CameraID", f"{cfg['CameraID']!r} is not an rgbd node of {cfg['InnerModelPath']} "
-                            f"(rgbd nodes: {rgbd})")
+        """The node is an rgbd node of the InnerModel, the settings are possible, fake frames read (a real
+        device: depthai installed, the oakd extra)."""
+        sensor_node(cfg, key="CameraID", kind="rgbd")
         try:
             settings_of(cfg)
         except ValueError as exc:
@@ -122,6 +112,11 @@ class CameraRGBDDepthai(Worker):
             if (device.camera.width, device.camera.height) != (cfg["Width"], cfg["Height"]):
                 raise cfg.error("Width", f"the fake frames are {device.camera.width}x{device.camera.height}, "
                                 f"Width x Height is {cfg['Width']}x{cfg['Height']}")
+        else:
+            try:
+                require("camerargbd-depthai")  # a real device: depthai, the oakd extra
+            except MissingExtra as exc:
+                raise cfg.error("DeviceId", f"{exc} (DeviceId = fake needs none)") from None
 
     def node_id(self) -> str:
         """The camera's InnerModel node."""
@@ -129,7 +124,7 @@ class CameraRGBDDepthai(Worker):
 
     def start(self) -> None:
         """Start the device thread."""
-        self.node = InnerModel.load(self.cfg["InnerModelPath"]).node(self.cfg["CameraID"])
+        self.node = sensor_node(self.cfg, key="CameraID", kind="rgbd")
         self.camera = CameraRGBDServant.of_conf(self.rt, camera_id=self.cfg["CameraID"],
                                                 publish_image=self.cfg["PublishImage"])
         self.device = device_of(self.cfg)
@@ -251,6 +246,7 @@ WORKER = CameraRGBDDepthai
 
 def list_main() -> int:
     """--list: the connected devices, or a plain sentence when there are none (exit 0)."""
+    require_or_exit("camerargbd-depthai")
     from .oak import list_devices
 
     devices = list_devices()

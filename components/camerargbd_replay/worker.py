@@ -7,9 +7,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from rclaser.components.lib.depthfiles import DepthFileError, expand
+from rclaser.components.lib.innermodel_conf import node_id_of
 from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.runtime import Config, Param, Worker, run_component
-from rclaser.interfaces import keys
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, Interface
 
@@ -48,10 +48,7 @@ class CameraRGBDReplay(Worker):
     @classmethod
     def check(cls, cfg: Config) -> None:
         """Every frame must read as one-size uint16 depth matching the intrinsics."""
-        try:
-            keys.check_name(cfg["CameraID"], what="CameraID")
-        except ValueError as exc:
-            raise cfg.error("CameraID", str(exc)) from None
+        node_id_of(cfg, key="CameraID")
         try:
             recording_of(cfg)
         except DepthFileError as exc:

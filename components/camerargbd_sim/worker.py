@@ -16,6 +16,7 @@ import numpy as np
 
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
+from rclaser.components.lib.innermodel_conf import sensor_node
 from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.lib.servants import REMOTE_PARAMS, CameraRGBDServant
 from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, body_rows, colour_image, to_depth16
@@ -29,11 +30,7 @@ from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE, Interface
 def camera_of(cfg: Config) -> PinholeCamera:
     """The camera of the .conf's CameraID (an rgbd node of the InnerModel); ConfigError."""
     im, _ = robot_of(cfg)
-    cams = {n.id: n for n in im.nodes_of_type("rgbd")}
-    node = cams.get(cfg["CameraID"])
-    if node is None:
-        raise cfg.error("CameraID", f"{cfg['CameraID']!r} is not an rgbd node of {cfg['InnerModelPath']} "
-                        f"(rgbd nodes: {sorted(cams)})")
+    node = sensor_node(cfg, key="CameraID", kind="rgbd", im=im)
     if cfg["MinDepth"] >= cfg["MaxDepth"]:
         raise cfg.error("MinDepth", f"MinDepth {cfg['MinDepth']} >= MaxDepth {cfg['MaxDepth']}")
     return PinholeCamera.from_focal(width=int(node.width), height=int(node.height), focal=float(node.focal))

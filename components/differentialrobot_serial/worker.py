@@ -11,11 +11,11 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
-
-import serial
+from typing import TYPE_CHECKING
 
 from rclaser.components.lib.base_command import CommandLimits, CommandShaper, Odometer
 from rclaser.components.lib.base_guard import GUARD_PARAMS, guard_of
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.runtime import Arrival, Config, Param, Worker, current_caller, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import DIFFERENTIAL_ROBOT, EMERGENCY_STOP, ESTOP_COMPONENT, GENERIC_BASE, Interface
@@ -25,6 +25,9 @@ from .create2 import Create2
 from .kinematics import Mechanics, WheelOdometry, wheel_speeds
 from .line import LineProtocol
 from .protocol import BaseProtocol
+
+if TYPE_CHECKING:
+    import serial
 
 #: a wheel slower than this is stopped, mm/s
 STOPPED_MM_S = 10.0
@@ -159,6 +162,8 @@ class DifferentialRobotSerial(Worker):
         reads the base's reports into the wheel odometry. A lost port is reopened with back-off (RetryMinMs
         doubling to RetryMaxMs), after a last zero command; garbage and bad checksums are skipped, counted
         and logged, never a crash."""
+        import serial  # pyserial, the serial extra (main checked it is there)
+
         wait = self.cfg["RetryMinMs"] / 1000
         while not self.stopping.is_set():
             try:
@@ -190,6 +195,8 @@ class DifferentialRobotSerial(Worker):
                     self.wheels.restart()
 
     def _session(self, port: serial.SerialBase) -> None:
+        import serial
+
         port.write(self.protocol.start())
         period = 1.0 / self.cfg["CommandHz"]
         next_at = time.monotonic()
@@ -332,7 +339,8 @@ WORKER = DifferentialRobotSerial
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the serial extra is missing)."""
+    require_or_exit("differentialrobot-serial")
     return run_component(DifferentialRobotSerial, argv)
 
 

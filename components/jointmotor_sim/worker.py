@@ -14,7 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from innermodel import InnerModel, InnerModelError
+from innermodel import InnerModel
+from rclaser.components.lib.innermodel_conf import innermodel_of
 from rclaser.components.runtime import Config, Param, Worker, run_component
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import JOINT_MOTOR
@@ -22,10 +23,7 @@ from rclaser.interfaces.idsl import JOINT_MOTOR
 
 def motors_of(cfg: Config) -> tuple[InnerModel, dict[str, str]]:
     """The InnerModel and its joints {id: 'joint' | 'prismaticjoint'}; ConfigError if none."""
-    try:
-        im = InnerModel.load(cfg["InnerModelPath"])
-    except (InnerModelError, OSError) as exc:
-        raise cfg.error("InnerModelPath", str(exc)) from None
+    im = innermodel_of(cfg)
     joints = {n.id: n.type for n in (*im.nodes_of_type("joint"), *im.nodes_of_type("prismaticjoint"))}
     if not joints:
         raise cfg.error("InnerModelPath", f"{cfg['InnerModelPath']} has no joint or prismaticjoint node")

@@ -14,6 +14,7 @@ import numpy as np
 
 from innermodel import LaserNode
 from rclaser.components.lib.groundtruth import TRUTH_PARAMS, GroundTruthFollower, people_of, world_from_sensor
+from rclaser.components.lib.innermodel_conf import sensor_node
 from rclaser.components.lib.scan import spread_angles
 from rclaser.components.lib.servants import LaserServant
 from rclaser.components.lib.world.caster import Scene, cast_rays
@@ -27,11 +28,7 @@ from rclaser.interfaces.idsl import LASER, Interface
 def laser_node(cfg: Config) -> LaserNode:
     """The .conf's LaserID node of the InnerModel; ConfigError if it is not a laser node."""
     im, _ = robot_of(cfg)
-    lasers = {n.id: n for n in im.nodes_of_type("laser")}
-    node = lasers.get(cfg["LaserID"])
-    if node is None:
-        raise cfg.error("LaserID", f"{cfg['LaserID']!r} is not a laser node of {cfg['InnerModelPath']} "
-                        f"(laser nodes: {sorted(lasers)})")
+    node = sensor_node(cfg, key="LaserID", kind="laser", im=im)
     for key in ("measures", "angle", "max"):
         if key not in node.values:
             raise cfg.error("LaserID", f"laser node {node.id!r} has no {key!r} attribute")

@@ -12,9 +12,9 @@ from __future__ import annotations
 import html
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-import viser
 
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.mapview import FADING_RGBA, FREE_RGBA, HOLE_RGBA, OCCUPIED_RGBA, local_map_rgba, map_centre
@@ -22,6 +22,9 @@ from rclaser.components.lib.pose import base_pose_matrix
 from rclaser.components.lib.world import DEFAULT_FOOTPRINT, Circle, Polygon, World
 from rclaser.components.lib.world.caster import Scene
 from rclaser.interfaces import messages as m
+
+if TYPE_CHECKING:  # it draws into the caller's server: viser (the viewer extra) is the caller's import
+    import viser
 
 RGB = tuple[int, int, int]
 

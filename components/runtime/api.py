@@ -234,7 +234,10 @@ class Runtime(abc.ABC):
     publishers, queryables, tokens) is undeclared only after its ``stop()``.
     """
 
-    def __init__(self, worker_cls: type[Worker], cfg: Config, *, clock: Clock) -> None:
+    def __init__(self, worker_cls: type[Worker], cfg: Config, *, clock: Clock,
+                 common_behavior: Callable[[Runtime], object]) -> None:
+        """``common_behavior(runtime)``: the CommonBehavior servant ``start`` serves (``common_behavior.py``'s,
+        given by each transport: the contract does not build it)."""
         self.cfg = cfg
         self.name = keys.check_name(cfg["Name"] or worker_cls.NAME)
         self.log = logging.getLogger(self.name)
@@ -249,6 +252,7 @@ class Runtime(abc.ABC):
         self._drop_logged: dict[str, float] = {}
         self._inbound: list[_Handle] = []  # subscriptions and watches: withdrawn first when closing
         self._outbound: list[_Handle] = []  # publishers, queryables, tokens: withdrawn after stop()
+        self._common_behavior = common_behavior
         self.worker = worker_cls(self)
 
     # ------------------------------------------------------------------ what a worker calls
@@ -412,11 +416,9 @@ class Runtime(abc.ABC):
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
         """Start the worker, then serve CommonBehavior and its interfaces (tokens appear when it is ready)."""
-        from .common_behavior import CommonBehaviorServant
-
         with self.lock:
             self.worker.start()
-        self.serve(COMMON_BEHAVIOR, CommonBehaviorServant(self))
+        self.serve(COMMON_BEHAVIOR, self._common_behavior(self))
         node = self.worker.node_id()
         for interface, _adapter in self.worker.IMPLEMENTS:
             self.serve(interface, self.worker.servant(interface), node_id=node)

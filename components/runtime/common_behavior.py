@@ -1,4 +1,6 @@
-"""CommonBehavior, served by every component: period, uptime, parameters, state, shutdown."""
+"""CommonBehavior, served by every component: period, uptime, parameters, state, shutdown. Each transport
+(``local.py``, ``zenoh_runtime.py``) gives ``CommonBehaviorServant`` to the ``Runtime`` it builds; the contract
+(``api.py``) serves it without importing it."""
 
 from __future__ import annotations
 
@@ -6,17 +8,15 @@ import os
 import socket
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from rclaser.interfaces import messages as m
 
+from .api import Runtime
 from .component_conf import conf_params, config_of
 from .conf import ConfigError, convert, load_conf
-
-if TYPE_CHECKING:
-    from .api import Runtime
 
 
 class CommonBehaviorServant:

@@ -16,6 +16,7 @@ from rclaser.interfaces.idsl import Interface, Method
 
 from .api import Arrival, Publisher, Runtime, Worker
 from .clock import Clock
+from .common_behavior import CommonBehaviorServant
 from .conf import Config
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
 
@@ -170,7 +171,7 @@ class LocalRuntime(Runtime):
     def __init__(self, worker_cls: type[Worker], cfg: Config, bus: LocalBus, *, clock: Clock) -> None:
         self.bus = bus
         self.next_due_ns: int | None = None
-        super().__init__(worker_cls, cfg, clock=clock)
+        super().__init__(worker_cls, cfg, clock=clock, common_behavior=CommonBehaviorServant)
 
     def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
         key = (self.name, interface.name)

@@ -19,6 +19,7 @@ from rclaser.interfaces.idsl import Interface, Method
 
 from .api import Arrival, C, Publisher, Runtime, Worker, _Handle
 from .clock import Clock, RealClock
+from .common_behavior import CommonBehaviorServant
 from .conf import Config
 from .foreign import ForeignKeys, ForeignPublisher, Withdrawable
 from .proxies import Caller, ProxyUnavailable, Prx, RemoteError
@@ -146,7 +147,7 @@ class ZenohRuntime(Runtime):
                  clock: Clock | None = None) -> None:
         self.session = session
         self._foreign: ZenohForeignKeys | None = None
-        super().__init__(worker_cls, cfg, clock=clock or RealClock())
+        super().__init__(worker_cls, cfg, clock=clock or RealClock(), common_behavior=CommonBehaviorServant)
 
     def _serve(self, interface: Interface, servant: object, node_id: str) -> list[Callable[[], None]]:
         out = []

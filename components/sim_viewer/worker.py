@@ -10,8 +10,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-import viser
-
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.lib.mapview import world_from_odometry
 from rclaser.components.lib.scene3d import NavMarkers, RobotScene, floor_point
 from rclaser.components.lib.world.conf import footprint_of, robot_of, world_of
@@ -66,6 +65,8 @@ class SimViewer(Worker):
 
     def start(self) -> None:
         """Serve the page, draw the world and the legend, follow the streams."""
+        import viser  # the viewer extra (main checked it is there)
+
         cfg = self.cfg
         self.im, self.robot_id = robot_of(cfg)
         cameras = [n.id for n in self.im.nodes_of_type("rgbd")]
@@ -179,7 +180,8 @@ WORKER = SimViewer
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the viewer extra is missing)."""
+    require_or_exit("sim-viewer")
     return run_component(SimViewer, argv)
 
 

@@ -10,7 +10,7 @@
 # `rc-estop --robot sim --connect tcp/127.0.0.1:7447`. Drive by hand instead of the navigator: remove
 # the navigator and mission entries (teleop takes the base over the navigator in any case).
 # One component by hand, as the supervisor runs it: `deploy/run laserrgbd` (deploy/run --help).
-# ROS 2 (nav2, RViz on rmw_zenoh) sees it with `bash deploy/main --with ros2-bridge` (README: ROS 2).
+# ROS 2 (nav2, RViz on rmw_zenoh) sees it with `bash deploy/main --with ros2-bridge` (components/ros2_bridge/README.md).
 # The same file is the robot of lockstep runs (`Lockstep.from_deployment`, rc-experiment,
 # rc-sim-bench with the wander in the navigator's place); the replayed real recordings are
 # deploy/replay.yaml.

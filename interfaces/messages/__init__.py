@@ -16,8 +16,9 @@ Import the messages from here (``from rclaser.interfaces import messages as m``;
 
 from __future__ import annotations
 
+from ..depthbounds import MAX_DEPTH_PIXELS, MAX_DEPTH_SIDE
 from .base import TBasePose, TBaseState, TEmergencyStop, TSpeedBase
-from .camera_rgbd import MAX_DEPTH_PIXELS, MAX_DEPTH_SIDE, TRGBD, TCameraRequest, TDepth, TImage, TPoints
+from .camera_rgbd import TRGBD, TCameraRequest, TDepth, TImage, TPoints
 from .common import Empty, THeader
 from .common_behavior import TComponentState, TParameterList, TPeriod, TTimeAwake
 from .joint_motor import TMotorGoalPosition, TMotorStateMap

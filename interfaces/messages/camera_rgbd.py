@@ -1,5 +1,7 @@
 """RoboCompCameraRGBDSimple: colour images, depth images (raw or losslessly compressed: ``depthcodec``) and point
-clouds, bounded in size before anything is decoded."""
+clouds, bounded in size before anything is decoded (``depthbounds``). ``depthcodec`` (numba's compiled decoders) is
+imported by the methods that use it, when first called: a process that never handles a depth frame does not load
+numba (the codec imports nothing of the messages)."""
 
 from __future__ import annotations
 
@@ -7,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..depthbounds import MAX_DEPTH_SIDE
 from ..fields import (
     Bool,
     Float32,
@@ -21,11 +24,6 @@ from .registry import f32 as _f32
 from .registry import message
 from .registry import u8 as _u8
 
-#: the longest side a depth frame may state, px: its decoded size (width x height x 2 bytes, at most 32 MiB) is
-#: bounded by its declared size before anything is decoded
-MAX_DEPTH_SIDE = 4096
-#: the most pixels a depth frame may state
-MAX_DEPTH_PIXELS = MAX_DEPTH_SIDE * MAX_DEPTH_SIDE
 #: a subscriber's cap on one depth message beyond its raw bytes (``TDepth.max_message_bytes``): the header and fields
 MESSAGE_SLACK = 64 * 1024
 

@@ -9,18 +9,13 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from helpers import SHARED
+from helpers import shared
 from innermodel import InnerModel, InnerModelError
-
-DATA = SHARED / "data" / "innermodel"
 
 
 def data_file(name: str) -> Path:
-    path = DATA / name
-    if not path.is_file():
-        pytest.skip(f"RoboComp sample file {path} is absent "
-                    "(expected in ../shared/data/innermodel/ next to the repo)")
-    return path
+    """A RoboComp sample file of ../shared/data/innermodel (the test skips, naming it, where it is absent)."""
+    return shared("data", "innermodel", name)
 
 
 def write(tmp_path: Path, text: str, name: str = "model.xml") -> Path:

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from helpers import client_session, free_port, shared, start_component, wait_for
+from helpers import LOADED_S, client_session, free_port, shared, start_component, wait_for
 from rclaser.components.runtime import ProxyUnavailable, RemoteError, Worker
 from rclaser.components.runtime.component_conf import conf_params
 from rclaser.components.runtime.conf import parse_conf_text, resolve
@@ -68,7 +68,7 @@ def server(tmp_path):
 def test_client_calls_methods_and_receives_the_stream(server):
     proc, session, log = server
     alive = LivelinessLog(session, keys.alive_pattern("Laser"))
-    assert wait_for(lambda: alive.first("join"), timeout=15), log.read_text()
+    assert wait_for(lambda: alive.first("join"), timeout=LOADED_S), log.read_text()
     peer = alive.first("join")[2]
     assert peer == keys.Peer("Laser", "laser1", "laser_sick")  # the token names the sensor's node
 
@@ -76,7 +76,7 @@ def test_client_calls_methods_and_receives_the_stream(server):
     sub = session.declare_subscriber(
         keys.member_key("laser1", "Laser", "pushLaserData"),
         lambda s: received.append(codec.decode(s.payload.to_bytes(), s.attachment.to_bytes(), m.TLaserData)))
-    assert wait_for(lambda: len(received) >= 3, timeout=10)
+    assert wait_for(lambda: len(received) >= 3, timeout=LOADED_S)
     seqs = [r.header.seq for r in received]
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
     assert all(r.header.nodeId == "laser_sick" and r.header.stampNs > 0 for r in received)
@@ -118,11 +118,11 @@ def test_client_calls_methods_and_receives_the_stream(server):
 def test_liveliness_leave_within_1s_after_sigkill(server):
     proc, session, log = server
     alive = LivelinessLog(session, keys.alive_pattern("Laser"))
-    assert wait_for(lambda: alive.first("join"), timeout=15), log.read_text()
+    assert wait_for(lambda: alive.first("join"), timeout=LOADED_S), log.read_text()
     killed_at = time.monotonic()
     proc.send_signal(signal.SIGKILL)
-    assert wait_for(lambda: alive.first("leave"), timeout=3), "no liveliness DELETE after SIGKILL"
-    assert alive.first("leave")[0] - killed_at < 1.0
+    assert wait_for(lambda: alive.first("leave"), timeout=LOADED_S), "no liveliness DELETE after SIGKILL"
+    assert alive.first("leave")[0] - killed_at < 1.0  # when it came (its own stamp): the 1 s lease
     with pytest.raises(ProxyUnavailable, match="no component 'laser1' answered Laser.getLaserData"):
         remote(session, LaserPrx, "laser1", timeout_s=0.5).getLaserData()
 
@@ -132,13 +132,13 @@ def test_liveliness_leave_within_1s_after_sigkill(server):
 def test_clean_shutdown_withdraws_tokens_and_exits_0(server, how):
     proc, session, log = server
     alive = LivelinessLog(session, keys.alive_pattern("CommonBehavior", "laser1"))
-    assert wait_for(lambda: alive.first("join"), timeout=15), log.read_text()
+    assert wait_for(lambda: alive.first("join"), timeout=LOADED_S), log.read_text()
     if how == "killYourSelf":
         remote(session, CommonBehaviorPrx, "laser1", timeout_s=2.0).killYourSelf()
     else:
         proc.send_signal(getattr(signal, how))
-    assert proc.wait(timeout=10) == 0
-    assert wait_for(lambda: alive.first("leave"), timeout=2)
+    assert proc.wait(timeout=LOADED_S) == 0
+    assert wait_for(lambda: alive.first("leave"), timeout=LOADED_S)
     text = log.read_text()
     assert "stopping" in text or "killYourSelf" in text
     assert "stopped" in text
@@ -160,16 +160,16 @@ def test_truncated_and_foreign_messages_on_the_bus_are_dropped_and_counted(serve
     cfg = resolve(parse_conf_text("Period = 0\n", path="listener.conf"), conf_params(Listener))
     rt = ZenohRuntime(Listener, cfg, session)
     rt.worker.start()
-    assert wait_for(lambda: len(rt.worker.scans) >= 2, timeout=15), log.read_text()
+    assert wait_for(lambda: len(rt.worker.scans) >= 2, timeout=LOADED_S), log.read_text()
     key = keys.member_key("laser1", "Laser", "pushLaserData")
     good, attachment = codec.encode(rt.worker.scans[0])
     block = zenoh.CongestionControl.BLOCK  # never dropped by the sender: the count is exact
     session.put(key, good[: len(good) // 2], attachment=attachment, congestion_control=block)  # truncated
     session.put(key, good, attachment=b"RoboCompGenericBase/TBaseState@1", congestion_control=block)  # wrong type
     session.put(key, good, congestion_control=block)  # no envelope
-    assert wait_for(lambda: rt.stats.get("dropped/decode/laser1/Laser/pushLaserData") == 3, timeout=5)
+    assert wait_for(lambda: rt.stats.get("dropped/decode/laser1/Laser/pushLaserData") == 3, timeout=LOADED_S)
     n = len(rt.worker.scans)
-    assert wait_for(lambda: len(rt.worker.scans) > n, timeout=5)  # still receiving after the garbage
+    assert wait_for(lambda: len(rt.worker.scans) > n, timeout=LOADED_S)  # still receiving after the garbage
     rt.close()
 
 
@@ -184,10 +184,10 @@ def test_discovery_watch_sees_join_and_leave(tmp_path):
     rt.watch(LASER, on_join=joined.append, on_leave=left.append)
     proc = start_component(MODULE, conf, log=tmp_path / "late.log")
     try:
-        assert wait_for(lambda: joined, timeout=20), (tmp_path / "late.log").read_text()
+        assert wait_for(lambda: joined, timeout=LOADED_S), (tmp_path / "late.log").read_text()
         assert joined[0].component == "late" and joined[0].node_id == "laser_sick"
         proc.send_signal(signal.SIGKILL)
-        assert wait_for(lambda: left, timeout=3)
+        assert wait_for(lambda: left, timeout=LOADED_S)
     finally:
         if proc.poll() is None:
             proc.kill()

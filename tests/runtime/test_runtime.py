@@ -20,7 +20,7 @@ from rclaser.components.runtime.deployment import DeploymentError, load_deployme
 from rclaser.components.runtime.lockstep import Lockstep
 from rclaser.components.runtime.main import component_conf
 from rclaser.components.runtime.proxies import PROXIES
-from rclaser.components.wander.core import WanderCore
+from rclaser.components.wander import WanderCore
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import INTERFACES, LASER
 
@@ -124,7 +124,7 @@ def test_lockstep_builds_the_robot_of_the_deployment_with_a_runs_overrides(tmp_p
 def test_lockstep_add_after_runs_a_component_right_after_another(tmp_path):
     """``add(..., after=NAME)`` places a component in the tick order right after NAME (a laser after the simulator,
     before the fuser that reads it); an unknown NAME is a KeyError naming the components."""
-    from rclaser.components.laser_sim.worker import LaserSim
+    from rclaser.components.laser_sim import LaserSim
 
     ls = Lockstep.from_deployment(LOCAL, folder=tmp_path, settings={"World": "people"},
                                   exclude=["navigator", "mission", "camera-*"])

@@ -23,6 +23,11 @@ SHARED = REPO.parent / "shared"
 LOCAL = REPO / "deploy" / "sim" / "robot.yaml"
 #: deploy/sim/robot.yaml with the scripted wander in the navigator's place
 WANDER = REPO / "deploy" / "wander.yaml"
+#: how long a test waits for a process to do something (start, answer, move, stop), s: a bound that holds on a
+#: 2-core machine loaded by the suite's own two workers and more (there, fixed budgets of 5 and 30 s ran out);
+#: every wait with it polls and returns the moment the thing happens, so it costs nothing when all is well. A
+#: test that measures a time compares it with a bound of its own, stated with its reason.
+LOADED_S = 90.0
 
 
 def shared(*parts: str) -> Path:

@@ -15,13 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from innermodel import InnerModel
-from rclaser.components.laserrgbd.localmap import FREE_COL, OCCUPIED_COL, UNKNOWN_COL, LocalMap, MapSpec
-from rclaser.components.laserrgbd.policy import TICK_EVERY_S
+from rclaser.components.laserrgbd import TICK_EVERY_S, LocalMap, MapSpec
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.pose import base_pose_matrix
 from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.lib.world import World, parse_world
 from rclaser.components.lib.world.caster import DepthCaster, Scene, body_rows, to_depth16
+from rclaser.interfaces.messages.localmap import FREE as FREE_COL
+from rclaser.interfaces.messages.localmap import OCCUPIED as OCCUPIED_COL
+from rclaser.interfaces.messages.localmap import UNKNOWN as UNKNOWN_COL
 
 REPO = Path(__file__).resolve().parents[2]
 SIM_ROBOT = REPO / "deploy" / "innermodel" / "sim_robot.xml"

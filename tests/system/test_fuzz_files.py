@@ -29,7 +29,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from helpers import REPO, SHARED
+from helpers import REPO, SHARED, shared
 from innermodel import InnerModel, InnerModelError
 from rclaser.components.lib.world import WorldError, check_world, load_world
 from rclaser.components.lib.world.loader import WORLDS_DIR
@@ -235,6 +235,7 @@ def mutate_xml(text: str, rng: random.Random) -> str:
 
 
 def test_the_real_innermodels_load_and_the_broken_one_is_refused():
+    shared("data", "innermodel", "broken_ursus.xml")  # the broken one: skips, naming it, without ../shared
     broken = [p for p in INNERMODELS if load_model(p, p.read_text()) is None]
     assert [p.name for p in broken] == ["broken_ursus.xml"], broken
 

@@ -18,7 +18,7 @@ import uuid
 
 import pytest
 
-from helpers import shared, wait_for
+from helpers import LOADED_S, shared, wait_for
 
 HOST_A, HOST_B = "10.231.0.1", "10.231.0.2"  # the test's own addresses, inside its namespaces
 
@@ -78,7 +78,7 @@ def test_silent_link_loss_is_noticed_within_a_second(two_hosts, tmp_path):
     server = subprocess.Popen(["ip", "netns", "exec", ns_a, sys.executable, "-m", "rclaser.components.laser_replay",
                                str(conf)], stdout=subprocess.DEVNULL, stderr=open(tmp_path / "a.log", "wb"))
     watcher = subprocess.Popen(["ip", "netns", "exec", ns_b, sys.executable, "-c", WATCHER, f"tcp/{HOST_A}:7447",
-                                "12"], stdout=subprocess.PIPE, text=True)
+                                f"{2 * LOADED_S:g}"], stdout=subprocess.PIPE, text=True)  # killed when done
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(watcher.stdout.readline, "")), daemon=True)
     reader.start()
@@ -86,12 +86,13 @@ def test_silent_link_loss_is_noticed_within_a_second(two_hosts, tmp_path):
         def read() -> list[str]:
             return lines
 
-        assert wait_for(lambda: any(line.startswith("join") for line in read()), timeout=10), \
+        assert wait_for(lambda: any(line.startswith("join") for line in read()), timeout=LOADED_S), \
             (tmp_path / "a.log").read_text()
         time.sleep(0.5)
         cut = time.monotonic()
         sh("ip", "-n", ns_a, "link", "set", veth_a, "down")  # the laptop vanishes: no FIN, no RST
-        assert wait_for(lambda: any(line.startswith("leave") for line in read()), timeout=5), lines
+        # when it noticed is the watcher's own clock (the bound below), not how soon this wait returns
+        assert wait_for(lambda: any(line.startswith("leave") for line in read()), timeout=LOADED_S), lines
         left_at = float(next(line for line in lines if line.startswith("leave")).split()[1])
         assert left_at - cut < 1.2, f"noticed after {left_at - cut:.2f} s"
         assert server.poll() is None  # the server did not die: its link did
@@ -185,7 +186,8 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
     try:
         want = {"cam-front", "cam-left", "laserrgbd-1", "base", "cam-right", "laserrgbd", "navigator"}
         doc = wait_for(lambda: up() and (d := status()) and {c["name"] for c in d["components"]} >= want
-                       and fused(d).get("gauges", {}).get("laser/robot/fresh") == 1.0 and d, timeout=90, step=1)
+                       and fused(d).get("gauges", {}).get("laser/robot/fresh") == 1.0 and d, timeout=2 * LOADED_S,
+                       step=1)
         assert doc, diag()
         hosts = {c["name"]: c["host"] for c in doc["components"]}
         assert hosts["laserrgbd-1"] == "laptop1" and hosts["laserrgbd"] == "laptop2"
@@ -206,8 +208,9 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
         # laptop1's fuser crashes: its supervisor restarts it and laptop2 fuses its scans again
         before = pids("laptop1")
         os.kill(before["laserrgbd-1"], signal.SIGKILL)
-        assert wait_for(lambda: pids("laptop1").get("laserrgbd-1") not in (None, before["laserrgbd-1"]), timeout=20)
-        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=30,
+        assert wait_for(lambda: pids("laptop1").get("laserrgbd-1") not in (None, before["laserrgbd-1"]),
+                        timeout=LOADED_S)
+        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=LOADED_S,
                         step=1), diag()
 
         # the link is cut: laptop1's scan goes stale on laptop2; its obstacles are no longer seen, but remembered
@@ -215,14 +218,15 @@ def test_the_two_laptop_split_across_a_link_supervised_cut_and_restored(two_host
         kept = {h: pids(h) for h in sups}
         before_cut = fused(status())["gauges"]
         sh("ip", "-n", ns_a, "link", "set", veth_a, "down")
-        time.sleep(2.5)
-        cut = fused(status())
-        g = cut["gauges"]
-        assert g["laser/robot/fresh"] == 0.0, cut
-        assert g["scan/beams_hit"] < before_cut["scan/beams_hit"] - 20, (before_cut, g)
-        assert g["scan/beams_remembered"] > before_cut["scan/beams_remembered"] + 20, (before_cut, g)
+
+        def forgotten_but_remembered() -> bool:
+            g = fused(status()).get("gauges", {})
+            return (g.get("laser/robot/fresh") == 0.0 and g["scan/beams_hit"] < before_cut["scan/beams_hit"] - 20
+                    and g["scan/beams_remembered"] > before_cut["scan/beams_remembered"] + 20)
+
+        assert wait_for(forgotten_but_remembered, timeout=LOADED_S, step=0.5), (before_cut, fused(status()))
         sh("ip", "-n", ns_a, "link", "set", veth_a, "up")
-        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=20,
+        assert wait_for(lambda: fused(status()).get("gauges", {}).get("laser/robot/fresh") == 1.0, timeout=LOADED_S,
                         step=0.5), diag()
         assert {h: pids(h) for h in sups} == kept        # reconnected, nothing restarted
     finally:

@@ -13,7 +13,7 @@ import time
 import pytest
 import zenoh
 
-from helpers import REPO, free_port, shared, wait_for
+from helpers import LOADED_S, REPO, free_port, shared, wait_for
 from rclaser.components.runtime import CommonBehaviorPrx, DifferentialRobotPrx, ProxyUnavailable
 from rclaser.components.runtime.session import build_config, client_config
 from rclaser.interfaces import codec
@@ -69,13 +69,13 @@ def robot(tmp_path):
 @pytest.mark.slow
 def test_strangers_cannot_connect_a_sensor_host_cannot_command_and_the_operator_can(robot):
     folder, endpoint, port = robot
-    op = wait_for(lambda: _try(endpoint, folder, "operator"), timeout=20, step=0.3)
+    op = wait_for(lambda: _try(endpoint, folder, "operator"), timeout=LOADED_S, step=0.3)
     assert op is not None, "the routers did not come up"
     with op:
         base = remote(op, DifferentialRobotPrx, "base", sender="rc-teleop")
         nav = remote(op, CommonBehaviorPrx, "navigator")
         # data crosses the routers' link: laptop1's laser reaches laptop2's navigator
-        assert wait_for(lambda: _rate(nav, "received/laser/Laser/pushLaserData") > 0, timeout=30, step=0.5)
+        assert wait_for(lambda: _rate(nav, "received/laser/Laser/pushLaserData") > 0, timeout=LOADED_S, step=0.5)
 
         # strangers: no login, a wrong password, plain TCP -- refused at the link
         for user, pw in ((None, None), ("laptop1", "guessed"), ("nobody", "x")):
@@ -118,25 +118,25 @@ def test_strangers_cannot_connect_a_sensor_host_cannot_command_and_the_operator_
         assert "received/DifferentialRobot/setSpeedBase" not in st.counters()  # never reached the base
 
         # the operator drives, reconfigures, and engages the emergency stop through the secure profile
-        teleop = subprocess.Popen([sys.executable, "-m", "rclaser.tools.teleop", "base", "--robot", "sec",
+        teleop = subprocess.Popen([sys.executable, "-m", "rclaser.tools.operator.teleop", "base", "--robot", "sec",
                                    "--connect", endpoint, "--secure", str(folder)], stdin=subprocess.PIPE,
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         try:
             teleop.stdin.write(b"w\nw\n")
             teleop.stdin.flush()
-            assert wait_for(lambda: base.getBaseState().advVz > 0, timeout=10)
+            assert wait_for(lambda: base.getBaseState().advVz > 0, timeout=LOADED_S)
             teleop.stdin.write(b"q\n")
             teleop.stdin.flush()
-            assert teleop.wait(10) == 0
+            assert teleop.wait(LOADED_S) == 0
         finally:
             if teleop.poll() is None:
                 teleop.kill()
-        estop = subprocess.run([sys.executable, "-m", "rclaser.tools.estop", "--robot", "sec", "--connect",
+        estop = subprocess.run([sys.executable, "-m", "rclaser.tools.operator.estop", "--robot", "sec", "--connect",
                                 endpoint, "--secure", str(folder)], capture_output=True, text=True, timeout=30)
         assert estop.returncode == 0 and "ENGAGED on base" in estop.stdout, estop.stdout + estop.stderr
         remote(op, CommonBehaviorPrx, "navigator").setParameterList({"Period": "100"})
-        subprocess.run([sys.executable, "-m", "rclaser.tools.estop", "--release", "--robot", "sec", "--connect",
-                        endpoint, "--secure", str(folder)], capture_output=True, timeout=30)
+        subprocess.run([sys.executable, "-m", "rclaser.tools.operator.estop", "--release", "--robot", "sec",
+                        "--connect", endpoint, "--secure", str(folder)], capture_output=True, timeout=30)
 
     # ROS 2 nodes log in as ros: they read the bridge's /scan and their /cmd_vel drives the base; a sensor
     # host's /cmd_vel (a key outside its rights) never reaches the bridge
@@ -164,9 +164,9 @@ def test_strangers_cannot_connect_a_sensor_host_cannot_command_and_the_operator_
             for _ in range(5):
                 ros.put(cmd, payload, attachment=att)
                 time.sleep(0.05)
-            assert wait_for(lambda: len(scans) >= 2, timeout=10)
+            assert wait_for(lambda: len(scans) >= 2, timeout=LOADED_S)
             sub.undeclare()
-        assert wait_for(lambda: bridge.getState().counters().get("forwarded/cmd_vel", (0,))[0] == 5, timeout=5)
+        assert wait_for(lambda: bridge.getState().counters().get("forwarded/cmd_vel", (0,))[0] == 5, timeout=LOADED_S)
         assert cv.from_cdr(scans[-1], cv.LASER_SCAN).header.frame_id
 
 

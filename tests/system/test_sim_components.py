@@ -14,7 +14,16 @@ import numpy as np
 import pytest
 import yaml
 
-from helpers import client_session, free_port, shared, sim_robot_xml, start_component, stop_processes, wait_for
+from helpers import (
+    LOADED_S,
+    client_session,
+    free_port,
+    shared,
+    sim_robot_xml,
+    start_component,
+    stop_processes,
+    wait_for,
+)
 from rclaser.components.runtime import ProxyUnavailable
 from rclaser.components.runtime.proxies import DifferentialRobotPrx, SimulatorPrx
 from rclaser.components.runtime.zenoh_runtime import remote
@@ -105,12 +114,12 @@ def bus(tmp_path):
 def test_the_base_obeys_clamps_and_its_watchdog_stops_it(bus):
     bus.simulator()
     base = remote(bus.session, DifferentialRobotPrx, "simulator", timeout_s=2)
-    assert wait_for(lambda: _answers(base), timeout=20), bus.log("simulator")
+    assert wait_for(lambda: _answers(base), timeout=LOADED_S), bus.log("simulator")
     base.setSpeedBase(adv=5000.0, rot=0.0)  # above MaxAdvance 600: clamped
-    assert wait_for(lambda: base.getBaseState().advVz > 100, timeout=3)
+    assert wait_for(lambda: base.getBaseState().advVz > 100, timeout=LOADED_S)
     assert base.getBaseState().advVz <= 600.0 + 1e-3
     # no more commands: the 300 ms watchdog stops it (with the 800 mm/s^2 deceleration)
-    assert wait_for(lambda: not base.getBaseState().isMoving, timeout=3)
+    assert wait_for(lambda: not base.getBaseState().isMoving, timeout=LOADED_S)
     truth = remote(bus.session, SimulatorPrx, "simulator", timeout_s=2).getGroundTruth()
     assert 10 < truth.robotZ < 800 and truth.robotX == pytest.approx(0.0, abs=1e-3)
 
@@ -138,7 +147,7 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
     bus.start("laserrgbd", "rclaser.components.laserrgbd",
               "InnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 180\nMinRange = 300\nMaxRange = 4000\n"
               "MinHeight = 100\nMaxHeight = 1800\nMinHeightNeg = -100\nRGBDProxies = camera-*\nMaxFrameAge = 400\n")
-    assert wait_for(lambda: len(frames) >= 2, timeout=30), bus.log("camera-rgbd_front")
+    assert wait_for(lambda: len(frames) >= 2, timeout=LOADED_S), bus.log("camera-rgbd_front")
     depth = frames[-1].array()
     assert depth.shape == (160, 160) and frames[-1].header.nodeId == "rgbd_front"
     # the front camera (at z = 50, 900 mm high, tilted 0.45 down): its centre ray meets the box face z = 1900
@@ -153,7 +162,7 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
         i = int(np.argmin(np.abs(np.asarray(s.angle))))
         return s.state[i] == m.BeamState.HIT and abs(float(s.dist[i]) - 1900.0) < 15.0
 
-    assert wait_for(box_ahead, timeout=30), bus.log("laserrgbd")
+    assert wait_for(box_ahead, timeout=LOADED_S), bus.log("laserrgbd")
     # the simulator dies: the camera stops publishing stale frames, the box is the local map's (remembered, where it
     # was), never free
     bus.procs["simulator"].send_signal(signal.SIGKILL)
@@ -166,7 +175,7 @@ def test_camera_frames_decode_and_fuse_into_a_scan_with_the_box_where_it_is(bus)
         return s.state[i] == m.BeamState.REMEMBERED and abs(float(s.dist[i]) - 1900.0) < 60.0
 
     n_frames = len(frames)
-    assert wait_for(ahead_remembered, timeout=10), bus.log("laserrgbd")
+    assert wait_for(ahead_remembered, timeout=LOADED_S), bus.log("laserrgbd")
     assert time.monotonic() - killed < 3.0
     time.sleep(0.6)
     assert len(frames) <= n_frames + 6  # at most the frames of the 500 ms MaxTruthAge
@@ -186,9 +195,9 @@ def test_the_viewer_serves_its_page(bus):
         except OSError:
             return ""
 
-    html = wait_for(page, timeout=30)
+    html = wait_for(page, timeout=LOADED_S)
     assert "<html" in html.lower(), bus.log("sim-viewer")
-    assert wait_for(lambda: f"open http://127.0.0.1:{port}" in bus.log("sim-viewer"), timeout=10)
+    assert wait_for(lambda: f"open http://127.0.0.1:{port}" in bus.log("sim-viewer"), timeout=LOADED_S)
 
 
 @pytest.mark.slow
@@ -209,13 +218,13 @@ def test_a_simulated_camera_killed_and_restarted_behaves_like_a_real_driver(bus)
         s = scans[-1][1]
         return s.state[int(np.argmin(np.abs(np.asarray(s.angle))))] == state
 
-    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=30), bus.log("laserrgbd")
+    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=LOADED_S), bus.log("laserrgbd")
     bus.procs["camera-rgbd_front"].send_signal(signal.SIGKILL)
     killed = time.monotonic()
-    assert wait_for(lambda: ahead(m.BeamState.REMEMBERED), timeout=5)  # the box, the local map's now
+    assert wait_for(lambda: ahead(m.BeamState.REMEMBERED), timeout=LOADED_S)  # the box, the local map's now
     first = next(t for t, s in scans if t > killed and s.state[int(np.argmin(np.abs(np.asarray(s.angle))))]
                  == m.BeamState.REMEMBERED)
     assert first - killed < 0.4 + 0.3  # MaxFrameAge, the 50 ms period, slack
     assert all(s.state[int(np.argmin(np.abs(np.asarray(s.angle))))] != m.BeamState.FREE for t, s in scans if t > killed)
     bus.camera("rgbd_front")  # restarted: fused again without restarting laserrgbd
-    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=30), bus.log("laserrgbd")
+    assert wait_for(lambda: ahead(m.BeamState.HIT), timeout=LOADED_S), bus.log("laserrgbd")

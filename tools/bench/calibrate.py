@@ -17,17 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from innermodel import InnerModel
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
 from rclaser.components.lib.world import load_world
 from rclaser.components.runtime.component_conf import load_config
 
-from .calibrate import auto
-from .calibrate import frames as fr
-from .calibrate import mounts as mt
-from .calibrate.session import CalibrationSession
+from ..calibrate import auto
+from ..calibrate import frames as fr
+from ..calibrate import mounts as mt
+from ..calibrate.session import CalibrationSession
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CONF = ROOT / "deploy" / "conf" / "overlap-laserrgbd.conf"
 XML = ROOT / "deploy" / "innermodel" / "overlap_robot.xml"
 
@@ -120,7 +119,7 @@ def panel(*, repeat: int = 30) -> dict:
     from websockets.exceptions import ConnectionClosed
     from websockets.sync.client import connect
 
-    from .calibrate.panel import CalibrationPanel
+    from ..calibrate.panel import CalibrationPanel
 
     cfg = load_config(LaserRGBD, str(CONF))
     session = CalibrationSession(cfg, load_settings(cfg))

@@ -20,6 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 import zenoh
 
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.runtime.session import client_config
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
@@ -93,7 +94,7 @@ def bench_latency(*, rate: float = 30.0, seconds: float = 10.0, shm: bool = True
             seqs.append(msg.header.seq)
 
         sub = session.declare_subscriber(key, on_sample)
-        cmd = [sys.executable, "-m", "rclaser.tools.bench", "_publisher", endpoint, str(rate), str(seconds),
+        cmd = [sys.executable, "-m", "rclaser.tools.bench.cli", "_publisher", endpoint, str(rate), str(seconds),
                "1" if shm else "0", str(width), str(height)]
         proc = subprocess.Popen(cmd, env=dict(os.environ))
         try:
@@ -150,41 +151,43 @@ def main(argv: Sequence[str] | None = None) -> int:
         out["latency"] = bench_latency(rate=args.rate, seconds=args.seconds or 10.0, shm=not args.no_shm,
                                        port=args.port)
     if args.what in ("all", "fuse"):
-        from .bench_fuse import bench_fuse
+        from .fuse import bench_fuse
 
         out["fuse"] = bench_fuse(repeat=args.repeat, decimation=args.decimation)
     if args.what == "localmap":
-        from .bench_localmap import bench_localmap
+        from .localmap import bench_localmap
 
         out["localmap"] = bench_localmap(repeat=max(1, min(args.repeat, 10)))
     if args.what == "live" and args.against:
         from pathlib import Path
 
-        from .bench_live import bench_live_against
+        from .live import bench_live_against
 
         out["live"] = bench_live_against(Path(args.against).resolve(), rounds=args.rounds,
                                          seconds=args.seconds or 20.0, decimation=args.decimation, rate=args.rate)
     elif args.what == "live":
-        from .bench_live import bench_live
+        from .live import bench_live
 
         out["live"] = bench_live(seconds=args.seconds or 30.0, decimation=args.decimation, rate=args.rate)
     if args.what == "navigator":
         from pathlib import Path
 
-        from .bench_navigator import bench_navigator
+        from .navigator import bench_navigator
 
         out["navigator"] = bench_navigator(repeat=max(1, min(args.repeat, 5)), rounds=args.rounds,
                                            against=Path(args.against).resolve() if args.against else None)
     if args.what == "depth-codecs":
-        from .bench_codecs import bench_codecs
+        from .codecs import bench_codecs
 
         out["depth-codecs"] = bench_codecs(repeat=max(1, min(args.repeat, 20)))
     if args.what == "record":
-        from .bench_record import bench_record
+        require_or_exit("rc-bench record")  # rc-record's mcap: the recording extra
+        from .record import bench_record
 
         out["record"] = bench_record(seconds=args.seconds or 20.0, port=args.port)
     if args.what == "calibrate":
-        from .bench_calibrate import bench_calibrate
+        require_or_exit("rc-bench calibrate")  # the panel's viser: the calibration extra
+        from .calibrate import bench_calibrate
 
         out["calibrate"] = bench_calibrate(repeat=max(5, args.repeat * 3), trials=args.trials)
     print(json.dumps(out, indent=2))

@@ -14,7 +14,7 @@ import numpy as np
 
 from rclaser.interfaces import depthcodec
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "rgbd"
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "data" / "rgbd"
 
 
 def real_frames(root: Path = SHARED) -> list[tuple[str, np.ndarray]]:

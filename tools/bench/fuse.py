@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from rclaser.components.laserrgbd.fusion import CameraProjector, ScanSpec, combine
+from rclaser.components.laserrgbd import CameraProjector, ScanSpec, combine
 from rclaser.components.lib.camera import PinholeCamera
 
 from .indoor_scene import camera_pose, render_room
 
-CFUSE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "cfuse.c"
+CFUSE = Path(__file__).resolve().parents[3] / "shared" / "bench" / "cfuse.c"
 
 
 def _frames(cameras: int, width: int, height: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:

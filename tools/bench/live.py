@@ -4,7 +4,7 @@ Measures the laserrgbd process's CPU (share of one core, from /proc), its reside
 over the run (start, end, and the growth per minute fitted over the second half), and
 the time from a frame's arrival to the scan's publication (p50/p99, measured inside the
 process from the sample's arrival before decoding). Frames: synthetic rooms
-(tools/indoor_scene.py) written as 16-bit PNGs and served by camerargbd-replay.
+(tools/bench/indoor_scene.py) written as 16-bit PNGs and served by camerargbd-replay.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ import zenoh
 from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable
 from rclaser.components.runtime.session import client_config
 
-from .bus import remote
+from ..bus import remote
 from .indoor_scene import render_room
 
 CAMS = {"rgbd_front": 0.0, "rgbd_right": 2.0943951, "rgbd_left": -2.0943951}
@@ -55,7 +55,7 @@ def bench_live(*, seconds: float = 30.0, decimation: int = 1, rate: float = 30.0
                height: int = 480, port: int = 17471, warmup_s: float = 5.0, python: str = sys.executable) -> dict:
     """Run laserrgbd (with ``python``: another checkout's interpreter runs that checkout's laserrgbd) + three
     camerargbd-replay processes; return the figures."""
-    from rclaser.components.laserrgbd.params import PARAMS  # noqa: F401 - fail early if not installed
+    from rclaser.components.laserrgbd import LaserRGBD  # noqa: F401 - fail early if not installed
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

@@ -1,7 +1,7 @@
 """rc-bench localmap: the local map's time per 640x480 frame beside the fusion kernel's, on the same frames, in one
 run (the two alternate round by round: the machine is noisy, each round's ratio compares neighbours in time).
 
-The frames are rc-bench fuse's (three cameras of a synthetic room, tools/indoor_scene.py). Per frame the map does
+The frames are rc-bench fuse's (three cameras of a synthetic room, tools/bench/indoor_scene.py). Per frame the map does
 what laserrgbd does with it: ``LocalMap.camera_frame`` (clear, then mark), then the scan that frame triggers merged
 with it (``LocalMap.merge_scan``); its tick (fronts, moving obstacles,
 columns) runs at most every 100 ms, so with three cameras at 30 Hz it is shared by 9 frames -- counted per frame as
@@ -15,9 +15,7 @@ import time
 
 import numpy as np
 
-from rclaser.components.laserrgbd.fusion import CameraProjector, ScanSpec, combine
-from rclaser.components.laserrgbd.localmap import LocalMap, MapSpec
-from rclaser.components.laserrgbd.policy import TICK_EVERY_S
+from rclaser.components.laserrgbd import TICK_EVERY_S, CameraProjector, LocalMap, MapSpec, ScanSpec, combine
 from rclaser.components.lib.camera import PinholeCamera
 
 from .indoor_scene import camera_pose, render_room

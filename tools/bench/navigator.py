@@ -94,7 +94,7 @@ print(json.dumps(out))
 
 def record(*, world: str = "arena5x5", seconds: float = RECORD_S, seed: int = 5) -> list[dict]:
     """Every navigator cycle of a lockstep run: time, odometry, scan, target and local map (plain arrays)."""
-    from .experiment import build
+    from ..experiment.robot import build
 
     cycles: list[dict] = []
     with tempfile.TemporaryDirectory(prefix="rc-bench-nav-") as tmp:

@@ -19,7 +19,7 @@ import zenoh
 from rclaser.components.runtime.session import client_config
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.tools.mcaplog import summary
+from rclaser.tools.recording.mcaplog import summary
 
 STREAMS = {**{keys.member_key(f"camera-{c}", "CameraRGBDSimple", "pushDepth"): 30.0 for c in ("front", "right",
                                                                                              "left")},
@@ -78,12 +78,12 @@ def bench_record(*, seconds: float = 20.0, port: int = 17461) -> dict:
         endpoint = f"tcp/127.0.0.1:{port}"
         with TemporaryDirectory() as tmp:
             path = Path(tmp) / "bench.mcap"
-            rec = subprocess.Popen([sys.executable, "-m", "rclaser.tools.record", str(path), "--listen", endpoint,
-                                    "--no-scouting", "--json", "--compression", compression],
+            rec = subprocess.Popen([sys.executable, "-m", "rclaser.tools.recording.record", str(path), "--listen",
+                                    endpoint, "--no-scouting", "--json", "--compression", compression],
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             time.sleep(1.5)
             cpu0, t0 = _cpu_s(rec.pid), time.monotonic()
-            pub = subprocess.run([sys.executable, "-c", "import sys; from rclaser.tools.bench_record import "
+            pub = subprocess.run([sys.executable, "-c", "import sys; from rclaser.tools.bench.record import "
                                   f"run_publisher; run_publisher({endpoint!r}, {seconds})"], capture_output=True,
                                  text=True, timeout=seconds + 60)
             cpu = (_cpu_s(rec.pid) - cpu0) / (time.monotonic() - t0)

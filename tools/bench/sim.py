@@ -25,7 +25,7 @@ from rclaser.components.runtime.deployment import DeploymentError
 from rclaser.components.runtime.lockstep import Lockstep
 
 #: the simulated robot of ``bash deploy/main``, the wander driving
-DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[1] / "deploy" / "wander.yaml"
+DEFAULT_DEPLOYMENT = Path(__file__).resolve().parents[2] / "deploy" / "wander.yaml"
 
 
 def bench_robot(*, folder: str | Path, deployment: str | Path = DEFAULT_DEPLOYMENT, width: int = 160,

@@ -24,8 +24,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from innermodel import InnerModelError
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.runtime.component_conf import config_of
 from rclaser.components.runtime.conf import ConfigError
 from rclaser.components.runtime.main import component_conf
@@ -120,6 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error("--save and --json go with --auto")
     if args.auto and not args.frame:
         parser.error("--auto needs --frame (the frames to calibrate from)")
+    if not args.auto:
+        require_or_exit("rc-calibrate")  # the panel: viser, the calibration extra (--auto needs none)
     try:
         session = load_session(args.conf, args.frame, deployment=args.deployment)
         if args.reference and args.reference not in session.frames:

@@ -13,8 +13,8 @@ from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.pose import base_pose_matrix
 from rclaser.components.lib.world import World
 from rclaser.components.lib.world.caster import DepthCaster, DepthNoise, Scene, to_depth16
-from rclaser.tools.laserrgbd_fuse import Frame as CameraFrame
-from rclaser.tools.laserrgbd_fuse import FrameError, load_frame
+from rclaser.tools.offline.laserrgbd_fuse import Frame as CameraFrame
+from rclaser.tools.offline.laserrgbd_fuse import FrameError, load_frame
 
 __all__ = ["CameraFrame", "FrameError", "load_frame", "median_frame", "organised_points", "render_frames"]
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rclaser.components.laserrgbd.fusion import PIXEL_CLASSES, BeamPartial, CameraProjector, ScanSpec, combine
+from rclaser.components.laserrgbd import PIXEL_CLASSES, BeamPartial, CameraProjector, ScanSpec, combine
 from rclaser.interfaces import messages as m
 
 from .frames import CameraFrame

@@ -17,8 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from innermodel import InnerModel
-from rclaser.components.laserrgbd.fusion import ScanSpec
-from rclaser.components.laserrgbd.params import LaserRGBDSettings
+from rclaser.components.laserrgbd import LaserRGBDSettings, ScanSpec
 from rclaser.components.runtime.conf import Config
 
 from . import auto

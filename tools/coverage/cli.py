@@ -25,7 +25,7 @@ import cv2
 import numpy as np
 
 from innermodel import InnerModel, InnerModelError
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD
 from rclaser.components.lib.coverage import Coverage, camera_views, coverage
 from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.runtime.component_conf import config_of
@@ -122,7 +122,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("\n".join(report(cov, path=args.innermodel, robot=robot, body_text=body.describe(), cameras=len(views),
                                min_height=min_height, max_height=max_height)))
     if args.out:
-        from .coverage_picture import draw
+        from .picture import draw
 
         img = draw(cov, views, body, title=f"{Path(args.innermodel).name}: {len(views)} camera(s), "
                                            f"{body.describe()}")

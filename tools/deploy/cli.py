@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
 
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.runtime.deployment import Deployment, DeploymentError, check_deployment, load_deployment
 from rclaser.components.runtime.session import SessionError, client_config, open_session
 
@@ -170,6 +171,7 @@ def cmd_down(args: argparse.Namespace, prog: str) -> int:
 
 
 def cmd_certs(args: argparse.Namespace, prog: str) -> int:
+    require_or_exit("rc-deploy certs")  # cryptography, the secure extra
     from .certs import make_credentials, users_of
 
     try:

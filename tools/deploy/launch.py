@@ -13,7 +13,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from .deploy.cli import main as deploy_main
+from .cli import main as deploy_main
 
 
 def main(argv: Sequence[str] | None = None) -> int:

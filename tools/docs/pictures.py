@@ -8,10 +8,11 @@ overrides: another router endpoint and viewer port, the calibration panel left o
 main job already running. sim-viewer's page is loaded in headless Chromium (software WebGL) from a 3/4 view
 above the arena as soon as it is served; once every component is alive and the robot has run N s, the first
 screenshot that shows the world, the robot, the people, every camera's points and the fused scan is kept
-(``DIR/viewer.png``); then the robot is stopped, and its simulator writes its top-down picture of the run,
+(``DIR/viewer.png``, the window's 1280 x 720 whatever the load: a picture over 300 kB gets coarser colours, never
+a smaller size); then the robot is stopped, and its simulator writes its top-down picture of the run,
 copied to ``DIR/run.png``. ``bash docs/build`` runs it with ``--out docs``. Exit status: 0 done, 1 the run or
-the screenshot failed (the logs are kept and named), 2 a bad command line or no browser (Debian's
-/usr/bin/chromium and the playwright package), 130 interrupted (the robot stopped).
+the screenshot failed (the logs are kept and named), 2 a bad command line, no browser (Debian's
+/usr/bin/chromium and the playwright package) or no viewer extra, 130 interrupted (the robot stopped).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ import cv2
 import numpy as np
 
 from rclaser.components.lib import scene3d
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.components.lib.world.conf import robot_of, world_of
 from rclaser.components.runtime.component_conf import config_of
 from rclaser.components.runtime.conf import Entry
@@ -49,22 +51,25 @@ from rclaser.components.runtime.deployment import (
 )
 from rclaser.components.runtime.session import SessionError, open_session
 
-from .bus import discover
-from .deploy.secure import tool_session_config
-from .deploy.supervisor import Supervisor
+from ..bus import discover
+from ..deploy.secure import tool_session_config
+from ..deploy.supervisor import Supervisor
 from .scene_shot import CHROMIUM, CHROMIUM_ARGS, PANEL_LEFT_JS, browser_missing, screenshot_until, shows_the_run
 
 PROG = "rc-docs-pictures"
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: the main job's robot, the one the pictures show
 ROBOT = ROOT / "deploy" / "sim" / "robot.yaml"
 #: how long the robot runs before the shot by default, s: past the simulator's goal timeout (GoalTimeout, 120 s),
 #: so that its picture of the run shows a goal's outcome
 DEFAULT_SECONDS = 130.0
-#: the viewer's window: the picture's size
+#: the viewer's window, CSS px at one device pixel each: the picture's size, whatever the machine or its load
 WINDOW = {"width": 1280, "height": 720}
-#: a picture larger than this is written smaller (the README's pictures stay light)
+DEVICE_SCALE = 1
+#: a picture larger than this is written with coarser colours, never smaller (the README's pictures stay light)
 MAX_BYTES = 300_000
+#: the most low bits of each colour channel dropped to fit MAX_BYTES (4: 16 levels a channel, a third fewer bytes)
+MAX_DROPPED_BITS = 4
 #: viser's toasts (e.g. "Software WebGL rendering detected") are not part of the picture
 HIDE_NOTIFICATIONS_CSS = ".mantine-Notifications-root { display: none !important; }"
 #: a camera's points show well in the viewer's picture with this many pixels; the run's first screenshot with
@@ -72,6 +77,8 @@ HIDE_NOTIFICATIONS_CSS = ".mantine-Notifications-root { display: none !important
 WELL_SHOWN_PX, PREFER_MAX_S = 2000, 30.0
 #: how long the components have to come up, and the screenshot to show everything, s
 START_TIMEOUT_S, SHOT_TIMEOUT_S = 120.0, 60.0
+#: the longest single wait on the browser while the page comes up, s: a stop (Ctrl-C) is seen within it
+BROWSER_STEP_S = 5.0
 
 
 _T0 = time.monotonic()
@@ -138,15 +145,17 @@ def viewer_url(port: int, bounds: tuple[float, float, float, float]) -> str:
 
 
 def png_bytes(bgr: np.ndarray, *, max_bytes: int = MAX_BYTES) -> bytes:
-    """``bgr`` as a PNG (compression 9), scaled down by steps of 0.9 until it is at most ``max_bytes``."""
-    img = bgr
-    while True:
+    """``bgr`` as a PNG (compression 9) of its own size; over ``max_bytes``, with coarser colours (the low 1, 2, ...
+    MAX_DROPPED_BITS bits of each channel dropped, each level at its middle) until it fits, or the coarsest.
+    Never scaled: a scaled picture has more colours, so more bytes, and its size would depend on what it shows."""
+    for bits in range(MAX_DROPPED_BITS + 1):
+        img = bgr if bits == 0 else (bgr & np.uint8(0xFF << bits & 0xFF)) | np.uint8(1 << (bits - 1))
         ok, buf = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
         if not ok:
             raise ValueError("cannot encode the PNG")
-        if buf.size <= max_bytes or img.shape[1] < 320:
-            return buf.tobytes()
-        img = cv2.resize(bgr, (int(img.shape[1] * 0.9), int(img.shape[0] * 0.9)), interpolation=cv2.INTER_AREA)
+        if buf.size <= max_bytes:
+            break
+    return buf.tobytes()
 
 
 def write_png(path: Path, data: bytes) -> None:
@@ -282,19 +291,30 @@ def wait_for_components(dep: Deployment, names: Sequence[str], *, seconds: float
 
 
 def open_page(page: Any, url: str, *, stop: threading.Event) -> None:
-    """Load ``url`` in ``page`` as soon as sim-viewer serves it (it is starting); Failed after START_TIMEOUT_S."""
+    """Load ``url`` in ``page`` as soon as sim-viewer serves it (it is starting), until its legend is drawn (the
+    scene is being sent); no browser wait longer than BROWSER_STEP_S, so that a stop is seen within it
+    (KeyboardInterrupt); Failed after START_TIMEOUT_S."""
     from playwright.sync_api import Error as PlaywrightError
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     end = time.monotonic() + START_TIMEOUT_S
+    loaded = False
     while True:
         try:
-            page.goto(url)
+            if not loaded:
+                page.goto(url, wait_until="commit", timeout=BROWSER_STEP_S * 1000)
+                loaded = True
+            page.wait_for_selector(".rc-legend", timeout=BROWSER_STEP_S * 1000)
             return
         except PlaywrightError as exc:
-            # not served yet: refused outright, or Chromium's own error page replacing the navigation
-            refused = "ERR_CONNECTION_REFUSED" in str(exc) or "chrome-error://" in str(exc)
-            if not refused or time.monotonic() > end:
+            # not served yet (refused outright, Chromium's own error page replacing the navigation, no answer
+            # within the step) or the legend not drawn yet
+            waiting = isinstance(exc, PlaywrightTimeout) or "ERR_CONNECTION_REFUSED" in str(exc) \
+                or "chrome-error://" in str(exc)
+            if not waiting:
                 raise
+            if time.monotonic() > end:
+                raise Failed(f"sim-viewer's page did not show its legend within {START_TIMEOUT_S:g} s") from None
         if stop.wait(0.5):
             raise KeyboardInterrupt
 
@@ -318,10 +338,9 @@ def shoot(url: str, *, cameras: Sequence[str], folder: Path, stop: threading.Eve
         with sync_playwright() as pw:
             browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
             try:
-                page = browser.new_page(viewport=WINDOW)
+                page = browser.new_page(viewport=WINDOW, device_scale_factor=DEVICE_SCALE)
                 open_page(page, url, stop=stop)
                 page.add_style_tag(content=HIDE_NOTIFICATIONS_CSS)
-                page.wait_for_selector(".rc-legend", timeout=START_TIMEOUT_S * 1000)
                 panel_left = page.evaluate(PANEL_LEFT_JS)
                 say("sim-viewer's page is up")
                 wait()
@@ -350,6 +369,9 @@ def shoot(url: str, *, cameras: Sequence[str], folder: Path, stop: threading.Eve
         counts = ", ".join(f"{k} {v:.0f}" if v >= 1 else f"{k} {v:.2f}" for k, v in stats.items())
         raise Failed(f"after {SHOT_TIMEOUT_S:g} s the scene still does not show everything ({counts}); the last "
                      f"screenshot is {folder / 'viewer-rejected.png'}")
+    if bgr.shape[:2] != (WINDOW["height"], WINDOW["width"]):
+        raise Failed(f"the screenshot is {bgr.shape[1]} x {bgr.shape[0]}, not the window's "
+                     f"{WINDOW['width']} x {WINDOW['height']}")
     say("the scene shows it all: " + ", ".join(f"{k} {v:.0f}" if v >= 1 else f"{k} {v:.2f}"
                                                for k, v in stats.items()))
     return bgr
@@ -360,7 +382,8 @@ def _interrupt(signum: int, _frame: object) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the viewer extra is missing: it runs sim-viewer)."""
+    require_or_exit(PROG)
     parser = argparse.ArgumentParser(prog=PROG, description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=ROOT / "docs", metavar="DIR",

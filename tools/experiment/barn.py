@@ -10,22 +10,26 @@ ray-cast sensing, not BARN's Gazebo: comparisons with BARN's published baselines
 
 from __future__ import annotations
 
+import logging
 import math
 import multiprocessing
-import sys
 import time
-from pathlib import Path
+from collections.abc import Callable
 
 from rclaser.components.lib.world import load_world
 from rclaser.components.lib.world.barn import BARN_SUCCESS_RADIUS, BARN_TIMEOUT, barn_file
 
-REPO = Path(__file__).resolve().parents[1]
+from .robot import REPO
+from .run import Progress, run
+
 BARN_ROBOT = REPO / "deploy" / "innermodel" / "jackal.xml"
 BARN_NAV = REPO / "deploy" / "conf" / "barn-navigator.conf"
 #: the Jackal's base limits (Clearpath's datasheet: 2.0 m/s), rad/s and mm/s^2 as the simulator takes them
 JACKAL_BASE = {"MaxAdvance": 2000.0, "MaxRotation": 2.0, "MaxAcceleration": 2000.0, "MaxRotAcceleration": 4.0}
 #: BARN's worlds
 BARN_WORLDS = 300
+#: told after each world of ``run_all``: (worlds done, worlds in all, worlds reached)
+WorldsProgress = Callable[[int, int, int], None]
 
 
 def barn_score(*, success: bool, time_s: float, t_opt_s: float) -> float:
@@ -51,11 +55,9 @@ def barn_overrides() -> dict[str, dict]:
 
 def run_barn(world: str, *, navigator: str = "rorm", seed: int = 0, robot: str | None = None,
              unknown: str | None = None, nav_conf: str | None = None, out: str | None = None,
-             progress: bool = False) -> dict:
+             progress: Progress | None = None) -> dict:
     """One BARN world (``barn:N`` / ``barn:PATH#N``) by BARN's rules; rc-experiment's figures plus ``success``,
-    ``collision``, ``timeout``, ``time_s``, ``t_opt_s`` and ``barn_score``."""
-    from .experiment import run
-
+    ``collision``, ``timeout``, ``time_s``, ``t_opt_s`` and ``barn_score``. progress: as ``run.run``'s."""
     w = load_world(world)
     res = run(world=world, navigator=navigator, sensor="rgbd", goals=1, seed=seed, nav_conf=nav_conf or str(BARN_NAV),
               out=out, progress=progress, robot=robot or str(BARN_ROBOT), unknown=unknown,
@@ -75,8 +77,6 @@ def run_barn(world: str, *, navigator: str = "rorm", seed: int = 0, robot: str |
 
 def _one(args: tuple[int, str, str, int, str | None, str | None]) -> dict:
     index, path, navigator, seed, unknown, nav_conf = args
-    import logging
-
     logging.disable(logging.WARNING)  # 300 runs: their start-up notes would bury the summary
     try:
         r = run_barn(f"barn:{path}#{index}", navigator=navigator, seed=seed, unknown=unknown, nav_conf=nav_conf)
@@ -87,9 +87,10 @@ def _one(args: tuple[int, str, str, int, str | None, str | None]) -> dict:
 
 
 def run_all(*, navigator: str = "rorm", seed: int = 0, unknown: str | None = None, nav_conf: str | None = None,
-            jobs: int = 1, worlds: range | list[int] = range(BARN_WORLDS), progress: bool = True) -> dict:
+            jobs: int = 1, worlds: range | list[int] = range(BARN_WORLDS),
+            progress: WorldsProgress | None = None) -> dict:
     """Every BARN world (or ``worlds``), ``jobs`` at a time; the rates and means BARN reports, and each world's
-    figures."""
+    figures. progress: told after each world (none: silent)."""
     path = str(barn_file())
     todo = [(i, path, navigator, seed, unknown, nav_conf) for i in worlds]
     t0 = time.perf_counter()
@@ -98,11 +99,7 @@ def run_all(*, navigator: str = "rorm", seed: int = 0, unknown: str | None = Non
         for row in pool.imap_unordered(_one, todo):
             rows.append(row)
             if progress:
-                ok = sum(1 for r in rows if r.get("success"))
-                print(f"\rbarn:all {len(rows)}/{len(todo)} worlds, {ok} reached, "
-                      f"{time.perf_counter() - t0:.0f} s", end="", file=sys.stderr, flush=True)
-    if progress:
-        print(file=sys.stderr)
+                progress(len(rows), len(todo), sum(1 for r in rows if r.get("success")))
     rows.sort(key=lambda r: r["barn_index"])
     done = [r for r in rows if "error" not in r]
     n = max(len(done), 1)

@@ -19,9 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rclaser.components.laserrgbd.fusion import CameraProjector, combine
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import CameraProjector, LaserRGBD, combine, load_settings
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.depthfiles import DepthFileError, read_depth_png, read_intrinsics
 from rclaser.components.runtime.component_conf import load_config

@@ -22,7 +22,7 @@ from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import EMERGENCY_STOP, ESTOP_COMPONENT
 
-from .bus import add_session_args, discover, open_tool_session, remote
+from ..bus import add_session_args, discover, open_tool_session, remote
 
 
 def main(argv: Sequence[str] | None = None) -> int:

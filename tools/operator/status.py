@@ -12,7 +12,7 @@ from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable, Remo
 from rclaser.components.runtime.session import SessionError
 from rclaser.interfaces.codec import DecodeError
 
-from .bus import add_session_args, discover, open_tool_session, remote
+from ..bus import add_session_args, discover, open_tool_session, remote
 
 
 def main(argv: Sequence[str] | None = None) -> int:

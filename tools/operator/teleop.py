@@ -31,7 +31,7 @@ from rclaser.interfaces import messages as m
 from rclaser.interfaces.codec import DecodeError
 from rclaser.interfaces.keys import check_name
 
-from .bus import add_session_args, remote, tool_config
+from ..bus import add_session_args, remote, tool_config
 
 FASTER, SLOWER, LEFT, RIGHT, STOP, QUIT = "faster", "slower", "left", "right", "stop", "quit"
 

@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from rclaser.components.lib.depthfiles import DepthFileError, read_color, read_depth_png, read_intrinsics
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idsl import CAMERA_RGBD_SIMPLE
-from rclaser.tools.mcaplog import COMPRESSION, RecordingWriter
 
 COLOUR_SUFFIXES = (".png", ".jpg", ".jpeg", ".ppm")
 
@@ -97,6 +97,8 @@ def import_folder(folder: Path, out: Path, *, node_id: str, fps: float = 30.0, k
     if ("width" in k and k["width"] != w) or ("height" in k and k["height"] != h):
         raise DepthFileError("intrinsics", f"{files[0]} is {w}x{h}, the intrinsics are "
                              f"{k.get('width')}x{k.get('height')}")
+    from rclaser.tools.recording.mcaplog import RecordingWriter  # mcap, the recording extra
+
     writer = RecordingWriter(out, compression=compression)
     writer.peers.add(keys.Peer(CAMERA_RGBD_SIMPLE.name, component, node_id))
     depth_key = keys.member_key(component, CAMERA_RGBD_SIMPLE.name, "pushDepth")
@@ -129,7 +131,10 @@ def import_folder(folder: Path, out: Path, *, node_id: str, fps: float = 30.0, k
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the recording extra is missing)."""
+    require_or_exit("rc-import-rgbd")
+    from rclaser.tools.recording.mcaplog import COMPRESSION
+
     parser = argparse.ArgumentParser(prog="rc-import-rgbd", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("folder", type=Path)

@@ -17,12 +17,16 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import zenoh
 
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.interfaces import keys
 from rclaser.tools.bus import add_session_args, discover, open_tool_session
-from rclaser.tools.mcaplog import ChannelInfo, Recording, header_stamp, read_messages
+
+if TYPE_CHECKING:  # mcap, the recording extra: imported where it is used, once main has checked it is there
+    from rclaser.tools.recording.mcaplog import ChannelInfo, Recording
 
 #: interfaces of a base: a replay never runs where one is alive
 BASE_INTERFACES = ("DifferentialRobot", "GenericBase", "OmniRobot")
@@ -34,6 +38,8 @@ class PlayRefused(RuntimeError):
 
 def channels_of(path: str, patterns: Sequence[str]) -> tuple[dict[str, ChannelInfo], Recording]:
     """The recorded streams matching ``patterns`` (key globs) by key, and the recording's peers (one pass)."""
+    from rclaser.tools.recording.mcaplog import Recording, read_messages
+
     rec = Recording()
     for _ in read_messages(path, recording=rec):
         pass
@@ -74,6 +80,8 @@ class Player:
 
     def play_once(self, stop: threading.Event) -> bool:
         """One pass; False when stopped."""
+        from rclaser.tools.recording.mcaplog import header_stamp, read_messages
+
         first: int | None = None
         wall0 = 0
         for info, msg in read_messages(self.path):
@@ -116,7 +124,8 @@ class Player:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the recording extra is missing)."""
+    require_or_exit("rc-play")
     parser = argparse.ArgumentParser(prog="rc-play", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("files", nargs="+", help="MCAP recordings (rc-record, rc-import-rgbd), played together")

@@ -18,12 +18,16 @@ import threading
 import time
 from collections import deque
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import zenoh
 
+from rclaser.components.lib.extras import require_or_exit
 from rclaser.interfaces import keys
 from rclaser.tools.bus import add_session_args, open_tool_session
-from rclaser.tools.mcaplog import COMPRESSION, RecordingWriter
+
+if TYPE_CHECKING:  # mcap, the recording extra: imported once main has checked it is there
+    from rclaser.tools.recording.mcaplog import RecordingWriter
 
 
 class Recorder:
@@ -104,7 +108,10 @@ class Recorder:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Console entry point."""
+    """Console entry point (exit 2 with one line when the recording extra is missing)."""
+    require_or_exit("rc-record")
+    from rclaser.tools.recording.mcaplog import COMPRESSION, RecordingWriter
+
     parser = argparse.ArgumentParser(prog="rc-record", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("out", help="the MCAP file to write")
@@ -118,6 +125,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                         "own schemas (foxglove.LaserScan, RawImage, FrameTransform), REP-103 frames")
     add_session_args(parser)
     args = parser.parse_args(argv)
+    # Ctrl-C and SIGTERM from here on, even while the session opens: stop, and close a complete file
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     try:
         writer = RecordingWriter(args.out, compression=args.compression)
     except OSError as exc:
@@ -129,17 +140,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         writer.close()
         print(f"rc-record: {exc}", file=sys.stderr)
         return 2
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
     rec = Recorder(session, writer, args.keys, queue_bytes=int(args.queue_mb * 1024 * 1024), foxglove=args.foxglove)
     print(f"rc-record: recording {' '.join(args.keys)} to {args.out} (Ctrl-C stops)", file=sys.stderr, flush=True)
     t0 = time.monotonic()
-    try:
-        while not stop.wait(0.2):
-            if args.seconds and time.monotonic() - t0 >= args.seconds:
-                break
-    except KeyboardInterrupt:
-        pass
+    while not stop.wait(0.2):
+        if args.seconds and time.monotonic() - t0 >= args.seconds:
+            break
     rec.close()
     session.close()
     out = {"file": args.out, "seconds": round(time.monotonic() - t0, 3), "messages": sum(writer.counts.values()),

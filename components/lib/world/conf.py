@@ -5,6 +5,7 @@ footprint comes from its InnerModel body."""
 from __future__ import annotations
 
 from innermodel import InnerModel, InnerModelError
+from rclaser.components.lib.innermodel_conf import innermodel_of
 from rclaser.components.lib.robot_body import robot_body
 from rclaser.components.runtime import Config, Param
 
@@ -34,10 +35,7 @@ def world_of(cfg: Config) -> World:
 
 def robot_of(cfg: Config) -> tuple[InnerModel, str]:
     """The InnerModel and its differentialrobot node id; ConfigError if there is none."""
-    try:
-        im = InnerModel.load(cfg["InnerModelPath"])
-    except (InnerModelError, OSError) as exc:
-        raise cfg.error("InnerModelPath", str(exc)) from None
+    im = innermodel_of(cfg)
     robots = [n.id for n in im.nodes_of_type("differentialrobot")]
     robot_id = cfg["RobotID"] or (robots[0] if robots else "")
     if robot_id not in robots:

@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from helpers import client_session, free_port, shared, start_component, stop_processes, wait_for
+from helpers import LOADED_S, client_session, free_port, shared, start_component, stop_processes, wait_for
 from rclaser.components.camerargbd_depthai.device import DepthSettings, decimated, from_matrix
 from rclaser.components.camerargbd_depthai.fake import decimate_depth
 from rclaser.interfaces import codec, keys
@@ -88,17 +88,17 @@ def test_a_camera_pulled_out_withdraws_its_token_and_comes_back(tmp_path):
                                                          history=True)
         sub = session.declare_subscriber(keys.member_key("camera-oak", "CameraRGBDSimple", "pushDepth"), on_frame)
         # absent for 1 s at start-up, then 30 frames, pulled out for 2 s, then back
-        assert wait_for(lambda: len(frames) >= 10, timeout=30), (tmp_path / "oak.log").read_text()
+        assert wait_for(lambda: len(frames) >= 10, timeout=LOADED_S), (tmp_path / "oak.log").read_text()
         f = frames[0]
         assert (f.width, f.height, f.focalx, f.focaly, f.cx, f.cy) == (640, 480, 525.0, 525.0, 319.5, 239.5)
         assert f.header.nodeId == "oak_front" and f.depthFactor == 1.0
-        assert wait_for(lambda: any("DELETE" in e[1] for e in events), timeout=30), events
+        assert wait_for(lambda: any("DELETE" in e[1] for e in events), timeout=LOADED_S), events
         gone_at = next(e[0] for e in events if "DELETE" in e[1])
-        assert wait_for(lambda: sum("PUT" in e[1] for e in events) >= 2, timeout=30), events
+        assert wait_for(lambda: sum("PUT" in e[1] for e in events) >= 2, timeout=LOADED_S), events
         back_at = [e[0] for e in events if "PUT" in e[1]][-1]
         assert 1.5 < back_at - gone_at < 6.0
         n = len(frames)
-        assert wait_for(lambda: len(frames) > n + 5, timeout=10)  # frames flow again
+        assert wait_for(lambda: len(frames) > n + 5, timeout=LOADED_S)  # frames flow again
         assert all(e[2] == "rc/alive/CameraRGBDSimple/camera-oak/oak_front" for e in events)
         assert proc.poll() is None
         log = (tmp_path / "oak.log").read_text()

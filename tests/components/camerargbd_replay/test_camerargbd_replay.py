@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import zenoh
 
-from helpers import REPO, client_session, free_port, shared, start_component, wait_for
+from helpers import LOADED_S, REPO, client_session, free_port, shared, start_component, wait_for
 from rclaser.components.camerargbd_replay.recording import load_recording
 from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay, recording_of
 from rclaser.components.lib.camera import PinholeCamera
@@ -74,7 +74,7 @@ def first_answer(proxy: Prx, method: str):
         except Exception:
             return None
 
-    return wait_for(attempt, timeout=15, step=0.1)
+    return wait_for(attempt, timeout=LOADED_S, step=0.1)
 
 
 @pytest.mark.slow
@@ -91,9 +91,9 @@ def test_office_sequence_streams_exact_frames_and_answers(running):
     session.declare_subscriber(
         keys.member_key("cam1", "CameraRGBDSimple", "pushDepth"),
         lambda s: received.append(codec.decode(s.payload.to_bytes(), s.attachment.to_bytes(), m.TDepth)))
-    assert wait_for(lambda: tokens, timeout=15), log.read_text()
+    assert wait_for(lambda: tokens, timeout=LOADED_S), log.read_text()
     assert tokens == ["rc/alive/CameraRGBDSimple/cam1/rgbd_office"]
-    assert wait_for(lambda: len(received) >= 8, timeout=15), log.read_text()
+    assert wait_for(lambda: len(received) >= 8, timeout=LOADED_S), log.read_text()
 
     seqs = [d.header.seq for d in received]
     assert seqs == sorted(seqs) and len(set(seqs)) == len(seqs)
@@ -137,7 +137,7 @@ def test_single_frame_with_colour_no_loop(running):
     assert np.array_equal(image.array(), rgb_png) and (image.cx, image.cy) == (319.5, 239.5)
     behavior = remote(session, CommonBehaviorPrx, "cam2", timeout_s=3.0)
     # 15 periods of 20 ms after the first frame: a looping replay would have published more
-    assert wait_for(lambda: behavior.timeAwake().seconds >= 1, timeout=5)
+    assert wait_for(lambda: behavior.timeAwake().seconds >= 1, timeout=LOADED_S)
     depth = cam.getDepth()
     assert depth.header.seq == 1 and np.array_equal(depth.array(), depth_png)
     state = remote(session, CommonBehaviorPrx, "cam2", timeout_s=3.0).getState().counters()

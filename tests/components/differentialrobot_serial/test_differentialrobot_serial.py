@@ -1,6 +1,6 @@
 """differentialrobot-serial without hardware: the protocols' bytes against the published figures, the parsers
 against garbage, split frames and roll-over, and the real driver process over Zenoh against a base
-emulator on a pseudo-terminal pair (tools/base_emulator.py: wheel physics): commanded speeds give the
+emulator on a pseudo-terminal pair (tools/devices/base_emulator.py: wheel physics): commanded speeds give the
 expected odometry, RoboComp's sign convention reaches the wheels byte for byte, the watchdog stops the
 base within its time, a pty closed and recreated behind the same path is reconnected, garbage is survived,
 and the emergency stop stops it and refuses commands."""
@@ -12,15 +12,15 @@ import time
 
 import pytest
 
-from helpers import client_session, free_port, start_component, stop_processes, wait_for
+from helpers import LOADED_S, client_session, free_port, start_component, stop_processes, wait_for
 from rclaser.components.differentialrobot_serial import create2 as c2
 from rclaser.components.differentialrobot_serial.kinematics import Mechanics, WheelOdometry, wheel_speeds
 from rclaser.components.differentialrobot_serial.line import LineProtocol, sentence
 from rclaser.components.runtime.proxies import CommonBehaviorPrx, DifferentialRobotPrx, RemoteError
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.tools.base_emulator import BaseEmulator
 from rclaser.tools.bus import remote
+from rclaser.tools.devices.base_emulator import BaseEmulator
 
 
 def test_create2_bytes_match_the_open_interface():
@@ -83,7 +83,7 @@ def rig(tmp_path):
         made["proc"] = start_component("rclaser.components.differentialrobot_serial", conf, log=made["log"])
         made["session"] = client_session(port)
         base = remote(made["session"], DifferentialRobotPrx, "base", timeout_s=2.0)
-        assert wait_for(lambda: _alive(base), timeout=30), made["log"].read_text()
+        assert wait_for(lambda: _alive(base), timeout=LOADED_S), made["log"].read_text()
         return made["emu"], base
 
     yield make, made
@@ -126,10 +126,10 @@ def test_commands_give_the_expected_odometry_and_the_watchdog_stops(rig, protoco
     # v / MaxDeceleration + 100 ms
     drive(base, 300.0, 0.0, 1.5)
     last = time.monotonic()
-    assert wait_for(lambda: emu.commands[-1][1:] == (0.0, 0.0), timeout=3)
+    assert wait_for(lambda: emu.commands[-1][1:] == (0.0, 0.0), timeout=LOADED_S)  # when: measured below
     zero_at = next(t for t, lft, rgt in emu.commands if t > last and lft == 0 and rgt == 0)
     assert zero_at - last <= 0.5 + 0.1, zero_at - last
-    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=2)
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=LOADED_S)
     stopped_in = time.monotonic() - zero_at
     assert stopped_in < 300 / 1000 + 0.1 + 0.2, stopped_in  # v/MaxDec + 100 ms (+ this test's polling)
     counters = remote(made["session"], CommonBehaviorPrx, "base").getState().counters()
@@ -148,8 +148,8 @@ def test_a_recreated_pty_is_reconnected_and_garbage_survived(rig):
     def counters() -> dict:
         return remote(made["session"], CommonBehaviorPrx, "base").getState().counters()
 
-    assert wait_for(lambda: counters().get("serial/lost", (0, 0))[0] >= 1, timeout=10), made["log"].read_text()
-    assert wait_for(lambda: base.getBaseState().mode == "safe", timeout=10), made["log"].read_text()[-1500:]
+    assert wait_for(lambda: counters().get("serial/lost", (0, 0))[0] >= 1, timeout=LOADED_S), made["log"].read_text()
+    assert wait_for(lambda: base.getBaseState().mode == "safe", timeout=LOADED_S), made["log"].read_text()[-1500:]
     drive(base, 150.0, 0.0, 1.0)
     assert base.getBaseState().z > z1 + 50  # the odometry carries on from where it was
     assert counters().get("serial/skipped_bytes", (0, 0))[0] > 0 and made["proc"].poll() is None
@@ -163,13 +163,13 @@ def test_the_emergency_stop_stops_and_refuses(rig):
     drive(base, 200.0, 0.0, 0.8)
     payload, att = codec.encode(m.TEmergencyStop(engaged=True, reason="test"))
     made["session"].put(keys.member_key("estop", "EmergencyStop", "pushEmergencyStop"), payload, attachment=att)
-    assert wait_for(lambda: emu.commands[-1][1:] == (0.0, 0.0), timeout=2)
+    assert wait_for(lambda: emu.commands[-1][1:] == (0.0, 0.0), timeout=LOADED_S)
     with pytest.raises(RemoteError, match="emergency stop"):
         base.setSpeedBase(100.0, 0.0)
     assert "emergency-stop" in base.getBaseState().flags
     payload, att = codec.encode(m.TEmergencyStop(engaged=False))
     made["session"].put(keys.member_key("estop", "EmergencyStop", "pushEmergencyStop"), payload, attachment=att)
-    assert wait_for(lambda: _accepts(base), timeout=3)
+    assert wait_for(lambda: _accepts(base), timeout=LOADED_S)
 
 
 def _accepts(base: DifferentialRobotPrx) -> bool:
@@ -184,7 +184,7 @@ def _accepts(base: DifferentialRobotPrx) -> bool:
 def test_a_cliff_drops_the_create2_to_passive_until_resumed(rig):
     make, made = rig
     emu, base = make("create2", cliff_after_s=2.5)
-    assert wait_for(lambda: base.getBaseState().mode == "passive", timeout=10)
+    assert wait_for(lambda: base.getBaseState().mode == "passive", timeout=LOADED_S)
     state = base.getBaseState()
     assert "cliff-front-left" in state.flags and not math.isnan(state.z)
 
@@ -196,10 +196,10 @@ def test_teleop_and_the_navigator_drive_the_emulated_base(rig, tmp_path):
     import threading
 
     import numpy as np
-    from test_teleop import PipedTeleop
 
     from rclaser.components.lib.scan import bin_centre_angles
     from rclaser.components.runtime.proxies import TrajectoryRobot2DPrx
+    from teleop_rig import PipedTeleop
 
     make, made = rig
     emu, base = make("create2")
@@ -208,13 +208,13 @@ def test_teleop_and_the_navigator_drive_the_emulated_base(rig, tmp_path):
     teleop = PipedTeleop(port, "base")
     try:
         teleop.send("w\nw\n")
-        assert wait_for(lambda: base.getBaseState().z > 100, timeout=10), teleop.out.text
+        assert wait_for(lambda: base.getBaseState().z > 100, timeout=LOADED_S), teleop.out.text
         assert emu.commands[-1][1] > 0 and emu.commands[-1][2] > 0
         teleop.send("q\n")
-        assert teleop.proc.wait(10) == 0
+        assert teleop.proc.wait(LOADED_S) == 0
     finally:
         teleop.close()
-    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=3)
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=LOADED_S)
     z0 = base.getBaseState().z
     nav_conf = tmp_path / "navigator.conf"
     nav_conf.write_text("Name = navigator\nLaserProxy = fake-laser\nDifferentialRobotProxy = base\n"
@@ -237,13 +237,14 @@ def test_teleop_and_the_navigator_drive_the_emulated_base(rig, tmp_path):
     t.start()
     try:
         nav = remote(made["session"], TrajectoryRobot2DPrx, "navigator", timeout_s=2)
-        assert wait_for(lambda: _goes(nav, z0 + 2000.0), timeout=30), (tmp_path / "navigator.log").read_text()
-        assert wait_for(lambda: base.getBaseState().z > z0 + 300, timeout=20), (tmp_path / "navigator.log").read_text()
+        assert wait_for(lambda: _goes(nav, z0 + 2000.0), timeout=LOADED_S), (tmp_path / "navigator.log").read_text()
+        assert wait_for(lambda: base.getBaseState().z > z0 + 300, timeout=LOADED_S), \
+            (tmp_path / "navigator.log").read_text()
     finally:
         quit_scan.set()
         t.join(2)
         stop_processes([nav_proc], timeout=5)
-    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=3)  # the navigator stopped it on exit
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=LOADED_S)  # stopped on the navigator's exit
 
 
 def _goes(nav, z: float) -> bool:
@@ -260,6 +261,6 @@ def test_a_terminated_driver_leaves_the_create2_stopped(rig):
     emu, base = make("create2")
     drive(base, 200.0, 0.0, 0.8)
     assert max(abs(v) for v in emu.speed) > 100
-    stop_processes([made.pop("proc")], timeout=5)
+    stop_processes([made.pop("proc")], timeout=LOADED_S)  # killed, it would send nothing: stopped by SIGTERM
     assert emu.commands[-1][1:] == (0.0, 0.0)
-    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=2)
+    assert wait_for(lambda: max(abs(v) for v in emu.speed) < 10, timeout=LOADED_S)

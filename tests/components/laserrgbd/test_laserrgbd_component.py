@@ -17,7 +17,7 @@ import pytest
 import zenoh
 
 from fusion_reference import assert_scans_match, reference_scan
-from helpers import client_session, free_port, start_component, stop_processes, wait_for
+from helpers import LOADED_S, client_session, free_port, start_component, stop_processes, wait_for
 from innermodel import InnerModel
 from rclaser.components.runtime import ProxyUnavailable
 from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx, LocalMapPrx
@@ -150,12 +150,12 @@ def test_static_and_discovered_cameras_are_fused_exactly(bus, world):
     bus.listen()
     bus.camera("cam_front", "rgbd_front")
     ref1 = reference(frames, ["rgbd_front"])
-    assert wait_for(lambda: matches(bus.latest(), ref1), timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: matches(bus.latest(), ref1), timeout=LOADED_S), bus.log("vlaser")
     # cameras started after laserrgbd are discovered and fused, without a restart
     bus.camera("cam_right", "rgbd_right")
     bus.camera("cam_left", "rgbd_left")
     ref3 = reference(frames, list(CAMERAS))
-    assert wait_for(lambda: matches(bus.latest(), ref3), timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: matches(bus.latest(), ref3), timeout=LOADED_S), bus.log("vlaser")
     scan = bus.latest()
     assert_scans_match(ref3, (scan.dist, scan.state))
     assert scan.header.nodeId == "robot" and scan.header.stampNs > 0
@@ -178,8 +178,8 @@ def test_camera_with_a_node_not_in_the_innermodel_is_ignored(bus, world):
     bus.listen()
     bus.camera("cam_front", "rgbd_front")
     bus.camera("cam_stranger", "rgbd_nowhere", frame=str(world[0] / "rgbd_right.png"))
-    assert wait_for(lambda: "camera cam_stranger ignored" in bus.log("vlaser"), timeout=30), bus.log("vlaser")
-    assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=20)
+    assert wait_for(lambda: "camera cam_stranger ignored" in bus.log("vlaser"), timeout=LOADED_S), bus.log("vlaser")
+    assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=LOADED_S)
     assert bus.state().counters()["ignored/camera-node"][0] == 1
 
 
@@ -195,7 +195,7 @@ def test_a_killed_cameras_beams_are_remembered_or_invaded_never_free_beyond_what
     bus.camera("cam_front", "rgbd_front")
     bus.camera("cam_right", "rgbd_right")
     both = reference(frames, ["rgbd_front", "rgbd_right"])
-    assert wait_for(lambda: matches(bus.latest(), both), timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: matches(bus.latest(), both), timeout=LOADED_S), bus.log("vlaser")
     only_right = reference(frames, ["rgbd_right"])
     front_only = (np.asarray(both.state) != m.BeamState.UNKNOWN) & (np.asarray(only_right.state) == m.BeamState.UNKNOWN)
     hits = front_only & (np.asarray(both.state) == m.BeamState.HIT)
@@ -208,7 +208,7 @@ def test_a_killed_cameras_beams_are_remembered_or_invaded_never_free_beyond_what
         t, s = bus.scans[-1]
         return t > killed + 0.35 and bool(np.all(s.state[hits] == m.BeamState.REMEMBERED))
 
-    assert wait_for(remembered, timeout=3), [np.bincount(s.state[hits], minlength=4) for _, s in bus.scans[-5:]]
+    assert wait_for(remembered, timeout=LOADED_S), [np.bincount(s.state[hits], minlength=4) for _, s in bus.scans[-5:]]
     first = next(t for t, s in bus.scans if t > killed and np.all(s.state[hits] == m.BeamState.REMEMBERED))
     assert first - killed < 0.3 + 0.2  # MaxFrameAge 300 ms (+ the 50 ms period and slack)
     s = bus.latest()
@@ -225,7 +225,7 @@ def test_a_killed_cameras_beams_are_remembered_or_invaded_never_free_beyond_what
     assert not np.any(s.state[front_only] == m.BeamState.FREE), np.flatnonzero(s.state[front_only] == 1)
     assert np.all(s.state[hits] == m.BeamState.REMEMBERED)  # static: kept, however long it is unseen
     bus.camera("cam_front", "rgbd_front")
-    assert wait_for(lambda: matches(bus.latest(), both), timeout=30)
+    assert wait_for(lambda: matches(bus.latest(), both), timeout=LOADED_S)
     assert "no DifferentialRobotProxy: the robot is taken as standing still" in bus.log("vlaser")
 
 
@@ -239,14 +239,14 @@ def test_wrong_size_frames_and_truncated_messages_are_dropped_and_counted(bus, w
     bus.camera("cam_front", "rgbd_front")
     bus.camera("cam_big", "rgbd_left", frame=str(tmp_path / "big.png"))
     ref = reference(world[1], ["rgbd_front"])
-    assert wait_for(lambda: matches(bus.latest(), ref), timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: matches(bus.latest(), ref), timeout=LOADED_S), bus.log("vlaser")
     # twice the node's size in each direction: larger than a frame of the node can be, refused before decoding
-    assert wait_for(lambda: bus.counter("dropped/size/cam_big/CameraRGBDSimple/pushDepth") >= 3, timeout=10)
+    assert wait_for(lambda: bus.counter("dropped/size/cam_big/CameraRGBDSimple/pushDepth") >= 3, timeout=LOADED_S)
     key = keys.member_key("cam_front", "CameraRGBDSimple", "pushDepth")
     payload, att = codec.encode(m.TDepth.from_array(np.zeros((H, W), np.uint16)))
     for _ in range(3):
         bus.session.put(key, payload[:-7], attachment=att, congestion_control=zenoh.CongestionControl.BLOCK)
-    assert wait_for(lambda: bus.counter("dropped/decode/cam_front/CameraRGBDSimple/pushDepth") == 3, timeout=10)
+    assert wait_for(lambda: bus.counter("dropped/decode/cam_front/CameraRGBDSimple/pushDepth") == 3, timeout=LOADED_S)
     assert matches(bus.latest(), ref)  # the scan is unaffected
     assert bus.procs["vlaser"].poll() is None
 
@@ -257,9 +257,9 @@ def test_all_zero_depth_gives_unknown_never_free(bus, world, tmp_path):
     bus.laserrgbd(extra="RGBDProxies = auto\n")
     bus.listen()
     bus.camera("cam_zero", "rgbd_front", frame=str(tmp_path / "zero.png"))
-    assert wait_for(lambda: bus.counter("camera/rgbd_front/frames") >= 3, timeout=30)
+    assert wait_for(lambda: bus.counter("camera/rgbd_front/frames") >= 3, timeout=LOADED_S)
     n = len(bus.scans)
-    assert wait_for(lambda: len(bus.scans) > n + 2, timeout=10)  # scans made from those frames
+    assert wait_for(lambda: len(bus.scans) > n + 2, timeout=LOADED_S)  # scans made from those frames
     scan = bus.latest()
     assert np.all(scan.state == m.BeamState.UNKNOWN) and np.all(scan.dist == 4000)
 
@@ -284,7 +284,7 @@ def test_hierarchical_fusion_gives_the_same_hits(bus, world):
         return s is not None and np.all(s.state[hits] == m.BeamState.HIT) and \
             np.allclose(s.dist[hits], np.asarray(ref.dist)[hits], atol=1.0)
 
-    assert wait_for(same_hits, timeout=40), bus.log("vlaser") + bus.log("sub")
+    assert wait_for(same_hits, timeout=LOADED_S), bus.log("vlaser") + bus.log("sub")
     s = bus.latest()
     # beyond the reference's, a hit only where the local map's 50 mm cells, coarser than a beam near the robot, put
     # an obstacle a sensor marks now on the beam beside one (beams_kernel.merge_beams: erring on the near side)
@@ -307,7 +307,7 @@ def test_overlay_shows_each_pixel_class(bus, world):
 
     bus.session.declare_subscriber(keys.member_key("vlaser", "LaserRGBDDiagnostics", "pushOverlay"), on)
     bus.camera("cam_front", "rgbd_front")  # 20 frames/s
-    assert wait_for(lambda: len(images) >= 4, timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: len(images) >= 4, timeout=LOADED_S), bus.log("vlaser")
     img = images[-1]
     assert img.header.nodeId == "rgbd_front" and (img.width, img.height) == (W, H)
     colours = {tuple(c) for c in img.array().reshape(-1, 3)}
@@ -320,7 +320,7 @@ def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):
     bus.laserrgbd(extra="RGBDProxies = auto\nDifferentialRobotProxy = base\nMotionCompensation = true\n")
     bus.listen()
     bus.camera("cam_front", "rgbd_front")
-    assert wait_for(lambda: bus.latest() is not None, timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: bus.latest() is not None, timeout=LOADED_S), bus.log("vlaser")
     pub = bus.session.declare_publisher(keys.member_key("base", "GenericBase", "pushBaseState"))
     laser = remote(bus.session, LaserPrx, "vlaser", timeout_s=3)
 
@@ -332,9 +332,9 @@ def test_odometry_stream_feeds_get_laser_and_bstate(bus, world):
         b = laser.getLaserAndBStateData().bState
         return b.isMoving and (b.x, b.z) == (120.0, -40.0) and abs(b.alpha - 0.25) < 1e-6
 
-    assert wait_for(state_seen, timeout=10)
+    assert wait_for(state_seen, timeout=LOADED_S)
     # a standing robot (constant pose): compensation changes nothing, the scan is still exact
-    assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=10)
+    assert wait_for(lambda: matches(bus.latest(), reference(world[1], ["rgbd_front"])), timeout=LOADED_S)
 
 
 @pytest.mark.slow
@@ -355,7 +355,7 @@ def test_the_local_map_round_trip_pushed_and_asked(bus, world):
     bus.session.declare_subscriber(keys.member_key("vlaser", "LocalMap", "pushLocalMap"), lambda sample: maps.append(
         (time.monotonic(), codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TLocalMap))))
     bus.camera("cam_front", "rgbd_front", frame=str(bus.tmp / "front-wall.png"))
-    assert wait_for(lambda: len(maps) >= 8, timeout=30), bus.log("vlaser")
+    assert wait_for(lambda: len(maps) >= 8, timeout=LOADED_S), bus.log("vlaser")
     times = [t for t, _ in maps[-6:]]
     assert 0.1 < float(np.median(np.diff(times))) < 0.4  # about 5 a second
     asked = remote(bus.session, LocalMapPrx, "vlaser", timeout_s=3).getLocalMap()

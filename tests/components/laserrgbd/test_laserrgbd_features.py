@@ -94,7 +94,7 @@ def ref_kw(spec: ScanSpec) -> dict:
 
 # ---------------------------------------------------------------- 1. laser inputs
 def sick_scans() -> list:
-    from rclaser.components.laser_replay.log import read_laser_log
+    from rclaser.components.laser_replay import read_laser_log
 
     files = sorted(glob.glob(str(shared("data", "laser", "mrpt_malaga_sick") / "*.scans.jsonl")))
     assert len(files) >= 2, files

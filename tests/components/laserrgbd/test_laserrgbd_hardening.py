@@ -1,7 +1,9 @@
 """laserrgbd against impossible data, as a real process on the bus: a fake camera in this test process
 (a liveliness token and crafted TDepth frames on the camera's keys) and a fake base send frames whose
 metadata cannot be true, stamps from the future, oversized payloads, and churn; every one must be
-dropped and counted against its source only, nothing of it may reach the scan, and getState shows it."""
+dropped and counted against its source only, nothing of it may reach the scan, and getState shows it. The process
+and its client: tests/support/laserrgbd_rig.py; every wait on it is ``rig.wait`` (a deadline of tens of seconds,
+done as soon as the event happens)."""
 
 from __future__ import annotations
 
@@ -19,9 +21,8 @@ import numpy as np
 import pytest
 import zenoh
 
-from helpers import client_session, free_port, start_component, stop_processes, wait_for
-from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable, RemoteError
-from rclaser.components.runtime.zenoh_runtime import remote
+from laserrgbd_rig import BUDGET_S, LaserRGBDRig
+from rclaser.components.runtime import RemoteError
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
 
@@ -44,43 +45,33 @@ def beam(scan: m.TLaserData, angle: float) -> int:
     return int(np.argmin(np.abs(np.asarray(scan.angle) - angle)))
 
 
-class Rig:
-    """laserrgbd listening on a port; fake cameras and a fake base in this process's session."""
+def ahead_is(rig: LaserRGBDRig, state: int) -> bool:
+    """The latest scan's beam straight ahead is in ``state``."""
+    scan = rig.latest()
+    return scan is not None and scan.state[beam(scan, 0.0)] == state
+
+
+class Rig(LaserRGBDRig):
+    """laserrgbd (``RGBDProxies = auto``) listening on a port; fake cameras and a fake base in this process's
+    session."""
 
     def __init__(self, tmp_path, extra: str = "") -> None:
-        self.tmp, self.port = tmp_path, free_port()
-        (tmp_path / "robot.xml").write_text(XML)
-        conf = tmp_path / "vlaser.conf"
-        conf.write_text(f"Name = vlaser\nInnerModelPath = robot.xml\nLaserBaseID = robot\nLaserSize = 360\n"
-                        f"MinRange = 300\nMaxRange = 4000\nRGBDProxies = auto\nMaxFrameAge = 300\n{extra}"
-                        f"Zenoh.Listen = tcp/127.0.0.1:{self.port}\nZenoh.Scouting = false\n")
-        self.proc = start_component("rclaser.components.laserrgbd", conf, log=tmp_path / "vlaser.log")
-        self.session = client_session(self.port)
-        self.scans: list[m.TLaserData] = []
-        self.session.declare_subscriber(keys.member_key("vlaser", "Laser", "pushLaserData"), self._on_scan)
-        self.behavior = remote(self.session, CommonBehaviorPrx, "vlaser", timeout_s=10.0)
+        super().__init__(tmp_path, xml=XML, conf="LaserBaseID = robot\nLaserSize = 360\nMinRange = 300\n"
+                         f"MaxRange = 4000\nRGBDProxies = auto\nMaxFrameAge = 300\n{extra}")
         self.tokens: dict[str, object] = {}
-        assert wait_for(self.up, timeout=30), self.log()
-
-    def _on_scan(self, sample: zenoh.Sample) -> None:
-        self.scans.append(codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TLaserData))
-
-    def up(self) -> bool:
-        try:
-            return self.behavior.getState().state == "Running"
-        except (ProxyUnavailable, RemoteError):
-            return False
-
-    def log(self) -> str:
-        return (self.tmp / "vlaser.log").read_text()
 
     def join(self, name: str, node: str, *, wait: bool = True) -> None:
-        """Announce a fake camera; with ``wait``, until laserrgbd has subscribed to it."""
+        """Announce a fake camera; with ``wait``, until laserrgbd has subscribed to it and its subscription has
+        reached this session (a publisher of the camera's depth stream matches it)."""
         n = self.gauges().get("sources/cameras", 0.0) if wait else 0.0
         self.tokens[name] = self.session.liveliness().declare_token(keys.alive_key("CameraRGBDSimple", name, node))
         if wait:
-            assert wait_for(lambda: self.gauges().get("sources/cameras", 0.0) > n, timeout=10), self.log()
-            time.sleep(0.1)  # the subscription reaches the fake camera's session
+            self.wait(lambda: self.gauges().get("sources/cameras", 0.0) > n, f"laserrgbd takes camera {name}")
+            probe = self.session.declare_publisher(keys.member_key(name, "CameraRGBDSimple", "pushDepth"))
+            try:
+                self.wait(lambda: probe.matching_status.matching, f"laserrgbd's subscription to {name} here")
+            finally:
+                probe.undeclare()
 
     def leave(self, name: str) -> None:
         self.tokens.pop(name).undeclare()
@@ -97,32 +88,21 @@ class Rig:
         self.session.put(keys.member_key(name, "CameraRGBDSimple", "pushDepth"), payload, attachment=attachment,
                          congestion_control=BLOCK)
 
-    def counters(self) -> dict[str, int]:
-        return {k: c for k, (c, _) in self.behavior.getState().counters().items()}
-
-    def gauges(self) -> dict[str, float]:
-        return self.behavior.getState().gauge_values()
-
     def rss_mb(self) -> float:
         for line in open(f"/proc/{self.proc.pid}/status"):
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024
         raise AssertionError("no VmRSS")
 
-    def settled_rss_mb(self, *, within_mb: float = 1.0, every_s: float = 0.5, timeout_s: float = 10.0) -> float:
+    def settled_rss_mb(self, *, within_mb: float = 1.0, every_s: float = 0.5) -> float:
         """The resident memory once two reads ``every_s`` apart differ by less than ``within_mb``."""
-        last, end = self.rss_mb(), time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            time.sleep(every_s)
-            now = self.rss_mb()
-            if abs(now - last) < within_mb:
-                return now
-            last = now
-        raise AssertionError(f"laserrgbd's memory did not settle in {timeout_s} s: {last:.1f} MB")
+        reads: list[float] = []
 
-    def close(self) -> None:
-        stop_processes([self.proc])
-        self.session.close()
+        def settled() -> float | None:
+            reads.append(self.rss_mb())
+            return reads[-1] if len(reads) > 1 and abs(reads[-1] - reads[-2]) < within_mb else None
+
+        return self.wait(settled, "laserrgbd's memory settles", step=every_s, detail=lambda: f"{reads[-1]:.1f} MB")
 
 
 @pytest.fixture()
@@ -152,18 +132,18 @@ def test_frames_whose_metadata_cannot_be_true_never_reach_the_scan(rig):
     for _ in range(5):  # good frames first: the wall ahead is a hit
         rig.frame("fake-front", "rgbd_front")
         time.sleep(0.03)
-    assert wait_for(lambda: rig.scans and rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.HIT,
-                    timeout=10), rig.log()
+    rig.wait(lambda: ahead_is(rig, m.BeamState.HIT), "the wall ahead a hit")
     # the camera stops: its wall is remembered (the local map's), static, where it was
-    assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.REMEMBERED, timeout=3)
+    rig.wait(lambda: ahead_is(rig, m.BeamState.REMEMBERED), "the wall ahead remembered")
     n = len(rig.scans)
     for fields in BAD_INTRINSICS.values():
         for _ in range(6):
             rig.frame("fake-front", "rgbd_front", **fields)
             time.sleep(0.02)
-    assert wait_for(lambda: rig.counters().get("dropped/intrinsics/rgbd_front", 0) == 6 * len(BAD_INTRINSICS),
-                    timeout=10), rig.counters()
-    time.sleep(0.4)  # MaxFrameAge: the last good frame is stale by now
+    rig.wait(lambda: rig.counters().get("dropped/intrinsics/rgbd_front", 0) == 6 * len(BAD_INTRINSICS),
+             "every bad frame dropped", detail=rig.counters)
+    seen = len(rig.scans)  # a scan that fused a bad frame would be among the next ones
+    rig.wait(lambda: len(rig.scans) >= seen + 3, "three scans after the bad frames")
     counters = rig.counters()
     assert not [k for k in counters if k.startswith("errors/")], counters
     behind = [beam(rig.scans[-1], a) for a in np.linspace(math.pi / 2, 3 * math.pi / 2, 37)]
@@ -177,12 +157,13 @@ def test_frames_whose_metadata_cannot_be_true_never_reach_the_scan(rig):
     assert "Traceback" not in log and log.count("dropped (intrinsics/rgbd_front") == 1  # logged once, then counted
     # the camera's last good model is kept: a good frame is fused at once, the wall where it is
     rig.frame("fake-front", "rgbd_front")
-    assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.HIT, timeout=5)
+    rig.wait(lambda: ahead_is(rig, m.BeamState.HIT), "the good frame's wall a hit")
     assert abs(rig.scans[-1].dist[beam(rig.scans[-1], 0.0)] - 1500) < 20
     assert rig.scans[-1].state[beam(rig.scans[-1], math.pi)] == m.BeamState.UNKNOWN
     # a frame at half the node's size with its intrinsics halved is a driver's decimation: accepted
     rig.frame("fake-front", "rgbd_front", depth=WALL[::2, ::2].copy(), focalx=F / 2, focaly=F / 2, cx=W / 4, cy=H / 4)
-    assert wait_for(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 7, timeout=5), rig.counters()
+    rig.wait(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 7, "the decimated frame fused",
+             detail=rig.counters)
 
 
 @pytest.mark.slow
@@ -204,11 +185,15 @@ def test_one_cameras_nan_intrinsics_never_touch_another_camera_or_the_publicatio
             rig.frame("fake-right", "rgbd_right")
             k += 1
             time.sleep(1 / 30)
+
+        def handled() -> bool:  # every frame sent (but the last two: in flight), a scan per healthy frame
+            c = rig.counters()
+            return (c.get("dropped/intrinsics/rgbd_front", 0) >= k - 2 and c.get("camera/rgbd_right/frames", 0) >= k - 2
+                    and c.get("published/Laser/pushLaserData", 0) >= k - 5)
+
+        rig.wait(handled, f"{k} frames of each camera handled", detail=rig.counters)
         counters = rig.counters()
-        assert counters.get("dropped/intrinsics/rgbd_front", 0) >= k - 2, counters
-        assert counters.get("camera/rgbd_right/frames", 0) >= k - 2, counters
         assert not [c for c in counters if c.startswith("errors/")], counters
-        assert counters.get("published/Laser/pushLaserData", 0) >= k - 5  # a scan per healthy frame
         scan = rig.scans[-1]
         right = beam(scan, math.pi / 2)
         assert scan.state[right] == m.BeamState.HIT and abs(scan.dist[right] - 1500) < 60
@@ -226,17 +211,21 @@ def test_stamps_from_the_future_or_the_past_are_dropped_and_move_nothing(tmp_pat
             stamp = 2 ** 62 if k == 10 else (time.time_ns() - 30 * 10**9 if k == 20 else None)
             rig.frame("fake-front", "rgbd_front", stamp_ns=stamp)
             time.sleep(0.03)
-        assert wait_for(lambda: rig.counters().get("dropped/time/rgbd_front", 0) == 2, timeout=5), rig.counters()
-        assert wait_for(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 38, timeout=5)
+        last_frame_ns = time.time_ns()
+        rig.wait(lambda: rig.counters().get("dropped/time/rgbd_front", 0) == 2, "two frames dropped",
+                 detail=rig.counters)
+        rig.wait(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 38, "38 frames fused",
+                 detail=rig.counters)
         now = time.time_ns()
         stamps = [s.header.stampNs for s in rig.scans]
         assert max(stamps) <= now and min(stamps) > now - 60 * 10**9, (max(stamps) - now)
         # the map still learns: the camera stops; its wall is remembered in place and, static, kept past MemoryTime
         scan = rig.scans[-1]
         assert scan.state[beam(scan, 0.0)] == m.BeamState.HIT
-        assert wait_for(lambda: rig.scans[-1].state[beam(rig.scans[-1], 0.0)] == m.BeamState.REMEMBERED, timeout=3)
-        time.sleep(3.5)
-        scan = rig.scans[-1]
+        rig.wait(lambda: ahead_is(rig, m.BeamState.REMEMBERED), "the wall ahead remembered")
+        # a scan of laserrgbd's clock 3.5 s after the last frame: past MemoryTime
+        scan = rig.wait(lambda: (s := rig.latest()).header.stampNs > last_frame_ns + 3_500_000_000 and s,
+                        "a scan 3.5 s after the last frame")
         assert scan.state[beam(scan, 0.0)] == m.BeamState.REMEMBERED and abs(scan.dist[beam(scan, 0.0)] - 1500) < 60
     finally:
         rig.close()
@@ -246,7 +235,7 @@ def test_stamps_from_the_future_or_the_past_are_dropped_and_move_nothing(tmp_pat
 def test_oversized_payloads_are_refused_before_decoding(rig):
     rig.join("fake-front", "rgbd_front")
     rig.frame("fake-front", "rgbd_front")
-    assert wait_for(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 1, timeout=5)
+    rig.wait(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 1, "the first frame fused")
     base = rig.settled_rss_mb()  # the first frame's lazy set-up (~10 MB in its first 0.4 s) is not buffering
     big = np.ones((1200, 1600), np.uint16)  # 3.8 MB: a valid frame, but not of the node's 320x240
     msg = m.TDepth.from_array(big, header=m.THeader(stampNs=time.time_ns(), nodeId="rgbd_front"))
@@ -255,12 +244,15 @@ def test_oversized_payloads_are_refused_before_decoding(rig):
     dropped = "dropped/size/fake-front/CameraRGBDSimple/pushDepth"
     for k in range(20):  # one at a time: what is measured is laserrgbd's buffering, not Zenoh's queue of a burst
         rig.session.put(key, payload, attachment=attachment, congestion_control=BLOCK)
-        assert wait_for(lambda k=k: rig.counters().get(dropped, 0) == k + 1, timeout=10), rig.counters()
+        rig.wait(lambda k=k: rig.counters().get(dropped, 0) == k + 1, f"oversized frame {k + 1} dropped",
+                 detail=rig.counters)
     assert rig.counters().get("dropped/decode/fake-front/CameraRGBDSimple/pushDepth", 0) == 0
     # 50 MB: above the session's Zenoh.MaxMessageBytes (16 MiB); never buffered whole by laserrgbd
     huge = bytes(50 * 1024 * 1024)
     rig.session.put(key, huge, attachment=attachment, congestion_control=BLOCK)
-    time.sleep(2.0)
+    rig.frame("fake-front", "rgbd_front")  # behind it on the same link: fused once the huge one is behind laserrgbd
+    rig.wait(lambda: rig.counters().get("camera/rgbd_front/frames", 0) == 2, "a frame after the 50 MB one fused",
+             detail=rig.counters)
     assert rig.proc.poll() is None and rig.up()
     assert rig.rss_mb() < base + 40, (base, rig.rss_mb())
 
@@ -277,11 +269,11 @@ def test_a_thousand_cameras_joining_and_leaving_leave_nothing_behind(rig):
             rig.leave(f"{prefix}{i}")
 
     churn(300, "warm")
-    assert wait_for(lambda: rig.gauges().get("sources/cameras") == 0.0, timeout=20), rig.gauges()
+    rig.wait(lambda: rig.gauges().get("sources/cameras") == 0.0, "the warm-up cameras gone", detail=rig.gauges)
     before = rig.rss_mb()
     churn(1000, "fake")
-    assert wait_for(lambda: rig.counters().get("released/camera", 0) >= 1300, timeout=30), rig.counters()
-    assert wait_for(lambda: rig.gauges().get("sources/cameras") == 0.0, timeout=10)
+    rig.wait(lambda: rig.counters().get("released/camera", 0) >= 1300, "1300 cameras released", detail=rig.counters)
+    rig.wait(lambda: rig.gauges().get("sources/cameras") == 0.0, "every camera gone", detail=rig.gauges)
     after = rig.rss_mb()
     # was ~25 kB a name, never released (25 MB here). laserrgbd keeps nothing of a departed camera now; what
     # is left, ~1.6 kB a name, is Zenoh 1.10's own routing state for each token key ever seen (Zenoh alone,
@@ -291,20 +283,15 @@ def test_a_thousand_cameras_joining_and_leaving_leave_nothing_behind(rig):
 
 @pytest.mark.slow
 def test_operators_typos_are_refused_and_a_laser_with_no_source_says_so(tmp_path):
-    (tmp_path / "robot.xml").write_text(XML)
-    port = free_port()
-    conf = tmp_path / "lonely.conf"
-    conf.write_text(f"Name = lonely\nInnerModelPath = robot.xml\nZenoh.Listen = tcp/127.0.0.1:{port}\n"
-                    "Zenoh.Scouting = false\n")
-    proc = start_component("rclaser.components.laserrgbd", conf, log=tmp_path / "lonely.log")
-    session = client_session(port)
+    rig = LaserRGBDRig(tmp_path, xml=XML, conf="", name="lonely")
+    port, behavior = rig.port, rig.behavior
     try:
-        behavior = remote(session, CommonBehaviorPrx, "lonely", timeout_s=3.0)
-        assert wait_for(lambda: "NO SOURCE TO FUSE" in (tmp_path / "lonely.log").read_text(), timeout=30)
-        st = wait_for(lambda: _state(behavior), timeout=10)
+        rig.wait(lambda: "NO SOURCE TO FUSE" in rig.log(), "NO SOURCE TO FUSE logged")
+        st = behavior.getState()
         assert st.gauge_values()["sources/configured"] == 0.0 and st.gauge_values()["sources/cameras"] == 0.0
         # what an operator sees: rc-status prints the gauges beside the counters, as text and as JSON
-        status = [sys.executable, "-m", "rclaser.tools.status", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting"]
+        status = [sys.executable, "-m", "rclaser.tools.operator.status", "--connect", f"tcp/127.0.0.1:{port}",
+                  "--no-scouting"]
         text = subprocess.run(status, capture_output=True, text=True, timeout=60)
         assert text.returncode == 0 and re.search(r"sources/configured\s+0\n", text.stdout), text.stdout + text.stderr
         report = json.loads(subprocess.run([*status, "--json"], capture_output=True, text=True, timeout=60).stdout)
@@ -315,15 +302,7 @@ def test_operators_typos_are_refused_and_a_laser_with_no_source_says_so(tmp_path
         behavior.setParameterList({"MaxFrameAge": "500"})
         assert behavior.getParameterList().as_dict()["MaxFrameAge"] == "500"
     finally:
-        stop_processes([proc])
-        session.close()
-
-
-def _state(behavior: CommonBehaviorPrx) -> m.TComponentState | None:
-    try:
-        return behavior.getState()
-    except (ProxyUnavailable, RemoteError):
-        return None
+        rig.close()
 
 
 FAKETIME = "/usr/lib/x86_64-linux-gnu/faketime/libfaketime.so.1"
@@ -359,7 +338,8 @@ def test_a_camera_on_a_laptop_whose_clock_is_ahead(tmp_path):
                 # a full clock window over SETTLE_S (the log says so once it has held CLOCK_WARN_S)
                 return rig.counters().get("camera/rgbd_front/frames", 0) > 40 and rig.gauges().get(
                     "camera/rgbd_front/clock_offset_ms", 0) > 350
-            assert wait_for(fused, timeout=30, step=0.05), rig.log() + (tmp_path / "cam.log").read_text()
+            rig.wait(fused, "the camera 400 ms ahead fused, its offset measured", step=0.05,
+                     detail=lambda: (tmp_path / "cam.log").read_text())
             gauges = rig.gauges()
             assert 350 < gauges["camera/rgbd_front/clock_offset_ms"] < 450, gauges
             assert gauges["camera/rgbd_front/same_clock"] == 0.0 and gauges["camera/rgbd_front/fresh"] == 1.0
@@ -369,7 +349,7 @@ def test_a_camera_on_a_laptop_whose_clock_is_ahead(tmp_path):
             assert scan.header.stampNs <= time.time_ns()  # in laserrgbd's clock, not 400 ms ahead
         finally:
             proc.send_signal(signal.SIGTERM)
-            proc.wait(10)
+            proc.wait(BUDGET_S)
     finally:
         rig.close()
 
@@ -384,7 +364,7 @@ def test_files_with_impossible_numbers_or_bytes_exit_2_naming_the_place(tmp_path
     out = subprocess.run([sys.executable, "-m", "rclaser.components.laserrgbd", str(conf)], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 2 and "inf.xml:3" in out.stderr and "finite" in out.stderr, out.stderr
-    out = subprocess.run([sys.executable, "-m", "rclaser.tools.laserrgbd_fuse", str(conf), "--frame",
+    out = subprocess.run([sys.executable, "-m", "rclaser.tools.offline.laserrgbd_fuse", str(conf), "--frame",
                           f"rgbd_front={tmp_path / 'x.png'}"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "inf.xml:3" in out.stderr and not out.stdout, out.stderr
     world = tmp_path / "w.yaml"

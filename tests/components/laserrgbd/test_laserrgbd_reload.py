@@ -6,7 +6,8 @@ A camera of this test process (frames rendered analytically, tests/synthetic_sce
 camera's key at 20 Hz) feeds laserrgbd; each scan is held against the independent float64 reference
 (tests/fusion_reference.py) of the pose and the geometry laserrgbd should be using -- exactly, so without the local
 map (``LocalMap = false``: its 50 mm cells put an obstacle on a beam that passes within a cell of it), but for the
-test of the map itself.
+test of the map itself. The process and its client: tests/support/laserrgbd_rig.py; every wait on it is
+``rig.wait`` (a deadline of tens of seconds, done as soon as the event happens).
 """
 
 from __future__ import annotations
@@ -20,11 +21,9 @@ import pytest
 import zenoh
 
 from fusion_reference import assert_scans_match, reference_scan
-from helpers import client_session, free_port, start_component, stop_processes, wait_for
 from innermodel import InnerModel
-from rclaser.components.runtime import CommonBehaviorPrx, ProxyUnavailable, RemoteError
-from rclaser.components.runtime.proxies import LaserPrx
-from rclaser.components.runtime.zenoh_runtime import remote
+from laserrgbd_rig import LaserRGBDRig
+from rclaser.components.runtime import RemoteError
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
 from synthetic_scenes import Box, Scene, render_depth
@@ -45,37 +44,21 @@ KEYS = {"laser_size": "LaserSize", "fov": "FOV", "min_range": "MinRange", "max_r
 BLOCK = zenoh.CongestionControl.BLOCK
 
 
-class Rig:
+class Rig(LaserRGBDRig):
     """laserrgbd listening on a port, its .conf and InnerModel in ``tmp``; this process's camera
     ``fake-front`` (configured as RGBDProxy1) sends the scene's frame, rendered from the camera's TRUE
     pose (the XML's at start), at 20 Hz."""
 
     def __init__(self, tmp, extra: str = "", *, xml: str = XML, local_map: bool = False) -> None:
-        self.tmp, self.port = tmp, free_port()
-        self.xml = tmp / "robot.xml"
-        self.xml.write_text(xml)
-        self.conf = tmp / "vlaser.conf"
-        self.conf_text = ("Name = vlaser\nInnerModelPath = robot.xml\nLaserBaseID = robot\n"
-                          + "".join(f"{KEYS[k]} = {v}\n" for k, v in SPEC.items())
-                          + "RGBDNumber = 1\nRGBDProxy1 = fake-front\nRGBDID1 = rgbd_front\nMaxFrameAge = 500\n"
-                          + f"LocalMap = {str(local_map).lower()}\n"
-                          + extra + f"Zenoh.Listen = tcp/127.0.0.1:{self.port}\nZenoh.Scouting = false\n")
-        self.conf.write_text(self.conf_text)
-        self.proc = start_component("rclaser.components.laserrgbd", self.conf, log=tmp / "vlaser.log")
-        self.session = client_session(self.port)
-        self.scans: list[m.TLaserData] = []
-        self.session.declare_subscriber(keys.member_key("vlaser", "Laser", "pushLaserData"), self._on_scan)
-        self.behavior = remote(self.session, CommonBehaviorPrx, "vlaser", timeout_s=10.0)
-        self.laser = remote(self.session, LaserPrx, "vlaser", timeout_s=10.0)
+        super().__init__(tmp, xml=xml, conf="LaserBaseID = robot\n"
+                         + "".join(f"{KEYS[k]} = {v}\n" for k, v in SPEC.items())
+                         + "RGBDNumber = 1\nRGBDProxy1 = fake-front\nRGBDID1 = rgbd_front\nMaxFrameAge = 500\n"
+                         + f"LocalMap = {str(local_map).lower()}\n" + extra)
         self.T_true = InnerModel.load(self.xml).transformation_matrix("robot", "rgbd_front")
         self.depth = render_depth(SCENE, T_base_cam=self.T_true, width=W, height=H, fx=F, fy=F, cx=W / 2, cy=H / 2)
         self._stop = threading.Event()
         self._camera = threading.Thread(target=self._send_frames, daemon=True)
         self._camera.start()
-        assert wait_for(self.up, timeout=30), self.log()
-
-    def _on_scan(self, sample: zenoh.Sample) -> None:
-        self.scans.append(codec.decode(sample.payload.to_bytes(), sample.attachment.to_bytes(), m.TLaserData))
 
     def _send_frames(self) -> None:
         key = keys.member_key("fake-front", "CameraRGBDSimple", "pushDepth")
@@ -85,15 +68,6 @@ class Rig:
             payload, attachment = codec.encode(msg)
             self.session.put(key, payload, attachment=attachment, congestion_control=BLOCK)
 
-    def up(self) -> bool:
-        try:
-            return self.behavior.getState().state == "Running"
-        except (ProxyUnavailable, RemoteError):
-            return False
-
-    def log(self) -> str:
-        return (self.tmp / "vlaser.log").read_text()
-
     def reference(self, T: np.ndarray | None = None, **spec: float):
         """The scan laserrgbd must publish if it projects the camera's frame from pose T (4x4, base <- camera)
         with the geometry SPEC updated by ``spec``."""
@@ -101,14 +75,10 @@ class Rig:
                      T_base_cam=self.T_true if T is None else T)
         return reference_scan([frame], **{**SPEC, **spec})
 
-    def params(self) -> dict[str, str]:
-        return self.behavior.getParameterList().as_dict()
-
     def close(self) -> None:
         self._stop.set()
         self._camera.join(2)
-        stop_processes([self.proc])
-        self.session.close()
+        super().close()
 
 
 @pytest.fixture()
@@ -128,17 +98,13 @@ def matches(scan: m.TLaserData | None, ref) -> bool:
         return False
 
 
-def latest(rig: Rig) -> m.TLaserData | None:
-    return rig.scans[-1] if rig.scans else None
-
-
 def assert_from_now_on(rig: Rig, ref, *, scans: int = 3) -> m.TLaserData:
     """The scan laserrgbd holds right after a call (its getLaserData) and every scan it publishes after it
     (``scans`` of them at least) match ``ref``; the first of them."""
     first = rig.laser.getLaserData()
     assert_scans_match(ref, (first.angle, first.dist, first.state))
     seq = first.header.seq
-    assert wait_for(lambda: sum(s.header.seq > seq for s in list(rig.scans)) >= scans, timeout=5), rig.log()
+    rig.wait(lambda: sum(s.header.seq > seq for s in list(rig.scans)) >= scans, f"{scans} scans after the call")
     for s in [s for s in list(rig.scans) if s.header.seq > seq]:
         assert_scans_match(ref, (s.angle, s.dist, s.state))
     return first
@@ -151,7 +117,7 @@ def hit_angles(scan: m.TLaserData) -> np.ndarray:
 @pytest.mark.slow
 def test_reload_config_rereads_the_innermodel_and_moves_the_hits_from_the_next_scan(rig):
     old = rig.reference()
-    assert wait_for(lambda: matches(latest(rig), old), timeout=30), rig.log()
+    rig.wait(lambda: matches(rig.latest(), old), "the scan of the first pose")
     before = rig.laser.getLaserData()
     # the calibration tool rewrites the camera's pose: 100 mm further forward, turned 0.2 rad to the right (+X)
     im = InnerModel.load(rig.xml)
@@ -173,7 +139,7 @@ def test_reload_config_rereads_the_innermodel_and_moves_the_hits_from_the_next_s
     assert "front_pose.ry 0.0 -> 0.2" in log, log
     # a reload with nothing changed keeps the same poses, and says so
     rig.behavior.reloadConfig()
-    assert wait_for(lambda: "no sensor pose changed" in rig.log(), timeout=5), rig.log()
+    rig.wait(lambda: "no sensor pose changed" in rig.log(), "'no sensor pose changed' logged")
     assert_from_now_on(rig, new)
     assert rig.proc.poll() is None
 
@@ -181,7 +147,7 @@ def test_reload_config_rereads_the_innermodel_and_moves_the_hits_from_the_next_s
 @pytest.mark.slow
 def test_a_broken_innermodel_on_reload_is_refused_and_the_old_pose_keeps_running(rig):
     old = rig.reference()
-    assert wait_for(lambda: matches(latest(rig), old), timeout=30), rig.log()
+    rig.wait(lambda: matches(rig.latest(), old), "the scan of the first pose")
     good = rig.xml.read_text()
     broken = {"not XML": (good[: len(good) // 2], "InnerModelPath"),
               "the configured camera's node is gone": (good.replace('id="rgbd_front"', 'id="rgbd_elsewhere"'),
@@ -206,7 +172,7 @@ def test_a_broken_innermodel_on_reload_is_refused_and_the_old_pose_keeps_running
 @pytest.mark.slow
 def test_set_parameter_list_edits_the_scan_geometry_and_refuses_impossible_values(rig):
     ref = rig.reference()
-    assert wait_for(lambda: matches(latest(rig), ref), timeout=30), rig.log()
+    rig.wait(lambda: matches(rig.latest(), ref), "the scan of the first geometry")
     hit, angle = np.asarray(ref.state) == m.BeamState.HIT, np.asarray(ref.angle)
     low, shelf = hit & (angle > 0.2), hit & (angle < -0.2)  # clear of the tall box ahead (|angle| < 0.15 rad)
     assert low.sum() >= 3 and shelf.sum() >= 3
@@ -259,21 +225,21 @@ def test_the_local_map_follows_a_new_geometry(tmp_path):
     rig = Rig(tmp_path, local_map=True)
     try:
         hits = np.asarray(rig.reference().state) == m.BeamState.HIT  # (the map may add hits a cell off a beam)
-        assert wait_for(lambda: latest(rig) is not None and np.all(latest(rig).state[hits] == m.BeamState.HIT),
-                        timeout=30), rig.log()
+        rig.wait(lambda: (s := rig.latest()) is not None and np.all(s.state[hits] == m.BeamState.HIT),
+                 "every reference hit in the scan")
 
         def known() -> float:
             g = rig.behavior.getState().gauge_values()
             return g["map/free_columns"] + g["map/occupied_columns"]
 
-        assert wait_for(lambda: known() > 100, timeout=5)
+        rig.wait(lambda: known() > 100, "100 columns of the map known")
         im = InnerModel.load(rig.xml)  # a calibration moved the camera: the map learnt with its old pose goes
         im.update_transform("front_pose", tx=30.0)
         im.save(rig.xml)
         rig.behavior.reloadConfig()
         assert "sensor pose(s) the reloaded InnerModel corrects" in rig.log(), rig.log()
         rig.T_true = InnerModel.load(rig.xml).transformation_matrix("robot", "rgbd_front")  # the frames' pose too
-        assert wait_for(lambda: known() > 100, timeout=5)
+        rig.wait(lambda: known() > 100, "100 columns of the new map known")
         rig.behavior.setParameterList({"LaserSize": "72"})
         hits = np.asarray(rig.reference(laser_size=72).state) == m.BeamState.HIT
         s = rig.laser.getLaserData()
@@ -317,9 +283,9 @@ def test_joint_following_keeps_working_on_the_reloaded_model(tmp_path):
 
         def panned_seen() -> bool:
             pan(0.3)
-            return matches(latest(rig), panned)
+            return matches(rig.latest(), panned)
 
-        assert wait_for(panned_seen, timeout=30, step=0.1), rig.log()
+        rig.wait(panned_seen, "the scan of the camera panned 0.3 rad", step=0.1)
         # calibrated: the camera 150 mm further forward on its mount; the joint stays where the motor put it
         im = InnerModel.load(rig.xml)
         im.update_transform("front_pose", tz=150.0)
@@ -331,9 +297,9 @@ def test_joint_following_keeps_working_on_the_reloaded_model(tmp_path):
 
         def back_seen() -> bool:
             pan(-0.2)
-            return matches(latest(rig), back)
+            return matches(rig.latest(), back)
 
-        assert wait_for(back_seen, timeout=10, step=0.1), rig.log()
+        rig.wait(back_seen, "the scan of the camera panned back to -0.2 rad", step=0.1)
         # a model whose joints differ is refused while following them
         rig.xml.write_text(rig.xml.read_text().replace('id="pan"', 'id="tilt"'))
         with pytest.raises(RemoteError, match="joints changed"):

@@ -135,11 +135,12 @@ def test_barn_index_out_of_range_names_the_index(index):
 
 
 def test_barn_bad_spec_and_missing_file(tmp_path):
-    with pytest.raises(WorldError, match="barn:abc"):
-        load_world("barn:abc")
     missing = tmp_path / "nope.json"
     with pytest.raises(WorldError, match="nope.json"):
         load_world(f"barn:{missing}#3")
+    barn_file()  # barn:N finds the BARN file before it reads N: skips, naming the file, without ../shared
+    with pytest.raises(WorldError, match="barn:abc"):
+        load_world("barn:abc")
 
 
 def test_barn_mapping_by_hand():

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
-from helpers import REPO, client_session, free_port, start_component, stop_processes, wait_for
+from helpers import LOADED_S, REPO, client_session, free_port, start_component, stop_processes, wait_for
 from rclaser.components.lib.scan import bin_centre_angles
 from rclaser.components.runtime import ProxyUnavailable, RemoteError
 from rclaser.components.runtime.proxies import (
@@ -97,18 +97,18 @@ def _up(proxy) -> bool:
 def test_the_navigator_drives_to_a_goal_and_stops_the_base_when_the_scans_stop(robot):
     nav = remote(robot.session, TrajectoryRobot2DPrx, "navigator", timeout_s=2)
     truth = remote(robot.session, SimulatorPrx, "simulator", timeout_s=2)
-    assert wait_for(lambda: _up(nav), timeout=30), robot.log("navigator")
+    assert wait_for(lambda: _up(nav), timeout=LOADED_S), robot.log("navigator")
     states: list[m.TNavStatus] = []
     robot.session.declare_subscriber(keys.member_key("navigator", "NavigationControl", "pushNavState"),
                                      lambda s: states.append(codec.decode(s.payload.to_bytes(), s.attachment.to_bytes(),
                                                                           m.TNavStatus)))
     # the odometry starts at zero at the world's start pose: 3 m straight ahead is (0, 3000)
-    assert wait_for(lambda: nav.go(m.TargetPose(x=0.0, z=3000.0)) >= 0, timeout=10)
+    assert wait_for(lambda: nav.go(m.TargetPose(x=0.0, z=3000.0)) >= 0, timeout=LOADED_S)
     assert nav.getState().state == "EXECUTING"
-    assert wait_for(lambda: truth.getGroundTruth().robotZ > -1500, timeout=30), robot.log("navigator")
+    assert wait_for(lambda: truth.getGroundTruth().robotZ > -1500, timeout=LOADED_S), robot.log("navigator")
     st = nav.getState()
     assert st.state == "EXECUTING" and 0 < st.advV <= 300.0 + 1e-3 and st.distanceToTarget < 3000
-    assert wait_for(lambda: len(states) > 5, timeout=5)
+    assert wait_for(lambda: len(states) > 5, timeout=LOADED_S)
     last = states[-1]
     assert last.hasTarget and last.targetZ == pytest.approx(3000.0) and last.algorithm == "rorm"
     # the methods a reactive navigator does not do say why
@@ -117,25 +117,25 @@ def test_the_navigator_drives_to_a_goal_and_stops_the_base_when_the_scans_stop(r
     with pytest.raises(RemoteError, match="no global map"):
         nav.mapBasedTarget({"room": "kitchen"})
     remote(robot.session, NavigationControlPrx, "navigator", timeout_s=2).setMaxSpeed(150.0, 0.5)
-    assert wait_for(lambda: truth.getGroundTruth().adv <= 150.0 + 1.0, timeout=3)
+    assert wait_for(lambda: truth.getGroundTruth().adv <= 150.0 + 1.0, timeout=LOADED_S)
     # the laser goes silent: no scan newer than MaxScanAge (500 ms) -> the navigator stops the base
     robot.scanning.clear()
     silent = time.monotonic()
-    assert wait_for(lambda: truth.getGroundTruth().adv == 0.0, timeout=5)
+    assert wait_for(lambda: truth.getGroundTruth().adv == 0.0, timeout=LOADED_S)
     assert time.monotonic() - silent < 0.5 + 0.1 + 1.0  # MaxScanAge, a period, braking from 150 mm/s
     counters = remote(robot.session, CommonBehaviorPrx, "navigator", timeout_s=2).getState().counters()
     assert counters.get("nav/no-scan", (0, 0))[0] > 0
     assert "no scan from fake-laser" in robot.log("navigator")
     # scans again: it goes on to the goal and says it reached it
     robot.scanning.set()
-    assert wait_for(lambda: nav.getState().state == "REACHED", timeout=40), robot.log("navigator")
+    assert wait_for(lambda: nav.getState().state == "REACHED", timeout=LOADED_S), robot.log("navigator")
     assert abs(truth.getGroundTruth().robotZ - 1000.0) < 350  # 3 m from the start, within d_g
     assert "Traceback" not in robot.log("navigator")
 
 
 @pytest.mark.slow
 def test_a_short_lockstep_run_of_the_camera_robot_moves_towards_its_goals(tmp_path):
-    from rclaser.tools.experiment import run
+    from rclaser.tools.experiment.run import run
 
     out = run(world="arena5x5", goals=2, seed=1, progress=False)
     assert out["goals"] >= 1 and out["distance_m"] > 0.5
@@ -150,7 +150,7 @@ def test_a_short_lockstep_run_of_the_camera_robot_moves_towards_its_goals(tmp_pa
 
 
 def test_the_path_ratio_counts_the_line_to_within_d_g():
-    from rclaser.tools.experiment import path_ratio
+    from rclaser.tools.experiment.run import path_ratio
 
     assert path_ratio(2700.0, 3000.0, tolerance_mm=300.0) == 1.0  # straight, stopping d_g short of the goal
     assert path_ratio(5400.0, 3000.0, tolerance_mm=300.0) == 2.0

@@ -102,7 +102,7 @@ def corridor() -> list[list[float]]:
 
 
 def test_barn_score_is_barns_formula():
-    from rclaser.tools.experiment_barn import barn_score
+    from rclaser.tools.experiment.barn import barn_score
 
     assert barn_score(success=True, time_s=10.0, t_opt_s=5.0) == pytest.approx(0.5)  # at 2 t_opt: 1/2
     assert barn_score(success=True, time_s=4.0, t_opt_s=5.0) == pytest.approx(0.5)  # faster is clipped to 2 t_opt
@@ -112,7 +112,7 @@ def test_barn_score_is_barns_formula():
 
 @pytest.mark.slow
 def test_an_open_barn_corridor_is_crossed_and_a_walled_off_goal_times_out(tmp_path):
-    from rclaser.tools.experiment_barn import run_barn
+    from rclaser.tools.experiment.barn import run_barn
 
     walled = corridor() + [[float(x), 9.525] for x in np.arange(-4.425, 0.0, 0.15)]  # closed at the far end too
     path = barn_file(tmp_path, {"0": corridor(), "1": walled})

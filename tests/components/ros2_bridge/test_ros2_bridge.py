@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from helpers import REPO, client_session, free_port, start_on_loopback, stop_processes, wait_for
+from helpers import LOADED_S, REPO, client_session, free_port, start_on_loopback, stop_processes, wait_for
 from rclaser.components.ros2_bridge import convert as cv
 from rclaser.components.ros2_bridge import rmw
 from rclaser.components.runtime import CommonBehaviorPrx, DifferentialRobotPrx, LaserPrx
@@ -255,7 +255,7 @@ def bridge(tmp_path):
 def test_ros2_sees_the_robot_through_an_rmw_zenoh_implementation_and_drives_it(bridge):
     port, session, folder = bridge
     log = folder / "ros2-bridge.log"
-    assert wait_for(lambda: "ROS 2 node rclaser_bridge" in log.read_text(), timeout=20), log.read_text()
+    assert wait_for(lambda: "ROS 2 node rclaser_bridge" in log.read_text(), timeout=LOADED_S), log.read_text()
     write_msgs(folder / "msgs")
     out = subprocess.run([sys.executable, "-c", SDK_CLIENT, str(port), str(folder / "msgs")], capture_output=True,
                          text=True, timeout=90, env={"ZENOH_ROS2_SDK_CACHE": str(folder / "sdk-cache"),
@@ -298,7 +298,7 @@ def test_samples_decode_with_rosbags_jazzy_types_with_the_capture_stamp(bridge):
     subs.append(session.declare_subscriber(keys.member_key("laser", "Laser", "pushLaserData"), lambda s: laser_stamps
                                            .append(codec.decode(s.payload.to_bytes(), s.attachment.to_bytes(),
                                                                 m.TLaserData).header.stampNs)))
-    assert wait_for(lambda: len(got["scan"]) >= 5 and len(got["odom"]) >= 5, timeout=30), \
+    assert wait_for(lambda: len(got["scan"]) >= 5 and len(got["odom"]) >= 5, timeout=LOADED_S), \
         (folder / "ros2-bridge.log").read_text()[-2000:]
     payload, att = got["scan"][-1]
     scan = cv.from_cdr(payload, cv.LASER_SCAN)
@@ -323,7 +323,7 @@ def test_laserrgbds_local_map_arrives_as_an_occupancy_grid(bridge):
 
     port, session, folder = bridge
     log = folder / "ros2-bridge.log"
-    assert wait_for(lambda: "ROS 2 node rclaser_bridge" in log.read_text(), timeout=20), log.read_text()
+    assert wait_for(lambda: "ROS 2 node rclaser_bridge" in log.read_text(), timeout=LOADED_S), log.read_text()
     got: list[tuple[bytes, bytes]] = []
     key = f"0/sim/local_map/nav_msgs::msg::dds_::OccupancyGrid_/{JAZZY_HASHES[cv.OCCUPANCY_GRID]}"
     sub = session.declare_subscriber(key, lambda s: got.append((s.payload.to_bytes(), s.attachment.to_bytes())))
@@ -334,7 +334,8 @@ def test_laserrgbds_local_map_arrives_as_an_occupancy_grid(bridge):
     assert 100_000 < len(payload) < 140_000
     pub = session.declare_publisher(keys.member_key("laserrgbd", "LocalMap", "pushLocalMap"))
     # (the bridge subscribes once started: publish until a map comes back)
-    assert wait_for(lambda: pub.put(payload, attachment=att) or got, timeout=10, step=0.2), log.read_text()[-2000:]
+    assert wait_for(lambda: pub.put(payload, attachment=att) or got, timeout=LOADED_S, step=0.2), \
+        log.read_text()[-2000:]
     data, attachment = got[-1]
     assert len(attachment) == 33 and data[:4] == b"\x00\x01\x00\x00"
     grid = cv.from_cdr(data, cv.OCCUPANCY_GRID)

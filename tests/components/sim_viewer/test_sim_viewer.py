@@ -1,6 +1,6 @@
 """sim-viewer's page in a real browser: a real simulator, a real simulated camera and a real sim-viewer
 process on loopback, the page opened in Debian's headless Chromium (software WebGL) by Playwright, and
-the screenshot judged by its pixels (``rclaser.tools.scene_shot``, shared with rc-docs-pictures): the scene
+the screenshot judged by its pixels (``rclaser.tools.docs.scene_shot``, shared with rc-docs-pictures): the scene
 has contrast, the robot, the people, a camera's cloud and every beam state's colour are drawn, and the
 legend naming them is in the panel.
 
@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from helpers import (
+    LOADED_S,
     client_session,
     free_port,
     sim_robot_xml,
@@ -33,7 +34,7 @@ from helpers import (
 from rclaser.components.lib import scene3d
 from rclaser.interfaces import codec, keys
 from rclaser.interfaces import messages as m
-from rclaser.tools.scene_shot import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, drawn, screenshot_until
+from rclaser.tools.docs.scene_shot import CHROMIUM, CHROMIUM_ARGS, VIEWPORT, drawn, screenshot_until
 
 #: the robot's start in arena5x5 (mm, rad)
 ROBOT = (0.0, -1500.0, 0.0)
@@ -123,7 +124,7 @@ def viewer(tmp_path):
 
         threading.Thread(target=publish, daemon=True).start()
         log = tmp_path / "sim-viewer.log"
-        assert wait_for(lambda: "open http://" in log.read_text(), timeout=30), log.read_text()
+        assert wait_for(lambda: "open http://" in log.read_text(), timeout=LOADED_S), log.read_text()
         yield f"http://127.0.0.1:{web}/", tmp_path, session
     finally:
         stop.set()
@@ -164,7 +165,7 @@ def test_the_scene_is_legible_in_headless_chromium(viewer):
     assert legible(stats), f"{shot}: {stats}"
     # the map's block is where the map says: to the robot's right (+X, right of its nose on screen), not mirrored
     from rclaser.components.lib.mapview import OCCUPIED_RGBA
-    from rclaser.tools.scene_shot import colour_mask
+    from rclaser.tools.docs.scene_shot import colour_mask
 
     rgb = bgr[..., ::-1]
     alpha = OCCUPIED_RGBA[3] / 255.0

@@ -244,8 +244,8 @@ def test_base_limits_clamp_in_the_simulation():
 
 
 def test_a_simulated_laser_sees_the_box_and_laserrgbd_fuses_it(tmp_path):
-    from rclaser.components.laser_sim.worker import LaserSim
-    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.laser_sim import LaserSim
+    from rclaser.components.laserrgbd import LaserRGBD
     from rclaser.components.runtime.lockstep import Lockstep
     from rclaser.components.simulator.worker import SimulatorWorker
 
@@ -296,9 +296,9 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
     puts the box 0.5 rad to the right."""
     import cv2
 
-    from rclaser.components.camerargbd_replay.worker import CameraRGBDReplay
-    from rclaser.components.jointmotor_sim.worker import JointMotorSim
-    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.camerargbd_replay import CameraRGBDReplay
+    from rclaser.components.jointmotor_sim import JointMotorSim
+    from rclaser.components.laserrgbd import LaserRGBD
     from rclaser.components.runtime.lockstep import Lockstep
     from synthetic_scenes import Box, Scene, camera_pose, render_depth
 
@@ -328,9 +328,9 @@ def test_update_joint_moves_a_camera_on_a_pan_joint(tmp_path):
 
 
 def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_box_in_place(tmp_path):
-    from rclaser.components.camerargbd_sim.worker import CameraRGBDSim
-    from rclaser.components.jointmotor_sim.worker import JointMotorSim
-    from rclaser.components.laserrgbd.worker import LaserRGBD
+    from rclaser.components.camerargbd_sim import CameraRGBDSim
+    from rclaser.components.jointmotor_sim import JointMotorSim
+    from rclaser.components.laserrgbd import LaserRGBD
     from rclaser.components.runtime.lockstep import Lockstep
     from rclaser.components.simulator.worker import SimulatorWorker
 
@@ -359,7 +359,7 @@ def test_a_simulated_camera_on_a_pan_joint_follows_it_and_laserrgbd_keeps_the_bo
 
 
 def test_the_wander_never_drives_on_bad_or_unknown_beams():
-    from rclaser.components.wander.core import clearance, wander_command
+    from rclaser.components.wander import clearance, wander_command
 
     angles = np.linspace(-math.pi, math.pi, 360, endpoint=False).astype(np.float32) + math.pi / 360
     kw = dict(turning=0, safe=700.0, front=0.45, max_adv=400.0, max_rot=0.6)

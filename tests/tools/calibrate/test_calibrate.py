@@ -20,13 +20,12 @@ import pytest
 from helpers import REPO, shared
 from innermodel import InnerModel
 from innermodel.geometry import pose_matrix
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
 from rclaser.components.lib.camera import PinholeCamera
 from rclaser.components.lib.depthfiles import read_depth_png, read_intrinsics
 from rclaser.components.lib.world import load_world
 from rclaser.components.runtime.component_conf import load_config
-from rclaser.tools.bench_calibrate import accuracy, perturbed
+from rclaser.tools.bench.calibrate import accuracy, perturbed
 from rclaser.tools.calibrate import floor
 from rclaser.tools.calibrate import frames as fr
 from rclaser.tools.calibrate import mounts as mt

@@ -14,6 +14,7 @@ import time
 import pytest
 
 from helpers import (
+    LOADED_S,
     client_session,
     free_port,
     sim_robot_xml,
@@ -21,8 +22,7 @@ from helpers import (
     stop_processes,
     wait_for,
 )
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.tools.calibrate.live import LiveCameras, reload_laserrgbd
 from rclaser.tools.calibrate.mounts import NodePose
@@ -56,12 +56,12 @@ def test_live_frames_save_and_laserrgbd_reloads(tmp_path):
         session = CalibrationSession(cfg, load_settings(cfg))
         got: list[str] = []
         live = LiveCameras(bus, session, lock=threading.RLock(), on_frame=got.append)
-        assert wait_for(lambda: "rgbd_front" in session.frames, timeout=30), live.dropped
+        assert wait_for(lambda: "rgbd_front" in session.frames, timeout=LOADED_S), live.dropped
         frame = session.frames["rgbd_front"]
         assert frame.depth.shape == (160, 160) and frame.camera.width == 160 and not live.dropped
         assert live.nodes == {"camera-rgbd_front": "rgbd_front"}
         log = tmp_path / "laserrgbd.log"
-        assert wait_for(lambda: "running" in log.read_text(), timeout=30)
+        assert wait_for(lambda: "running" in log.read_text(), timeout=LOADED_S)
         pose = session.pose("rgbd_front").as_dict()
         session.set_pose("rgbd_front", NodePose(**{**pose, "ty": pose["ty"] + 30.0}))
         session.save()

@@ -16,17 +16,16 @@ import cv2
 import numpy as np
 import pytest
 
-from helpers import REPO, free_port, wait_for
+from helpers import LOADED_S, REPO, free_port, wait_for
 from innermodel import InnerModel
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
 from rclaser.components.lib.scene3d import FLOOR_COLOUR
 from rclaser.components.lib.world import load_world
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.tools.calibrate import frames as fr
 from rclaser.tools.calibrate.blind import BLIND_RGBA
 from rclaser.tools.calibrate.session import CalibrationSession
-from rclaser.tools.scene_shot import CHROMIUM, CHROMIUM_ARGS, colour_mask
+from rclaser.tools.docs.scene_shot import CHROMIUM, CHROMIUM_ARGS, colour_mask
 
 VIEWPORT = {"width": 1100, "height": 700}
 
@@ -97,15 +96,15 @@ def test_the_panel_renders_and_a_slider_moves_the_cloud(panel):
             assert colour_mask(img, tuple(blind), tol=40).sum() >= 300
             # the second slider of the first camera's folder is ty (mm): five steps of 1 mm to the right
             ty = sliders.nth(1)
-            end = time.monotonic() + 40
+            end = time.monotonic() + LOADED_S
             while session.pose(cam).ty < ty0 + 4.5 and time.monotonic() < end:
                 # (under load the page may not take the keys yet: focus and press again until the pose moved)
                 ty.focus()
                 for _ in range(5):
                     page.keyboard.press("ArrowRight")
-                wait_for(lambda: session.pose(cam).ty >= ty0 + 4.5, timeout=5)
+                wait_for(lambda: session.pose(cam).ty >= ty0 + 4.5, timeout=5)  # then the keys again
             assert session.pose(cam).ty >= ty0 + 4.5, session.pose(cam)
-            assert wait_for(lambda: p.clouds[cam].points.mean(axis=0)[1] > centre0[1] + 4.0, timeout=30)
+            assert wait_for(lambda: p.clouds[cam].points.mean(axis=0)[1] > centre0[1] + 4.0, timeout=LOADED_S)
             page.screenshot(path=str(shot))
         finally:
             browser.close()

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from helpers import REPO
-from rclaser.components.laserrgbd.params import load_settings
-from rclaser.components.laserrgbd.worker import LaserRGBD
+from rclaser.components.laserrgbd import LaserRGBD, load_settings
 from rclaser.components.lib.frame_checks import plausible_camera
 from rclaser.components.runtime.component_conf import load_config
 from rclaser.components.runtime.conf import Entry, load_conf

@@ -24,7 +24,7 @@ ONE_CAMERA = """<innerModel><transform id="world"><differentialrobot id="robot">
 
 
 def coverage(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rclaser.tools.coverage", *args], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", "rclaser.tools.coverage.cli", *args], capture_output=True, text=True,
                           timeout=120)
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from helpers import REPO, free_port, shared, wait_for
+from helpers import LOADED_S, REPO, free_port, shared, wait_for
 from rclaser.components.runtime import DifferentialRobotPrx, RemoteError
 from rclaser.components.runtime.session import client_config
 from rclaser.tools.bus import discover, remote
@@ -47,7 +47,7 @@ def robot(tmp_path):
                  "  - command: simulator\n    conf: sim.conf\n")
     up = subprocess.Popen([sys.executable, "-m", "rclaser.tools.deploy.cli", "up", str(f), "--log-dir",
                            str(tmp_path / "logs")], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    session = wait_for(lambda: try_open(port, namespace="t1"), timeout=20, step=0.2)
+    session = wait_for(lambda: try_open(port, namespace="t1"), timeout=LOADED_S, step=0.2)
     assert session is not None, "the supervisor's router did not come up"
     yield f, port, up, session
     session.close()
@@ -74,7 +74,7 @@ def alive(session, name: str) -> bool:
 def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander_drives(robot, tmp_path, capsys):
     f, port, up, s = robot
     bus = ["--robot", "t1", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting"]
-    assert wait_for(lambda: alive(s, "simulator") and alive(s, "laser"), timeout=30), "components did not come up"
+    assert wait_for(lambda: alive(s, "simulator") and alive(s, "laser"), timeout=LOADED_S), "components did not come up"
     state_file = Path(os.environ["XDG_STATE_HOME"]) / "rclaser" / "t1" / "local.json"
     pids = json.loads(state_file.read_text())["components"]
     assert set(pids) == {"simulator", "laser"}
@@ -89,15 +89,15 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     with pytest.raises(RemoteError, match="commanded by rc-teleop"):
         nav.setSpeedBase(100.0, 0.0)
 
-    out = tool(capsys, "rclaser.tools.estop", *bus, "--reason", "test")
+    out = tool(capsys, "rclaser.tools.operator.estop", *bus, "--reason", "test")
     assert out.returncode == 0 and "ENGAGED on simulator" in out.stdout, out.stdout + out.stderr
     with pytest.raises(RemoteError, match="emergency stop engaged"):
         teleop.setSpeedBase(50.0, 0.0)
 
     os.kill(pids["simulator"], signal.SIGKILL)          # the base crashes: the supervisor restarts it ...
     assert wait_for(lambda: json.loads(state_file.read_text())["components"].get("simulator") not in
-                    (None, pids["simulator"]), timeout=20)
-    assert wait_for(lambda: alive(s, "simulator"), timeout=20)
+                    (None, pids["simulator"]), timeout=LOADED_S)
+    assert wait_for(lambda: alive(s, "simulator"), timeout=LOADED_S)
     time.sleep(0.5)
     with pytest.raises(RemoteError, match="emergency stop engaged"):   # ... and it comes back stopped
         remote(s, DifferentialRobotPrx, "simulator", sender="rc-teleop").setSpeedBase(50.0, 0.0)
@@ -117,14 +117,14 @@ def test_supervised_host_restarts_a_crashed_base_still_stopped_and_one_commander
     text = tool(capsys, "rclaser.tools.deploy.cli", "status", str(f)).stdout
     assert "E-STOP ENGAGED" in text and "clock of" in text
 
-    out = tool(capsys, "rclaser.tools.estop", "--release", *bus)
+    out = tool(capsys, "rclaser.tools.operator.estop", "--release", *bus)
     assert out.returncode == 0 and "released on simulator" in out.stdout, out.stdout + out.stderr
     nav.setSpeedBase(100.0, 0.0)                        # a fresh command after the release moves it
-    assert wait_for(lambda: remote(s, DifferentialRobotPrx, "simulator").getBaseState().advVz > 0, timeout=5)
+    assert wait_for(lambda: remote(s, DifferentialRobotPrx, "simulator").getBaseState().advVz > 0, timeout=LOADED_S)
 
     down = tool(capsys, "rclaser.tools.deploy.cli", "down", str(f))
     assert down.returncode == 0, down.stdout + down.stderr
-    text = up.communicate(timeout=30)[0]
+    text = up.communicate(timeout=LOADED_S)[0]
     assert up.returncode == 1, text                     # a component crashed during the run
     lines = text.splitlines()
     first = lambda needle: next(i for i, line in enumerate(lines) if needle in line)  # noqa: E731
@@ -190,10 +190,11 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
         ups.append(subprocess.Popen([sys.executable, "-m", "rclaser.tools.deploy.cli", "up", str(f), "--log-dir",
                                      str(tmp_path / robot)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
     try:
-        sessions = {r: wait_for(lambda r=r: try_open(port, namespace=r), timeout=20, step=0.2) for r in ("r1", "r2")}
+        sessions = {r: wait_for(lambda r=r: try_open(port, namespace=r), timeout=LOADED_S, step=0.2)
+                    for r in ("r1", "r2")}
         for r, s in sessions.items():
             assert wait_for(lambda s=s: {p.component for p in discover(s, timeout_s=0.5)} ==
-                            {"simulator", "camera-front", "laserrgbd"}, timeout=40), r
+                            {"simulator", "camera-front", "laserrgbd"}, timeout=LOADED_S), r
         time.sleep(2)
         from rclaser.components.runtime import CommonBehaviorPrx
 
@@ -211,9 +212,9 @@ def test_two_identical_robots_on_one_bus_each_fuse_their_own_camera_and_move_the
             assert 5 < rate < 14, (r, rate)             # its own camera's 10 Hz, not both robots' 20 Hz
         remote(sessions["r1"], DifferentialRobotPrx, "simulator", sender="rc-teleop").setSpeedBase(200.0, 0.0)
         assert wait_for(lambda: remote(sessions["r1"], DifferentialRobotPrx, "simulator").getBaseState().advVz > 0,
-                        timeout=5)
+                        timeout=LOADED_S)
         assert remote(sessions["r2"], DifferentialRobotPrx, "simulator").getBaseState().advVz == 0.0
-        out = tool(capsys, "rclaser.tools.status", "--robot", "r2", "--connect", f"tcp/127.0.0.1:{port}",
+        out = tool(capsys, "rclaser.tools.operator.status", "--robot", "r2", "--connect", f"tcp/127.0.0.1:{port}",
                    "--no-scouting", "--json")
         assert out.returncode == 0 and set(json.loads(out.stdout)) == {"simulator", "camera-front", "laserrgbd"}, \
             out.stdout + out.stderr

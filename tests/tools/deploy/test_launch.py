@@ -11,7 +11,7 @@ from helpers import REPO, free_port, shared
 
 
 def run(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "rclaser.tools.launch", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "rclaser.tools.deploy.launch", *args], capture_output=True,
                           text=True, timeout=timeout)
 
 

@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 from urllib.parse import unquote
 
-from rclaser.tools.wire_doc import wire_markdown
+from rclaser.tools.docs.wire_doc import wire_markdown
 
 ROOT = Path(__file__).resolve().parents[3]
 README = (ROOT / "README.md").read_text()
@@ -107,3 +107,21 @@ def test_every_relative_link_in_the_markdown_files_resolves():
             elif anchor and dest.suffix == ".md" and unquote(anchor) not in _anchors(dest):
                 broken.append(f"{where}: no heading with the anchor #{anchor}")
     assert not broken, "broken links:\n" + "\n".join(broken)
+
+
+def test_the_readme_draws_the_system_from_the_deployment_files():
+    """The README's picture of the processes is rc-architecture's of deploy/sim/robot.yaml and
+    deploy/gualzru/robot.yaml, and it shows the data flow camera -> laserrgbd -> navigator -> base, and the two
+    laptops."""
+    from rclaser.components.runtime.deployment import load_deployment
+    from rclaser.tools.docs import architecture
+
+    assert architecture.main(["--check", str(ROOT / "README.md")]) == 0, "run rc-architecture --write README.md"
+    edges = {(a, b): label for a, b, label in architecture.edges_of(load_deployment(ROOT / "deploy/sim/robot.yaml"))}
+    assert edges[("camera-front", "laserrgbd")] == "RGBD"
+    assert edges[("laserrgbd", "navigator")] == "Laser"
+    assert edges[("navigator", "simulator")] == "DifferentialRobot"
+    assert edges[("simulator", "laserrgbd")] == "odometry"
+    text = architecture.render([ROOT / "deploy/gualzru/robot.yaml"])
+    assert "subgraph gualzru_laptop1" in text and "subgraph gualzru_laptop2" in text
+    assert "gualzru_laserrgbd_1 -->|Laser| gualzru_laserrgbd" in text  # hierarchical fusion: scans cross the link

@@ -19,9 +19,10 @@ import cv2
 import numpy as np
 import pytest
 
+from helpers import LOADED_S
 from rclaser.components.lib.world import picture
-from rclaser.tools.docs_pictures import MAX_BYTES, WINDOW
-from rclaser.tools.scene_shot import browser_missing, colour_mask, judge, shows_the_run
+from rclaser.tools.docs.pictures import MAX_BYTES, WINDOW, png_bytes
+from rclaser.tools.docs.scene_shot import browser_missing, colour_mask, judge, shows_the_run
 
 TOOL = Path(sys.executable).parent / "rc-docs-pictures"
 
@@ -34,6 +35,25 @@ def gone(pid: int) -> bool:
     return False
 
 
+def test_a_picture_over_the_budget_keeps_its_size():
+    # flat colours with noise in their low 2 bits, over twice the budget as a PNG: coarser colours fit, the size
+    # stays (a tenth of the window each way, the budget likewise: the same compression, 1/100 of the time)
+    rng = np.random.default_rng(0)
+    flat = np.repeat(np.repeat(rng.integers(0, 64, (9, 16, 3)) * 4, 8, axis=0), 8, axis=1)
+    img = (flat + rng.integers(0, 4, flat.shape)).astype(np.uint8)
+    budget = MAX_BYTES // 100
+    ok, raw = cv2.imencode(".png", img, [cv2.IMWRITE_PNG_COMPRESSION, 9])
+    assert ok and raw.size > 2 * budget
+    data = png_bytes(img, max_bytes=budget)
+    back = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+    assert len(data) <= budget and back.shape == img.shape == (WINDOW["height"] // 10, WINDOW["width"] // 10, 3)
+    assert np.abs(back.astype(int) - img).max() <= 2
+    # noise fits at no depth: written at the coarsest colours, still at its size
+    noise = rng.integers(0, 256, img.shape).astype(np.uint8)
+    assert cv2.imdecode(np.frombuffer(png_bytes(noise, max_bytes=budget), np.uint8), cv2.IMREAD_COLOR).shape \
+        == img.shape
+
+
 @pytest.mark.slow
 def test_the_pictures_are_made_and_legible(tmp_path):
     missing = browser_missing()
@@ -41,8 +61,9 @@ def test_the_pictures_are_made_and_legible(tmp_path):
         pytest.skip(f"cannot shoot sim-viewer's page: {missing}")
     out = tmp_path / "out"
     t0 = time.monotonic()
+    # the tool's own deadlines (the components up, the shot, the stop) all come before this bound
     proc = subprocess.run([str(TOOL), "--out", str(out), "--seconds", "3", "--keep", str(tmp_path / "run")],
-                          capture_output=True, text=True, timeout=180)
+                          capture_output=True, text=True, timeout=600)
     took = time.monotonic() - t0
     assert proc.returncode == 0, proc.stderr[-3000:]
     print(f"rc-docs-pictures --seconds 3: {took:.1f} s")
@@ -94,7 +115,7 @@ def test_ctrl_c_stops_every_component(tmp_path):
             if "[robot] started laserrgbd" in line:  # the simulator, the viewer, the cameras, the browser
                 break
         proc.send_signal(signal.SIGINT)
-        _, rest = proc.communicate(timeout=60)
+        _, rest = proc.communicate(timeout=LOADED_S)
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from rclaser.components.lib.world.loader import WORLDS_DIR
-from rclaser.tools.experiment import run
+from rclaser.tools.experiment.run import run
 
 #: what a 2D laser 300 mm above the floor cannot see: hitting one of these is not the laser navigator's fault
 ABOVE_OR_BELOW_A_LASER = {"table_top", "pit"}

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from rclaser.tools.experiment import run
+from rclaser.tools.experiment.run import run
 
 
 @pytest.mark.slow

@@ -1,4 +1,4 @@
-"""The offline tool ``python -m rclaser.tools.laserrgbd_fuse`` as a real command: real and synthetic
+"""The offline tool ``python -m rclaser.tools.offline.laserrgbd_fuse`` as a real command: real and synthetic
 frames against the float64 reference (tests/fusion_reference.py), a hand-checked real frame, two
 cameras, --repeat, the .conf-relative InnerModelPath and bad input (exit 2, nothing on stdout).
 
@@ -76,7 +76,7 @@ def run_tool(*args: str, cwd: Path | None = None, json_out: bool = True,
         import contextlib
         import io
 
-        from rclaser.tools import laserrgbd_fuse
+        from rclaser.tools.offline import laserrgbd_fuse
 
         out, err = io.StringIO(), io.StringIO()
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -85,7 +85,7 @@ def run_tool(*args: str, cwd: Path | None = None, json_out: bool = True,
             except SystemExit as exc:
                 code = int(exc.code or 0)
         return subprocess.CompletedProcess(args, code, out.getvalue(), err.getvalue())
-    return subprocess.run([sys.executable, "-m", "rclaser.tools.laserrgbd_fuse", *map(str, args), *extra],
+    return subprocess.run([sys.executable, "-m", "rclaser.tools.offline.laserrgbd_fuse", *map(str, args), *extra],
                           capture_output=True, text=True, timeout=120, cwd=cwd,
                           env=dict(os.environ, PYTHONUNBUFFERED="1"))
 

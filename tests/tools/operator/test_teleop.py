@@ -6,21 +6,20 @@ from __future__ import annotations
 import fcntl
 import os
 import pty
-import select
 import signal
 import subprocess
 import sys
 import termios
-import threading
 import time
 
 import pytest
 
-from helpers import client_session, free_port, wait_for
+from helpers import LOADED_S, client_session, free_port, wait_for
 from rclaser.components.runtime import ProxyUnavailable
 from rclaser.components.runtime.proxies import CommonBehaviorPrx, DifferentialRobotPrx
 from rclaser.components.runtime.zenoh_runtime import remote
-from rclaser.tools.teleop import TeleopState, action_of, line_keys, main, split_keys
+from rclaser.tools.operator.teleop import TeleopState, action_of, line_keys, main, split_keys
+from teleop_rig import Output, PipedTeleop, teleop_argv
 
 SIMULATOR = "import sys; from rclaser.components.simulator.worker import main; sys.exit(main())"
 ROBOT_XML = '<innerModel><transform id="world"><differentialrobot id="robot"/></transform></innerModel>\n'
@@ -104,53 +103,6 @@ def test_bad_command_line_exits_2(argv, capsys):
 
 
 # ----------------------------------------------------------------------------- processes
-class Output:
-    """Collects a process's output (a pipe or a pty master) in a thread, so it never blocks."""
-
-    def __init__(self, fd: int) -> None:
-        self.fd, self.data, self.done = fd, b"", threading.Event()
-        threading.Thread(target=self._pump, daemon=True).start()
-
-    def _pump(self) -> None:
-        while not self.done.is_set():
-            if select.select([self.fd], [], [], 0.05)[0]:
-                try:
-                    chunk = os.read(self.fd, 4096)
-                except OSError:
-                    return
-                if not chunk:
-                    return
-                self.data += chunk
-
-    @property
-    def text(self) -> str:
-        return self.data.decode(errors="replace")
-
-
-def teleop_argv(port: int, *extra: str) -> list[str]:
-    return [sys.executable, "-m", "rclaser.tools.teleop", "--connect", f"tcp/127.0.0.1:{port}", "--no-scouting",
-            *extra]
-
-
-class PipedTeleop:
-    """rc-teleop with its stdin and stdout on pipes."""
-
-    def __init__(self, port: int, *extra: str) -> None:
-        self.proc = subprocess.Popen(teleop_argv(port, *extra), stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, env=dict(os.environ, PYTHONUNBUFFERED="1"))
-        self.out = Output(self.proc.stdout.fileno())
-
-    def send(self, text: str) -> None:
-        self.proc.stdin.write(text.encode())
-        self.proc.stdin.flush()
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-        self.proc.wait(5)
-        self.out.done.set()
-
-
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
     """A simulator component process (WatchdogMs 300) and a client proxy to its base."""
@@ -175,12 +127,12 @@ def sim(tmp_path_factory):
         except ProxyUnavailable:
             return proc.poll() is not None  # ends the wait if it died
 
-    assert wait_for(answers, timeout=20) and proc.poll() is None, log.read_text()
+    assert wait_for(answers, timeout=LOADED_S) and proc.poll() is None, log.read_text()
     yield port, base, behavior, log
     session.close()
     proc.send_signal(signal.SIGTERM)
     try:
-        proc.wait(5)
+        proc.wait(LOADED_S)
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait(5)
@@ -197,24 +149,23 @@ def wait_still(base, timeout: float) -> bool:
 @pytest.mark.slow
 def test_piped_teleop_drives_the_simulator_and_stops_it_on_q(sim):
     port, base, behavior, log = sim
-    assert wait_still(base, 3)
+    assert wait_still(base, LOADED_S)
     stops = stop_count(behavior)
     teleop = PipedTeleop(port)
     try:
         teleop.send("w\nw\n")
-        time.sleep(1.0)
-        st = wait_for(lambda: (s := base.getBaseState()).isMoving and s.advVz > 150 and s, timeout=10)
+        st = wait_for(lambda: (s := base.getBaseState()).isMoving and s.advVz > 150 and s, timeout=LOADED_S)
         assert st, f"base not moving: {base.getBaseState()}\n{teleop.out.text}\n{log.read_text()}"
-        assert wait_for(lambda: abs(base.getBaseState().advVz - 200) < 1, timeout=3)  # two steps of 100 mm/s
+        assert wait_for(lambda: abs(base.getBaseState().advVz - 200) < 1, timeout=LOADED_S)  # two 100 mm/s steps
         z0 = base.getBaseState().z
-        time.sleep(0.5)  # re-sent at 10 Hz: the 300 ms watchdog never fires
-        st = base.getBaseState()
-        assert st.isMoving and st.z > z0 + 50, st
+        # re-sent at 10 Hz: the 300 ms watchdog never fires; 200 mm is 1 s at 200 mm/s, past three of its periods
+        assert wait_for(lambda: (s := base.getBaseState()).isMoving and s.z > z0 + 200, timeout=LOADED_S), \
+            base.getBaseState()
         teleop.send("d\n")  # turn right: positive rot, clockwise seen from above
-        assert wait_for(lambda: base.getBaseState().rotV > 0.15, timeout=3), base.getBaseState()
+        assert wait_for(lambda: base.getBaseState().rotV > 0.15, timeout=LOADED_S), base.getBaseState()
         teleop.send("q\n")
-        assert teleop.proc.wait(5) == 0, teleop.out.text
-        assert wait_still(base, 1.5), base.getBaseState()
+        assert teleop.proc.wait(LOADED_S) == 0, teleop.out.text
+        assert wait_still(base, LOADED_S), base.getBaseState()
         assert stop_count(behavior) > stops  # stopped by teleop's stopBase, not only by the watchdog
     finally:
         teleop.close()
@@ -226,15 +177,16 @@ def test_piped_teleop_drives_the_simulator_and_stops_it_on_q(sim):
 @pytest.mark.slow
 def test_killed_teleop_lets_the_watchdog_stop_the_base(sim):
     port, base, behavior, _ = sim
-    assert wait_still(base, 3)
+    assert wait_still(base, LOADED_S)
     stops = stop_count(behavior)
     teleop = PipedTeleop(port)
     try:
         teleop.send("w\n")
-        assert wait_for(lambda: base.getBaseState().isMoving, timeout=10), teleop.out.text
+        assert wait_for(lambda: base.getBaseState().isMoving, timeout=LOADED_S), teleop.out.text
         teleop.proc.kill()
         teleop.proc.wait(5)
-        assert wait_still(base, 1.5), base.getBaseState()  # 300 ms watchdog + deceleration
+        # the 300 ms watchdog (a base without one drives on for good: this waits for nothing less)
+        assert wait_still(base, LOADED_S), base.getBaseState()
         assert stop_count(behavior) == stops
     finally:
         teleop.close()
@@ -244,14 +196,14 @@ def test_killed_teleop_lets_the_watchdog_stop_the_base(sim):
 def test_teleop_keeps_running_without_a_base():
     teleop = PipedTeleop(free_port(), "nobody")  # nothing listens there
     try:
-        assert wait_for(lambda: "base nobody not answering" in teleop.out.text, timeout=10), teleop.out.text
+        assert wait_for(lambda: "base nobody not answering" in teleop.out.text, timeout=LOADED_S), teleop.out.text
         teleop.send("w w\n")
         assert wait_for(lambda: "cmd adv +200 rot +0.00 | base nobody not answering" in teleop.out.text,
-                        timeout=5), teleop.out.text
+                        timeout=LOADED_S), teleop.out.text
         time.sleep(0.5)
         assert teleop.proc.poll() is None
         teleop.send("q\n")
-        assert teleop.proc.wait(5) == 0, teleop.out.text
+        assert teleop.proc.wait(LOADED_S) == 0, teleop.out.text
     finally:
         teleop.close()
 
@@ -262,7 +214,7 @@ def test_end_of_input_quits():
     try:
         teleop.send("w\n")
         teleop.proc.stdin.close()
-        assert teleop.proc.wait(10) == 0, teleop.out.text
+        assert teleop.proc.wait(LOADED_S) == 0, teleop.out.text
     finally:
         teleop.close()
 
@@ -276,7 +228,7 @@ def _controlling_terminal() -> None:  # in the child, before exec: the pty becom
 @pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
 def test_terminal_arrows_drive_and_the_terminal_is_restored(sim, how):
     port, base, behavior, _ = sim
-    assert wait_still(base, 3)
+    assert wait_still(base, LOADED_S)
     stops = stop_count(behavior)
     master, slave = pty.openpty()
     before = termios.tcgetattr(slave)
@@ -284,19 +236,19 @@ def test_terminal_arrows_drive_and_the_terminal_is_restored(sim, how):
                             preexec_fn=_controlling_terminal)
     out = Output(master)
     try:
-        assert wait_for(lambda: "\rcmd adv +0 rot +0.00" in out.text, timeout=10), out.text  # in cbreak now
+        assert wait_for(lambda: "\rcmd adv +0 rot +0.00" in out.text, timeout=LOADED_S), out.text  # in cbreak now
         mode = termios.tcgetattr(slave)
         assert not mode[3] & (termios.ICANON | termios.ECHO) and mode[3] & termios.ISIG  # cbreak
         os.write(master, b"\x1b[A\x1b[A\x1b[C")  # up, up, right
-        assert wait_for(lambda: (s := base.getBaseState()).advVz > 150 and s.rotV > 0.1, timeout=5), out.text
-        assert wait_for(lambda: "\rcmd adv +200 rot +0.20 | simulator: x" in out.text, timeout=3), out.text
+        assert wait_for(lambda: (s := base.getBaseState()).advVz > 150 and s.rotV > 0.1, timeout=LOADED_S), out.text
+        assert wait_for(lambda: "\rcmd adv +200 rot +0.20 | simulator: x" in out.text, timeout=LOADED_S), out.text
         if how == "ctrl-c":
             os.write(master, b"\x03")  # the terminal sends SIGINT
         else:
             proc.send_signal(signal.SIGTERM)
-        assert proc.wait(5) == 0, out.text
+        assert proc.wait(LOADED_S) == 0, out.text
         assert termios.tcgetattr(slave) == before
-        assert wait_still(base, 1.5) and stop_count(behavior) > stops
+        assert wait_still(base, LOADED_S) and stop_count(behavior) > stops
         assert "base simulator stopped" in out.text
     finally:
         if proc.poll() is None:

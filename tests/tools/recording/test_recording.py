@@ -9,6 +9,7 @@ import json
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -16,19 +17,19 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from helpers import client_session, free_port, shared, start_component, stop_processes, wait_for
+from helpers import LOADED_S, client_session, free_port, shared, start_component, stop_processes, wait_for
 from rclaser.components.runtime.proxies import CommonBehaviorPrx, LaserPrx
 from rclaser.interfaces import codec
 from rclaser.interfaces import messages as m
 from rclaser.interfaces.idl import idl_text, type_name
-from rclaser.tools.bus import remote
-from rclaser.tools.mcaplog import Recording, read_messages, summary
+from rclaser.tools.bus import discover, remote
+from rclaser.tools.recording.mcaplog import Recording, read_messages, summary
 
 FIVE = "../shared/data/rgbd/pcl_single_frames"
 
 
 def tool(module: str, *args: str, **kw) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", f"rclaser.tools.{module}", *args], stdout=subprocess.PIPE,
+    return subprocess.Popen([sys.executable, "-m", f"rclaser.tools.recording.{module}", *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kw)
 
 
@@ -40,6 +41,30 @@ def replay_camera(tmp_path: Path, ep: str, *, name: str = "camera-front", node: 
                     f"Intrinsics = {folder}/intrinsics.json#five_people\nPeriod = 33\n"
                     f"Zenoh.{'Listen' if listen else 'Connect'} = {ep}\nZenoh.Scouting = false\n")
     return start_component("rclaser.components.camerargbd_replay", conf, log=tmp_path / f"{name}.log")
+
+
+def wait_recording(rec: subprocess.Popen) -> None:
+    """Until rc-record says it records (its first line on stderr: it has subscribed), LOADED_S at most."""
+    first: list[str] = []
+    reader = threading.Thread(target=lambda: first.append(rec.stderr.readline()), daemon=True)
+    reader.start()
+    reader.join(LOADED_S)
+    assert first and first[0].startswith("rc-record: recording"), first
+
+
+def wait_alive(port: int, component: str) -> None:
+    """Until ``component`` is alive on the bus at ``port`` (its liveliness token), LOADED_S at most."""
+    session = client_session(port)
+    try:
+        assert wait_for(lambda: any(p.component == component for p in discover(session, timeout_s=0.5)),
+                        timeout=LOADED_S, step=0.2), f"{component} is not alive"
+    finally:
+        session.close()
+
+
+def recorded(path: Path, key: str) -> int:
+    """How many ``key`` messages the complete chunks of ``path`` hold so far (rc-record still writing it)."""
+    return sum(info.key == key for info, _ in read_messages(path))
 
 
 def test_every_message_has_an_idl_schema():
@@ -59,17 +84,18 @@ def test_record_closes_a_complete_file_and_a_killed_one_is_recovered(tmp_path):
     ep = f"tcp/127.0.0.1:{port}"
     cam = replay_camera(tmp_path, ep)
     procs = [cam]
+    key = "rc/camera-front/CameraRGBDSimple/pushDepth"
     try:
-        time.sleep(1.0)
         out = tmp_path / "run.mcap"
         rec = tool("record", str(out), "--connect", ep, "--no-scouting", "--json")
         procs.append(rec)
-        time.sleep(3.0)
+        wait_recording(rec)
+        assert wait_for(lambda: recorded(out, key) >= 30, timeout=LOADED_S, step=0.5), \
+            (tmp_path / "camera-front.log").read_text()[-2000:]
         rec.send_signal(signal.SIGINT)
-        stdout, stderr = rec.communicate(timeout=30)
+        stdout, stderr = rec.communicate(timeout=LOADED_S)
         assert rec.returncode == 0, stderr
         said = json.loads(stdout)
-        key = "rc/camera-front/CameraRGBDSimple/pushDepth"
         assert said["channels"][key] >= 30 and said["dropped"] == 0
         s = summary(out)
         ch = next(c for c in s["channels"] if c["key"] == key)
@@ -89,9 +115,10 @@ def test_record_closes_a_complete_file_and_a_killed_one_is_recovered(tmp_path):
         killed = tmp_path / "killed.mcap"
         rec2 = tool("record", str(killed), "--connect", ep, "--no-scouting", "--compression", "none")
         procs.append(rec2)
-        time.sleep(3.0)
+        wait_recording(rec2)
+        assert wait_for(lambda: recorded(killed, key) >= 6, timeout=LOADED_S, step=0.5)
         rec2.kill()
-        rec2.wait(10)
+        rec2.wait(LOADED_S)
         found = Recording()
         frames = [msg for info, msg in read_messages(killed, recording=found) if info.key == key]
         assert not found.complete and found.problem
@@ -99,7 +126,7 @@ def test_record_closes_a_complete_file_and_a_killed_one_is_recovered(tmp_path):
         for msg in frames:
             codec.decode(msg.data, codec.envelope(m.TDepth), m.TDepth)
     finally:
-        stop_processes(procs, timeout=5)
+        stop_processes(procs, timeout=LOADED_S)
 
 
 @pytest.mark.slow
@@ -107,18 +134,18 @@ def test_play_refuses_beside_a_live_namesake_and_any_base(tmp_path):
     port = free_port()
     ep = f"tcp/127.0.0.1:{port}"
     out = tmp_path / "five.mcap"
-    done = subprocess.run([sys.executable, "-m", "rclaser.tools.import_rgbd", str(shared("data", "rgbd",
+    done = subprocess.run([sys.executable, "-m", "rclaser.tools.recording.import_rgbd", str(shared("data", "rgbd",
                            "pcl_single_frames")), str(out), "--id", "rgbd", "--intrinsics-key", "five_people",
                            "--component", "camera-front"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     cam = replay_camera(tmp_path, ep)
     try:
-        time.sleep(1.5)
-        play = subprocess.run([sys.executable, "-m", "rclaser.tools.play", str(out), "--connect", ep,
+        wait_alive(port, "camera-front")
+        play = subprocess.run([sys.executable, "-m", "rclaser.tools.recording.play", str(out), "--connect", ep,
                                "--no-scouting"], capture_output=True, text=True, timeout=60)
         assert play.returncode == 2 and "camera-front is alive on this bus" in play.stderr
     finally:
-        stop_processes([cam], timeout=5)
+        stop_processes([cam], timeout=LOADED_S)
     sim_conf = tmp_path / "simulator.conf"
     (tmp_path / "robot.xml").write_text('<innerModel><transform id="world"><differentialrobot id="robot"/>'
                                         '</transform></innerModel>')
@@ -126,12 +153,12 @@ def test_play_refuses_beside_a_live_namesake_and_any_base(tmp_path):
                         "Zenoh.Scouting = false\n")
     sim = start_component("rclaser.components.simulator", sim_conf, log=tmp_path / "simulator.log")
     try:
-        time.sleep(2.0)
-        play = subprocess.run([sys.executable, "-m", "rclaser.tools.play", str(out), "--connect", ep,
+        wait_alive(port, "simulator")
+        play = subprocess.run([sys.executable, "-m", "rclaser.tools.recording.play", str(out), "--connect", ep,
                                "--no-scouting"], capture_output=True, text=True, timeout=60)
         assert play.returncode == 2 and "a base is alive on this bus" in play.stderr, play.stderr
     finally:
-        stop_processes([sim], timeout=5)
+        stop_processes([sim], timeout=LOADED_S)
 
 
 #: every real set with intrinsics: (folder, --intrinsics-key)
@@ -149,7 +176,7 @@ def test_every_real_set_imports_plays_and_fuses(tmp_path):
     for k, (folder, key) in enumerate(SETS):
         out = tmp_path / f"set{k}.mcap"
         args = [str(root / folder), str(out), "--id", f"cam{k}"] + (["--intrinsics-key", key] if key else [])
-        done = subprocess.run([sys.executable, "-m", "rclaser.tools.import_rgbd", *args], capture_output=True,
+        done = subprocess.run([sys.executable, "-m", "rclaser.tools.recording.import_rgbd", *args], capture_output=True,
                               text=True, timeout=120)
         assert done.returncode == 0, (folder, key, done.stderr)
         assert summary(out)["messages"] >= 1
@@ -182,14 +209,14 @@ def test_every_real_set_imports_plays_and_fuses(tmp_path):
             c = counts()
             return all(c.get(f"camera/cam{k}/frames", (0, 0))[0] > 0 for k in range(len(SETS)))
 
-        assert wait_for(all_fused, timeout=60), (counts(), (tmp_path / "laserrgbd.log").read_text()[-2000:])
+        assert wait_for(all_fused, timeout=LOADED_S), (counts(), (tmp_path / "laserrgbd.log").read_text()[-2000:])
         scan = remote(session, LaserPrx, "laserrgbd", timeout_s=3.0).getLaserData()
         state = np.asarray(scan.state)
         assert (state == m.BeamState.HIT).sum() > 20 and (state != m.BeamState.UNKNOWN).sum() > 300  # seen all round
     finally:
         if session is not None:
             session.close()
-        stop_processes([p for p in (play, laser) if p is not None], timeout=5)
+        stop_processes([p for p in (play, laser) if p is not None], timeout=LOADED_S)
 
 
 @pytest.mark.slow
@@ -203,12 +230,11 @@ def test_foxglove_channels_read_back_in_rep103(tmp_path):
     procs = [replay_camera(tmp_path, ep)]
     session = None
     try:
-        time.sleep(1.0)
         out = tmp_path / "fox.mcap"
         rec = tool("record", str(out), "--connect", ep, "--no-scouting", "--foxglove")
         procs.append(rec)
+        wait_recording(rec)
         session = client_session(port)
-        time.sleep(1.5)
         angle = np.array([-0.5, 0.0, 0.5, 1.0], np.float32)  # RoboComp: clockwise positive
         dist = np.array([1200.0, 4000.0, 900.0, 4000.0], np.float32)
         state = np.array([m.BeamState.HIT, m.BeamState.FREE, m.BeamState.FREE, m.BeamState.UNKNOWN], np.uint8)
@@ -216,15 +242,17 @@ def test_foxglove_channels_read_back_in_rep103(tmp_path):
                             state=state, near=dist.copy())
         base = m.TBaseState(header=m.THeader(stampNs=time.time_ns(), nodeId="robot"), x=1000.0, z=2000.0,
                             alpha=0.5)
-        for msg, key in ((scan, "rc/laserrgbd/Laser/pushLaserData"),
-                         (base, "rc/base/DifferentialRobot/pushBaseState")):
-            payload, att = codec.encode(msg)
-            for _ in range(3):
+        sent = {key: codec.encode(msg) for msg, key in ((scan, "rc/laserrgbd/Laser/pushLaserData"),
+                                                        (base, "rc/base/DifferentialRobot/pushBaseState"))}
+
+        def all_recorded() -> bool:  # put until the recorder has both and a frame (its link may not be up yet)
+            for key, (payload, att) in sent.items():
                 session.put(key, payload, attachment=att)
-                time.sleep(0.1)
-        time.sleep(1.0)
+            return all(recorded(out, key) for key in (*sent, "rc/camera-front/CameraRGBDSimple/pushDepth"))
+
+        assert wait_for(all_recorded, timeout=LOADED_S, step=0.3)
         rec.send_signal(signal.SIGINT)
-        assert rec.wait(30) == 0
+        assert rec.wait(LOADED_S) == 0
         got: dict[str, object] = {}
         with open(out, "rb") as f:
             for _schema, channel, _msg, proto in make_reader(f, decoder_factories=[decoder.DecoderFactory()]) \
@@ -244,4 +272,4 @@ def test_foxglove_channels_read_back_in_rep103(tmp_path):
     finally:
         if session is not None:
             session.close()
-        stop_processes(procs, timeout=5)
+        stop_processes(procs, timeout=LOADED_S)

@@ -1,0 +1,1 @@
+"""rc-experiment: the whole simulated robot in lockstep towards random goals, and BARN's benchmark on it."""
