@@ -46,8 +46,9 @@ _C0, _C1, _C2, _C3, _C4, _C5, _C6, _C7 = _C
 _LOW16, _LITTLE_ENDIAN = np.uint32(0xFFFF), sys.byteorder == "little"
 _HALF_PI, _PI, _TINY, _ZERO = np.float32(math.pi / 2), np.float32(math.pi), np.float32(1e-30), np.float32(0)
 
-#: bound on |atan2_f32(x, z) - atan2(x, z)| in rad, checked by tests/test_fusion_kernel.py: 1.5 float32
-#: steps of pi (numpy's float32 arctan2, used before, is off by up to 3.3e-7 on the same test grid)
+#: bound on |atan2_f32(x, z) - atan2(x, z)| in rad, checked by
+#: tests/components/laserrgbd/test_laserrgbd_kernel.py: 1.5 float32 steps of pi (numpy's float32 arctan2, used
+#: before, is off by up to 3.3e-7 on the same test grid)
 ATAN_MAX_ERROR = 3.5e-7
 
 @jit_cached(inline="always")

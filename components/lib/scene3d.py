@@ -227,7 +227,8 @@ def add_floor_image(scene: viser.SceneApi, name: str, rgba: np.ndarray, *, centr
     its centre at ``centre`` (3,) mm of a frame placed by the 4x4 ``frame`` (e.g. world_from_odometry), each cell
     ``cell`` mm."""
     # viser's image plane: its columns along its local +X (our +Z), its rows from its local -Y (our +X: the
-    # image's first row is the grid's last column), as the browser shows it (tests/test_sim_viewer.py)
+    # image's first row is the grid's last column), as the browser shows it
+    # (tests/components/sim_viewer/test_sim_viewer.py)
     image = np.ascontiguousarray(rgba.transpose(1, 0, 2)[::-1])
     at = frame[:3, :3] @ np.asarray(centre, np.float64) + frame[:3, 3]
     at[1] = height

@@ -4,7 +4,7 @@ A proxy method builds the request message of its interface method from typed arg
 hands it to a ``Caller``, the transport's carrier (a Zenoh query, or a direct call in
 process). Every proxy raises ``ProxyUnavailable`` when nobody answered within the timeout,
 ``RemoteError`` when the servant failed, and ``DecodeError`` on a malformed reply.
-``tests/test_runtime.py`` keeps each class equal to its interface.
+``tests/runtime/test_runtime.py`` keeps each class equal to its interface.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 # deploy/gualzru/robot.yaml's two-laptop split with simulated cameras and a simulated base (the
 # simulator named `base`, on laptop2, in the paper's arena): the same fusers and navigator, no
 # hardware. Two laptops (edit the addresses), or two network namespaces on one machine
-# (tests/test_multihost.py). Shared memory is off: on one machine it would let the "laptops" exchange
+# (tests/system/test_multihost.py). Shared memory is off: on one machine it would let the "laptops" exchange
 # large messages through /dev/shm instead of the link. The secure profile, as the real robot's:
 # `rc-deploy certs deploy/gualzru/sim.yaml` once (the test makes its own: --secure DIR).
 robot: gualzru

@@ -4,7 +4,8 @@ Debian's Chromium (``/usr/bin/chromium``) driven by Playwright, WebGL in softwar
 scene draws in headless Chromium only with ``--enable-unsafe-swiftshader``; ``chromium --screenshot`` can
 hang where Playwright works). A screenshot is judged by its pixels (``judge``): its contrast, the dark
 floor's share, and how many pixels have each colour of ``rclaser.components.lib.scene3d`` (beam states,
-camera clouds, people, the robot's black nose). Used by ``rc-docs-pictures`` and tests/test_sim_viewer.py.
+camera clouds, people, the robot's black nose). Used by ``rc-docs-pictures`` and
+tests/components/sim_viewer/test_sim_viewer.py.
 """
 
 from __future__ import annotations

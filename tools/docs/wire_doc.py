@@ -1,7 +1,7 @@
 """rc-wire-doc: print the wire format (keys, interfaces, message layouts) as Markdown.
 
 interfaces/README.md's wire-format section is this output (``rc-wire-doc --update interfaces/README.md``);
-tests/test_docs.py keeps them equal.
+tests/tools/docs/test_docs.py keeps them equal.
 """
 
 from __future__ import annotations
