@@ -1,7 +1,7 @@
 """rc-front-door: start the main job (``bash deploy/main``) several times in a row, as a new user would, and say
 whether the robot reached its first goal each time.
 
-    rc-front-door [--runs 10] [--budget 30] [--seconds 90] [--logs DIR] [--router tcp/127.0.0.1:PORT]
+    rc-front-door [--runs 10] [--budget 30] [--seconds 90] [--logs DIR] [--free-ports]
 
 Each run is ``rc-deploy up deploy/sim/robot.yaml --console`` (what ``bash deploy/main`` runs), read line by line:
 the time from the start to the mission's first goal (``mission: goal 0: (x, z)``), to its verdict
@@ -10,6 +10,9 @@ state EXECUTING -> BLOCKED at ...: what blocks it``). A run passes when the firs
 ``--budget`` seconds of being given; it is stopped (SIGINT, as Ctrl-C) a few seconds after the verdict or at
 ``--seconds``. One line per run, then one JSON
 object on stdout; exit status 0 when every run passed, 1 otherwise. The whole log of each run goes to ``--logs``.
+With ``--free-ports`` the run is the same deployment on free loopback ports (its router, sim-viewer's page, the
+calibration panel: a copy of the file with absolute paths, in a temporary folder), so that it may run beside a
+main job or another test.
 """
 
 from __future__ import annotations
@@ -18,13 +21,17 @@ import argparse
 import json
 import re
 import signal
+import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+
+import yaml
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOT = REPO / "deploy" / "sim" / "robot.yaml"
@@ -51,11 +58,50 @@ class Run:
     passed: bool = False
 
 
-def one_run(index: int, *, seconds: float, budget: float, log: Path | None, extra: Sequence[str]) -> Run:
-    """Start the main job once, follow its output until the first goal's verdict (and AFTER_S more) or ``seconds``,
-    stop it as Ctrl-C does."""
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def on_free_ports(robot: Path, folder: Path) -> Path:
+    """A copy of deployment ``robot`` in ``folder`` whose router, sim-viewer page and calibration panel listen on free
+    loopback ports, every relative path made absolute (the copy lives elsewhere); its path."""
+    here = robot.parent.resolve()
+    spec = yaml.safe_load(robot.read_text())
+    copy = folder / robot.name
+
+    def absolute(value: str) -> str:
+        return str((here / value).resolve()) if (here / value).exists() else value
+
+    spec["router"] = f"tcp/127.0.0.1:{_free_port()}"
+    for key, value in list(spec.get("settings", {}).items()):
+        if isinstance(value, str) and key.endswith("Path"):
+            spec["settings"][key] = absolute(value)
+    for entry in spec["components"]:
+        if "conf" in entry:
+            entry["conf"] = absolute(entry["conf"])
+        if entry.get("command") == "sim-viewer":
+            entry.setdefault("set", {})["Port"] = _free_port()
+        args = [str(a) for a in entry.get("args", [])]
+        for i, arg in enumerate(args):
+            if arg == "--port" and i + 1 < len(args):
+                args[i + 1] = str(_free_port())
+            elif arg == robot.name:
+                args[i] = str(copy)
+            elif not arg.startswith("-"):
+                args[i] = absolute(arg)
+        if "args" in entry:
+            entry["args"] = args
+    copy.write_text(yaml.safe_dump(spec, sort_keys=False))
+    return copy
+
+
+def one_run(index: int, *, seconds: float, budget: float, log: Path | None, robot: Path = ROBOT) -> Run:
+    """Start the deployment ``robot`` (the main job's) once, follow its output until the first goal's verdict (and
+    AFTER_S more) or ``seconds``, stop it as Ctrl-C does."""
     run = Run(index)
-    cmd = ["rc-deploy", "up", str(ROBOT), "--console", *extra]
+    cmd = ["rc-deploy", "up", str(robot), "--console"]
     t0 = time.monotonic()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO,
                             start_new_session=True)
@@ -122,18 +168,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=90.0,
                         help="a run that has no verdict by then is stopped and fails (default 90)")
     parser.add_argument("--logs", type=Path, default=None, help="write each run's whole output to DIR/run-N.log")
-    parser.add_argument("--router", default=None, help="the router's endpoint instead of the file's (rc-deploy up "
-                        "--router), e.g. when a main job already runs on this machine")
+    parser.add_argument("--free-ports", action="store_true", help="the router, the viewer and the calibration panel "
+                        "on free loopback ports (beside a main job already running, or in a test)")
     args = parser.parse_args(argv)
     if args.runs < 1 or args.budget <= 0 or args.seconds <= 0:
         parser.error("--runs, --budget and --seconds must be positive")
     if args.logs is not None:
         args.logs.mkdir(parents=True, exist_ok=True)
-    extra = ["--router", args.router] if args.router else []
     runs = []
     for i in range(args.runs):
         log = args.logs / f"run-{i}.log" if args.logs is not None else None
-        run = one_run(i, seconds=args.seconds, budget=args.budget, log=log, extra=extra)
+        with tempfile.TemporaryDirectory(prefix="rc-front-door-") as folder:
+            robot = on_free_ports(ROBOT, Path(folder)) if args.free_ports else ROBOT
+            run = one_run(i, seconds=args.seconds, budget=args.budget, log=log, robot=robot)
         runs.append(run)
         print(_line(run, args.budget), file=sys.stderr, flush=True)
         for what in run.nav_lines:
