@@ -147,7 +147,7 @@ class Recovery:
             if rot and turn_ok(rot):  # type: ignore[operator]
                 return 0.0, rot, "looking"
             return self._end(pose, t_s)
-        if not stuck or self.mode == "blocked":
+        if not stuck or (self.mode == "blocked" and t_s - self.blocked_s < self.p.patience_s):
             return None  # BLOCKED: the algorithm goes on deciding; any motion ends it; patience_s on, try again
         # stuck: look, else back up, else BLOCKED
         if need is not None and self._unknown_towards(view, need):
