@@ -2,8 +2,8 @@
 
 The space a turn in place sweeps (the footprint grown by the safety distance, every heading of a full spin) and
 the space just ahead and behind it are sampled against the free space the safety rule read; of the points not
-known free, the nearest obstacle and the nearest unknown point are named, each by its distance from the robot's
-centre and its bearing.
+known free, the nearest of each kind (a hit, an occupied column, unknown space, ...) is named, by its distance from
+the robot's centre and its bearing.
 
 Frames and units: the base frame (x right, z forward, mm); bearings in degrees as RoboComp's laser counts them
 (0 ahead, positive towards +X: clockwise seen from above).

@@ -75,11 +75,11 @@ class MapView:
         if unknown_free:
             ok |= snap.state == UNKNOWN
         self.h, self.w = ok.shape
-        self.scan_hit = np.zeros_like(ok)
+        self._hits: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64), np.zeros(0, np.int64))
         if obstacles is not None and len(obstacles[0]):
             jz, ix, inside = self.cells(*obstacles)
-            ok[jz[inside], ix[inside]] = False
-            self.scan_hit[jz[inside], ix[inside]] = True
+            self._hits = (jz[inside], ix[inside])  # the scan's hit cells, named by ``what_at`` only when asked
+            ok[self._hits] = False
         self.ok = ok
 
     def what_at(self, x: np.ndarray, z: np.ndarray) -> list[str]:
@@ -88,7 +88,9 @@ class MapView:
         the local map"; "free" where it is."""
         jz, ix, inside = self.cells(x, z)
         state = self.snap.state[jz, ix]
-        return np.select([~inside, self.scan_hit[jz, ix], self.ok[jz, ix], state == FREE, state == UNKNOWN,
+        hit = np.zeros_like(self.ok)
+        hit[self._hits] = True
+        return np.select([~inside, hit[jz, ix], self.ok[jz, ix], state == FREE, state == UNKNOWN,
                           state == HOLE],
                          ["outside the local map", "a hit of the scan", "free", "space a mover may reach",
                           "unknown space", "a hole"], "an occupied column").tolist()

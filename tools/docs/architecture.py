@@ -23,6 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from rclaser.components.runtime.component_conf import config_of
+from rclaser.components.runtime.conf import Config
 from rclaser.components.runtime.deployment import ComponentEntry, Deployment, load_deployment, worker_class
 
 REPO = Path(__file__).resolve().parents[2]
@@ -37,24 +38,32 @@ def _node_id(prefix: str, name: str) -> str:
     return prefix + re.sub(r"[^A-Za-z0-9_]", "_", name)
 
 
-def _name_of(entry: ComponentEntry, dep: Deployment) -> str:
-    if entry.is_tool:
-        return entry.name or entry.command
-    cfg = config_of(worker_class(entry.command), dep.conf_of(entry))
-    return str(cfg["Name"] or worker_class(entry.command).NAME)
-
-
-def edges_of(dep: Deployment) -> list[tuple[str, str, str]]:
-    """(from, to, label) per proxy key of every component (from its configuration as the deployment resolves it),
-    and per component a tool's arguments name; component names, data-flow direction."""
-    names = [_name_of(e, dep) for e in dep.components]
-    edges: list[tuple[str, str, str]] = []
-    for entry, name in zip(dep.components, names, strict=True):
+def configs_of(dep: Deployment) -> list[tuple[ComponentEntry, str, Config | None]]:
+    """Every entry of ``dep`` with its component's name and its configuration as the deployment resolves it (None
+    for a tool), each read once."""
+    out: list[tuple[ComponentEntry, str, Config | None]] = []
+    for entry in dep.components:
         if entry.is_tool:
-            edges += [(arg, name, "") for arg in entry.args if arg in names and arg != name]
+            out.append((entry, entry.name or entry.command, None))
             continue
         worker = worker_class(entry.command)
         cfg = config_of(worker, dep.conf_of(entry))
+        out.append((entry, str(cfg["Name"] or worker.NAME), cfg))
+    return out
+
+
+def edges_of(dep: Deployment, configs: list[tuple[ComponentEntry, str, Config | None]] | None = None
+             ) -> list[tuple[str, str, str]]:
+    """(from, to, label) per proxy key of every component (from ``configs``, by default ``configs_of(dep)``), and
+    per component a tool's arguments name; component names, data-flow direction."""
+    configs = configs_of(dep) if configs is None else configs
+    names = [name for _, name, _ in configs]
+    edges: list[tuple[str, str, str]] = []
+    for entry, name, cfg in configs:
+        if cfg is None:
+            edges += [(arg, name, "") for arg in entry.args if arg in names and arg != name]
+            continue
+        worker = worker_class(entry.command)
         for param in worker.PARAMS:
             if not (param.key.endswith("Proxy") or param.key.endswith("Proxies") or "Proxy{n}" in param.key):
                 continue
@@ -83,8 +92,8 @@ def mermaid(dep: Deployment, *, title: str) -> str:
     prefix = re.sub(r"[^A-Za-z0-9]", "", dep.robot or dep.path.stem) + "_"
     lines = ["```mermaid", "---", f"title: {title}", "---", "flowchart LR"]
     boxes: dict[str, list[str]] = {}
-    for entry in dep.components:
-        name = _name_of(entry, dep)
+    configs = configs_of(dep)
+    for entry, name, _ in configs:
         label = name if name == entry.command else f"{name}<br/><i>{entry.command}</i>"
         shape = f'{_node_id(prefix, name)}(["{label}"])' if entry.is_tool else f'{_node_id(prefix, name)}["{label}"]'
         boxes.setdefault(entry.host, []).append(shape + (":::optional" if entry.optional else ""))
@@ -96,7 +105,7 @@ def mermaid(dep: Deployment, *, title: str) -> str:
             lines.append("  end")
         else:
             lines += [f"  {s}" for s in shapes]
-    for a, b, label in edges_of(dep):
+    for a, b, label in edges_of(dep, configs):
         arrow = f"-->|{label}|" if label else "-.->"
         lines.append(f"  {_node_id(prefix, a)} {arrow} {_node_id(prefix, b)}")
     lines += ["  classDef optional stroke-dasharray: 5 5", "```"]
